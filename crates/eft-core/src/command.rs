@@ -1,0 +1,262 @@
+//! Command sources: what the actuators are told to apply, known before the test.
+
+use crate::error::{Error, Field};
+use crate::math::{cos, sin};
+
+/// The command and the a-priori expected response at one instant, per actuator.
+#[derive(Clone, Copy, Debug, PartialEq)]
+pub struct CommandSample<const N: usize> {
+    /// Command force f_cmd (N).
+    pub force: [f64; N],
+    /// Its rate df_cmd/dt (N/s).
+    pub force_rate: [f64; N],
+    /// Expected velocity of each mass (m/s); zero when the source has none.
+    pub velocity: [f64; N],
+    /// Expected acceleration of each mass (m/s^2); zero when the source has none.
+    pub acceleration: [f64; N],
+}
+
+impl<const N: usize> CommandSample<N> {
+    /// All zero.
+    pub const ZERO: Self = CommandSample {
+        force: [0.0; N],
+        force_rate: [0.0; N],
+        velocity: [0.0; N],
+        acceleration: [0.0; N],
+    };
+
+    /// Linear interpolation `a + theta (b - a)` of every field.
+    #[inline]
+    pub fn lerp(a: &Self, b: &Self, theta: f64) -> Self {
+        let mix = |x: &[f64; N], y: &[f64; N]| {
+            let mut out = *x;
+            for (o, yi) in out.iter_mut().zip(y.iter()) {
+                *o += theta * (yi - *o);
+            }
+            out
+        };
+        CommandSample {
+            force: mix(&a.force, &b.force),
+            force_rate: mix(&a.force_rate, &b.force_rate),
+            velocity: mix(&a.velocity, &b.velocity),
+            acceleration: mix(&a.acceleration, &b.acceleration),
+        }
+    }
+}
+
+/// A source of commands over time.
+pub trait Command<const N: usize> {
+    /// The command at time `t` (s).
+    fn sample(&self, t: f64) -> CommandSample<N>;
+    /// Whether [`Command::sample`] carries an expected response.
+    fn has_expected_response(&self) -> bool;
+}
+
+/// A uniformly sampled signal, linear between samples, zero before the start, ramping to
+/// zero over one interval after the last sample (so it stays continuous).
+#[derive(Clone, Copy, Debug, PartialEq)]
+pub struct Signal<'a, T> {
+    /// Sample interval (s).
+    pub dt: f64,
+    /// Samples at t = k dt.
+    pub samples: &'a [T],
+}
+
+/// A ground-acceleration record (m/s^2), SI inside.
+pub type Record<'a> = Signal<'a, f64>;
+
+impl<T> Signal<'_, T> {
+    /// Check the interval; `finite` tells whether every sample is finite.
+    fn check(&self, finite: impl Fn(&T) -> bool) -> Result<(), Error> {
+        if !(self.dt.is_finite() && self.dt > 0.0) {
+            return Err(Error::Invalid {
+                field: Field::Record,
+                index: 0,
+                value: self.dt,
+                expected: "a sample interval > 0",
+            });
+        }
+        match self.samples.iter().position(|s| !finite(s)) {
+            Some(i) => Err(Error::Invalid {
+                field: Field::Record,
+                index: i,
+                value: f64::NAN,
+                expected: "finite samples",
+            }),
+            None => Ok(()),
+        }
+    }
+
+    /// Samples around `t`: (index k, fraction in [0, 1)) with t = (k + frac) dt.
+    #[inline]
+    fn locate(&self, t: f64) -> Option<(usize, f64)> {
+        let u = t / self.dt;
+        if u.is_nan() || u < 0.0 {
+            return None;
+        }
+        let k = u as usize; // saturating cast: far beyond the end reads as zero
+        Some((k, u - k as f64))
+    }
+}
+
+impl Record<'_> {
+    /// Check the interval and that every sample is finite.
+    pub fn validate(&self) -> Result<(), Error> {
+        self.check(|s| s.is_finite())
+    }
+
+    #[inline]
+    fn get(&self, k: usize) -> f64 {
+        self.samples.get(k).copied().unwrap_or(0.0)
+    }
+
+    /// Value at time `t` (s).
+    #[inline]
+    pub fn at(&self, t: f64) -> f64 {
+        match self.locate(t) {
+            Some((k, frac)) => {
+                let a = self.get(k);
+                a + frac * (self.get(k + 1) - a)
+            }
+            None => 0.0,
+        }
+    }
+
+    /// Slope (per s) of the segment containing `t` (the right derivative at a sample).
+    #[inline]
+    pub fn slope(&self, t: f64) -> f64 {
+        match self.locate(t) {
+            Some((k, _)) => (self.get(k + 1) - self.get(k)) / self.dt,
+            None => 0.0,
+        }
+    }
+
+    /// Duration covered by the samples, (len - 1) dt (s).
+    pub fn duration(&self) -> f64 {
+        self.samples.len().saturating_sub(1) as f64 * self.dt
+    }
+}
+
+impl<const N: usize> Signal<'_, [f64; N]> {
+    /// Check the interval and that every sample is finite.
+    pub fn validate(&self) -> Result<(), Error> {
+        self.check(|s| s.iter().all(|v| v.is_finite()))
+    }
+
+    /// Value of every channel at time `t` (s).
+    #[inline]
+    pub fn at(&self, t: f64) -> [f64; N] {
+        let mut out = [0.0; N];
+        if let Some((k, frac)) = self.locate(t) {
+            let a = self.samples.get(k).copied().unwrap_or([0.0; N]);
+            let b = self.samples.get(k + 1).copied().unwrap_or([0.0; N]);
+            for ((o, ai), bi) in out.iter_mut().zip(a.iter()).zip(b.iter()) {
+                *o = ai + frac * (bi - ai);
+            }
+        }
+        out
+    }
+}
+
+/// The expected (ideal, base-excited) response sampled before the test.
+#[derive(Clone, Copy, Debug, PartialEq)]
+pub struct ExpectedResponse<'a, const N: usize> {
+    /// Expected velocity of each mass (m/s).
+    pub velocity: Signal<'a, [f64; N]>,
+    /// Expected acceleration of each mass (m/s^2).
+    pub acceleration: Signal<'a, [f64; N]>,
+}
+
+/// Effective force testing: `f_cmd_i(t) = -m_i ag(t)`.
+#[derive(Clone, Copy, Debug, PartialEq)]
+pub struct GroundMotion<'a, const N: usize> {
+    record: Record<'a>,
+    mass: [f64; N],
+    expected: Option<ExpectedResponse<'a, N>>,
+}
+
+impl<'a, const N: usize> GroundMotion<'a, N> {
+    /// Effective forces of `record` on masses `mass` (kg).
+    pub fn new(record: Record<'a>, mass: [f64; N]) -> Result<Self, Error> {
+        record.validate()?;
+        for (i, m) in mass.iter().enumerate() {
+            crate::error::positive(Field::Mass, i, *m)?;
+        }
+        Ok(GroundMotion {
+            record,
+            mass,
+            expected: None,
+        })
+    }
+
+    /// Attach the expected response (for the precorrected velocity source).
+    pub fn with_expected(mut self, expected: ExpectedResponse<'a, N>) -> Result<Self, Error> {
+        expected.velocity.validate()?;
+        expected.acceleration.validate()?;
+        self.expected = Some(expected);
+        Ok(self)
+    }
+
+    /// The record.
+    pub fn record(&self) -> &Record<'a> {
+        &self.record
+    }
+}
+
+impl<const N: usize> Command<N> for GroundMotion<'_, N> {
+    #[inline]
+    fn sample(&self, t: f64) -> CommandSample<N> {
+        let ag = self.record.at(t);
+        let dag = self.record.slope(t);
+        let mut s = CommandSample::ZERO;
+        for ((f, r), m) in s
+            .force
+            .iter_mut()
+            .zip(s.force_rate.iter_mut())
+            .zip(self.mass.iter())
+        {
+            *f = -m * ag;
+            *r = -m * dag;
+        }
+        if let Some(e) = &self.expected {
+            s.velocity = e.velocity.at(t);
+            s.acceleration = e.acceleration.at(t);
+        }
+        s
+    }
+
+    fn has_expected_response(&self) -> bool {
+        self.expected.is_some()
+    }
+}
+
+/// A sinusoidal force command `amplitude_i sin(omega t)`, for frequency-response tests.
+#[derive(Clone, Copy, Debug, PartialEq)]
+pub struct SineForce<const N: usize> {
+    /// Amplitude per actuator (N).
+    pub amplitude: [f64; N],
+    /// Circular frequency (rad/s).
+    pub omega: f64,
+}
+
+impl<const N: usize> Command<N> for SineForce<N> {
+    #[inline]
+    fn sample(&self, t: f64) -> CommandSample<N> {
+        let (s, c) = (sin(self.omega * t), cos(self.omega * t));
+        let mut out = CommandSample::ZERO;
+        for ((f, r), a) in out
+            .force
+            .iter_mut()
+            .zip(out.force_rate.iter_mut())
+            .zip(self.amplitude.iter())
+        {
+            *f = a * s;
+            *r = a * self.omega * c;
+        }
+        out
+    }
+
+    fn has_expected_response(&self) -> bool {
+        false
+    }
+}

@@ -1,0 +1,277 @@
+//! Servovalve drive chains, flow laws (eqs. 13-14) and the actuator oil column (eq. 16).
+//!
+//! Unit decisions (the paper's Table 2 is ambiguous): the spool opening `alpha` is a
+//! fraction (1 = fully open); "Kd = 20 %/amp" is read as 20 per ampere (full opening at
+//! 50 mA = 10 V / 200 ohm, eq. 11); "Ksp = 0.1 V/%" as 0.1 per volt (full opening at 10 V on
+//! the spool LVDT, eq. 12).
+
+use crate::error::{Error, Field, non_negative, positive};
+use crate::math::{sgn, sqrt};
+
+/// One US gallon per minute in m^3/s.
+pub const GPM: f64 = 3.785_411_784e-3 / 60.0;
+/// One psi in Pa.
+pub const PSI: f64 = 6_894.757_293_168;
+/// The paper's supply pressure, 17.2 MPa (2500 psi).
+pub const PAPER_SUPPLY_PRESSURE: f64 = 17.2e6;
+/// Servovalve flow rating drop, 1000 psi.
+pub const RATING_DROP: f64 = 1000.0 * PSI;
+/// The paper's oil bulk modulus, 686 MPa.
+pub const PAPER_BULK_MODULUS: f64 = 686e6;
+/// Width of `1 - sgn(alpha) p / ps` around zero where the square root of eq. 13 is replaced
+/// by a straight line, so the flow stays Lipschitz (and RK4 stable) at the supply pressure.
+pub const FLOW_ROOT_REGULARISATION: f64 = 0.01;
+
+/// The volts-to-spool-opening chain of the valve and its driver (block c of Fig. 8).
+#[derive(Clone, Copy, Debug, PartialEq)]
+pub enum ValveDrive {
+    /// Two-stage valve: `alpha = Kd Gain1 / R * Ve`.
+    TwoStage {
+        /// Mechanical gain Kd (opening per ampere).
+        kd: f64,
+        /// Controller gain Gain1 (V/V).
+        gain1: f64,
+        /// Controller resistance R (ohm).
+        r: f64,
+    },
+    /// Three-stage valve with its inner spool loop solved algebraically:
+    /// `alpha = Gain1 Gain2 (Kd/R) Ve / (1 + Gain2 (Kd/R) / Ksp)`.
+    ThreeStage {
+        /// Mechanical gain Kd (opening per ampere).
+        kd: f64,
+        /// Outer controller gain Gain1 (V/V).
+        gain1: f64,
+        /// Inner loop gain Gain2 (V/V).
+        gain2: f64,
+        /// Spool LVDT gain Ksp (opening per volt).
+        ksp: f64,
+        /// Controller resistance R (ohm).
+        r: f64,
+    },
+}
+
+impl ValveDrive {
+    /// The paper's two-stage chain (Kd = 20 /A, Gain1 = 5, R = 200 ohm): Kc = 0.5 /V.
+    pub const PAPER_TWO_STAGE: ValveDrive = ValveDrive::TwoStage {
+        kd: 20.0,
+        gain1: 5.0,
+        r: 200.0,
+    };
+    /// The paper's three-stage chain (Gain1 = 1.05, Gain2 = 2, Ksp = 0.1 /V): Kc = 0.07 /V.
+    pub const PAPER_THREE_STAGE: ValveDrive = ValveDrive::ThreeStage {
+        kd: 20.0,
+        gain1: 1.05,
+        gain2: 2.0,
+        ksp: 0.1,
+        r: 200.0,
+    };
+
+    /// Overall gain Kc from error volts to spool opening (1/V).
+    pub fn kc(&self) -> f64 {
+        match *self {
+            ValveDrive::TwoStage { kd, gain1, r } => kd * gain1 / r,
+            ValveDrive::ThreeStage {
+                kd,
+                gain1,
+                gain2,
+                ksp,
+                r,
+            } => gain1 * gain2 * (kd / r) / (1.0 + gain2 * (kd / r) / ksp),
+        }
+    }
+
+    fn validate(&self, i: usize) -> Result<(), Error> {
+        match *self {
+            ValveDrive::TwoStage { kd, gain1, r } => {
+                for v in [kd, gain1, r] {
+                    positive(Field::ValveDrive, i, v)?;
+                }
+            }
+            ValveDrive::ThreeStage {
+                kd,
+                gain1,
+                gain2,
+                ksp,
+                r,
+            } => {
+                for v in [kd, gain1, gain2, ksp, r] {
+                    positive(Field::ValveDrive, i, v)?;
+                }
+            }
+        }
+        Ok(())
+    }
+}
+
+/// Which flow law the valve follows.
+#[derive(Clone, Copy, Debug, PartialEq, Eq)]
+pub enum FlowLaw {
+    /// Eq. 14 linearised at null: `q = Kv alpha - Gv p`, no spool saturation.
+    Linear,
+    /// Eq. 13: `q = q_max alpha sqrt(1 - sgn(alpha) p / ps)`, `|alpha| <= 1`; the flow goes
+    /// through zero and reverses where `sgn(alpha) p` exceeds `ps`.
+    Nonlinear,
+}
+
+/// A servovalve: drive chain and flow law.
+#[derive(Clone, Copy, Debug, PartialEq)]
+pub struct Valve {
+    /// Volts-to-opening chain.
+    pub drive: ValveDrive,
+    /// Maximum flow with the full supply pressure across the valve, q_max (m^3/s).
+    pub q_max: f64,
+    /// Flow gain of the linear law, Kv (m^3/s per unit opening); q_max by default.
+    pub flow_gain: f64,
+    /// Flow-pressure coefficient of the linear law, Gv (m^5/(N s)); 0 by default.
+    pub pressure_coeff: f64,
+    /// Linear or nonlinear flow.
+    pub law: FlowLaw,
+}
+
+/// `q_max = ks sqrt(ps / pd)`: maximum flow from a rating `ks` (m^3/s) at drop `pd` (Pa).
+pub fn q_max_from_rating(ks: f64, ps: f64, pd: f64) -> f64 {
+    ks * sqrt(ps / pd)
+}
+
+impl Valve {
+    /// A valve rated `gpm` gallons per minute at 1000 psi, for supply pressure `ps` (Pa).
+    pub fn rated(gpm: f64, ps: f64, drive: ValveDrive, law: FlowLaw) -> Self {
+        let q_max = q_max_from_rating(gpm * GPM, ps, RATING_DROP);
+        Valve {
+            drive,
+            q_max,
+            flow_gain: q_max,
+            pressure_coeff: 0.0,
+            law,
+        }
+    }
+
+    /// The 15 gpm two-stage valve (gains as the 30 gpm) at the paper's supply pressure.
+    pub fn gpm15(law: FlowLaw) -> Self {
+        Self::rated(
+            15.0,
+            PAPER_SUPPLY_PRESSURE,
+            ValveDrive::PAPER_TWO_STAGE,
+            law,
+        )
+    }
+
+    /// The 30 gpm two-stage valve of Table 2.
+    pub fn gpm30(law: FlowLaw) -> Self {
+        Self::rated(
+            30.0,
+            PAPER_SUPPLY_PRESSURE,
+            ValveDrive::PAPER_TWO_STAGE,
+            law,
+        )
+    }
+
+    /// The 90 gpm three-stage valve of Table 2.
+    pub fn gpm90(law: FlowLaw) -> Self {
+        Self::rated(
+            90.0,
+            PAPER_SUPPLY_PRESSURE,
+            ValveDrive::PAPER_THREE_STAGE,
+            law,
+        )
+    }
+
+    /// Check the parameters of valve `i`.
+    pub fn validate(&self, i: usize) -> Result<(), Error> {
+        self.drive.validate(i)?;
+        positive(Field::ValveFlow, i, self.q_max)?;
+        positive(Field::ValveFlow, i, self.flow_gain)?;
+        non_negative(Field::ValvePressureCoefficient, i, self.pressure_coeff)
+    }
+
+    /// Spool opening for error volts `ve`: `Kc ve`, saturated at +-1 for the nonlinear law.
+    #[inline]
+    pub fn opening(&self, ve: f64) -> f64 {
+        let alpha = self.drive.kc() * ve;
+        match self.law {
+            FlowLaw::Linear => alpha,
+            FlowLaw::Nonlinear => alpha.clamp(-1.0, 1.0),
+        }
+    }
+
+    /// Flow into the actuator (m^3/s) at opening `alpha` and load pressure `p` (Pa), for
+    /// supply pressure `ps`. Finite for every finite input.
+    #[inline]
+    pub fn flow(&self, alpha: f64, p: f64, ps: f64) -> f64 {
+        match self.law {
+            FlowLaw::Linear => self.flow_gain * alpha - self.pressure_coeff * p,
+            FlowLaw::Nonlinear => self.q_max * alpha * signed_root(1.0 - sgn(alpha) * p / ps),
+        }
+    }
+}
+
+/// `sgn(d) sqrt(|d|)`, straight through zero within `FLOW_ROOT_REGULARISATION`.
+#[inline]
+pub fn signed_root(d: f64) -> f64 {
+    let eps = FLOW_ROOT_REGULARISATION;
+    if d.abs() >= eps {
+        sgn(d) * sqrt(d.abs())
+    } else {
+        d / sqrt(eps)
+    }
+}
+
+/// The actuator: piston, oil column, leakage and supply.
+#[derive(Clone, Copy, Debug, PartialEq)]
+pub struct Actuator {
+    /// Piston area A (m^2).
+    pub area: f64,
+    /// Oil compressibility C12 = V / (4 beta) (m^5/N).
+    pub compressibility: f64,
+    /// Total leakage G = G1 + Gv of eq. 16 (m^5/(N s)).
+    pub leakage: f64,
+    /// Hydraulic supply pressure ps (Pa).
+    pub supply_pressure: f64,
+}
+
+impl Actuator {
+    /// The paper's 340 kN actuator (Table 2): A = 0.0174 m^2, C12 = 1.93e-12 m^5/N, G = 0,
+    /// ps = 17.2 MPa.
+    pub const fn paper() -> Self {
+        Actuator {
+            area: 0.0174,
+            compressibility: 1.93e-12,
+            leakage: 0.0,
+            supply_pressure: PAPER_SUPPLY_PRESSURE,
+        }
+    }
+
+    /// Check the parameters of actuator `i`.
+    pub fn validate(&self, i: usize) -> Result<(), Error> {
+        positive(Field::Area, i, self.area)?;
+        positive(Field::Compressibility, i, self.compressibility)?;
+        non_negative(Field::Leakage, i, self.leakage)?;
+        positive(Field::SupplyPressure, i, self.supply_pressure)
+    }
+
+    /// Hydraulic stiffness kh = A^2 / C12 (N/m).
+    pub fn hydraulic_stiffness(&self) -> f64 {
+        self.area * self.area / self.compressibility
+    }
+
+    /// Stroke V / A = 4 beta C12 / A (m) for bulk modulus `beta` (Pa), with V = A x stroke.
+    pub fn stroke(&self, beta: f64) -> f64 {
+        4.0 * beta * self.compressibility / self.area
+    }
+
+    /// Force capacity A ps (N).
+    pub fn force_capacity(&self) -> f64 {
+        self.area * self.supply_pressure
+    }
+
+    /// Load-pressure rate (Pa/s) of eq. 16: `C12 p' = q - G p - A v`.
+    #[inline]
+    pub fn pressure_rate(&self, q: f64, p: f64, v: f64) -> f64 {
+        (q - self.leakage * p - self.area * v) / self.compressibility
+    }
+}
+
+/// Force-loop pole `a = (A / C12) Kv Kc CF` (1/s) of the linearised loop.
+pub fn force_loop_pole(actuator: &Actuator, valve: &Valve, cf: f64) -> f64 {
+    actuator.area / actuator.compressibility * valve.flow_gain * valve.drive.kc() * cf
+}

@@ -1,0 +1,138 @@
+//! Interlocks: limits on force, stroke, velocity, spool and pressure, and the trip record.
+
+use crate::error::{Error, Field};
+use crate::hydraulics::{Actuator, PAPER_BULK_MODULUS, Valve};
+
+/// The quantity whose limit tripped.
+#[derive(Clone, Copy, Debug, PartialEq, Eq)]
+pub enum Limit {
+    /// Actuator force |A p| (N).
+    Force,
+    /// Piston displacement |x| from mid-stroke (m).
+    Stroke,
+    /// Piston velocity |v| (m/s).
+    Velocity,
+    /// Spool opening |alpha|.
+    Spool,
+    /// Load pressure |p| (Pa).
+    Pressure,
+}
+
+impl Limit {
+    /// The limit's name.
+    pub const fn name(self) -> &'static str {
+        match self {
+            Limit::Force => "force",
+            Limit::Stroke => "stroke",
+            Limit::Velocity => "velocity",
+            Limit::Spool => "spool",
+            Limit::Pressure => "pressure",
+        }
+    }
+}
+
+/// Limits of one actuator; `f64::INFINITY` switches a limit off.
+#[derive(Clone, Copy, Debug, PartialEq)]
+pub struct Limits {
+    /// Largest |force| (N).
+    pub force: f64,
+    /// Largest |displacement| from mid-stroke (m).
+    pub stroke: f64,
+    /// Largest |velocity| (m/s).
+    pub velocity: f64,
+    /// Largest |spool opening|.
+    pub spool: f64,
+    /// Largest |load pressure| (Pa).
+    pub pressure: f64,
+}
+
+impl Limits {
+    /// Every limit off.
+    pub const NONE: Limits = Limits {
+        force: f64::INFINITY,
+        stroke: f64::INFINITY,
+        velocity: f64::INFINITY,
+        spool: f64::INFINITY,
+        pressure: f64::INFINITY,
+    };
+
+    /// The physical limits of an actuator and valve: force A ps, half the stroke
+    /// (4 beta C12 / A, beta = 686 MPa), no-load velocity q_max / A, full spool opening,
+    /// supply pressure.
+    pub fn physical(actuator: &Actuator, valve: &Valve) -> Self {
+        Limits {
+            force: actuator.force_capacity(),
+            stroke: 0.5 * actuator.stroke(PAPER_BULK_MODULUS),
+            velocity: valve.q_max / actuator.area,
+            spool: 1.0,
+            pressure: actuator.supply_pressure,
+        }
+    }
+
+    /// Check that every limit is positive (infinite allowed).
+    pub fn validate(&self, i: usize) -> Result<(), Error> {
+        for v in [
+            self.force,
+            self.stroke,
+            self.velocity,
+            self.spool,
+            self.pressure,
+        ] {
+            if v.is_nan() || v <= 0.0 {
+                return Err(Error::Invalid {
+                    field: Field::Interlock,
+                    index: i,
+                    value: v,
+                    expected: "a limit > 0 (infinity to switch it off)",
+                });
+            }
+        }
+        Ok(())
+    }
+
+    /// The first limit that `(force, x, v, alpha, p)` exceeds, with its value.
+    #[inline]
+    pub fn check(&self, force: f64, x: f64, v: f64, alpha: f64, p: f64) -> Option<(Limit, f64)> {
+        // A NaN also trips.
+        let over = |value: f64, limit: f64| value.is_nan() || value.abs() > limit;
+        if over(force, self.force) {
+            Some((Limit::Force, force))
+        } else if over(x, self.stroke) {
+            Some((Limit::Stroke, x))
+        } else if over(v, self.velocity) {
+            Some((Limit::Velocity, v))
+        } else if over(alpha, self.spool) {
+            Some((Limit::Spool, alpha))
+        } else if over(p, self.pressure) {
+            Some((Limit::Pressure, p))
+        } else {
+            None
+        }
+    }
+
+    /// The threshold of `limit`.
+    pub fn threshold(&self, limit: Limit) -> f64 {
+        match limit {
+            Limit::Force => self.force,
+            Limit::Stroke => self.stroke,
+            Limit::Velocity => self.velocity,
+            Limit::Spool => self.spool,
+            Limit::Pressure => self.pressure,
+        }
+    }
+}
+
+/// A tripped interlock: which limit, on which actuator, when, and the value that tripped it.
+#[derive(Clone, Copy, Debug, PartialEq)]
+pub struct Trip {
+    /// The limit.
+    pub limit: Limit,
+    /// The actuator (0-based).
+    pub actuator: usize,
+    /// Simulation time of the trip (s).
+    pub time: f64,
+    /// The value that exceeded the limit.
+    pub value: f64,
+    /// The limit's threshold.
+    pub threshold: f64,
+}

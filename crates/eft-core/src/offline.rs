@@ -1,0 +1,146 @@
+//! Work done before the test, into caller-provided buffers: effective forces, the expected
+//! (ideal, base-excited) response, and the paper's precorrected command.
+
+use crate::command::Record;
+use crate::controller::ControllerParams;
+use crate::error::Error;
+use crate::structure::Structure;
+
+fn same_length(name: &'static str, expected: usize, got: usize) -> Result<(), Error> {
+    if expected == got {
+        Ok(())
+    } else {
+        Err(Error::BufferLength {
+            name,
+            expected,
+            got,
+        })
+    }
+}
+
+/// Effective forces `out[k][i] = -mass[i] accel[k]` (N) of a ground acceleration (m/s^2).
+pub fn effective_force<const N: usize>(
+    mass: &[f64; N],
+    accel: &[f64],
+    out: &mut [[f64; N]],
+) -> Result<(), Error> {
+    same_length("out", accel.len(), out.len())?;
+    for (row, ag) in out.iter_mut().zip(accel.iter()) {
+        for (f, m) in row.iter_mut().zip(mass.iter()) {
+            *f = -m * ag;
+        }
+    }
+    Ok(())
+}
+
+/// The expected response: the structure under base acceleration,
+/// `M x'' + C x' + K x + r = -M 1 ag`, by RK4 with `substeps` steps per output interval
+/// `dt` and the record linear between its samples. Writes x, v and the relative
+/// acceleration at t = k dt; the three buffers must have the same length.
+pub fn expected_response<const N: usize>(
+    structure: &Structure<N>,
+    record: &Record<'_>,
+    dt: f64,
+    substeps: usize,
+    x_out: &mut [[f64; N]],
+    v_out: &mut [[f64; N]],
+    a_out: &mut [[f64; N]],
+) -> Result<(), Error> {
+    structure.validate()?;
+    record.validate()?;
+    crate::error::positive(crate::error::Field::Record, 0, dt)?;
+    if substeps == 0 {
+        return Err(Error::Invalid {
+            field: crate::error::Field::Substeps,
+            index: 0,
+            value: 0.0,
+            expected: "at least one substep",
+        });
+    }
+    same_length("v_out", x_out.len(), v_out.len())?;
+    same_length("a_out", x_out.len(), a_out.len())?;
+    let h = dt / substeps as f64;
+    // State (x, v, z) as arrays; the base-excited structure has no actuator.
+    let deriv =
+        |x: &[f64; N], v: &[f64; N], z: &[f64; N], ag: f64, a: &mut [f64; N], dz: &mut [f64; N]| {
+            let mut f = [0.0; N];
+            for (fi, m) in f.iter_mut().zip(structure.mass.iter()) {
+                *fi = -m * ag;
+            }
+            structure.accelerations(x, v, z, &f, a, dz);
+        };
+    let (mut x, mut v, mut z) = ([0.0; N], [0.0; N], [0.0; N]);
+    for (k, ((xo, vo), ao)) in x_out
+        .iter_mut()
+        .zip(v_out.iter_mut())
+        .zip(a_out.iter_mut())
+        .enumerate()
+    {
+        let t = k as f64 * dt;
+        *xo = x;
+        *vo = v;
+        let mut dz = [0.0; N];
+        deriv(&x, &v, &z, record.at(t), ao, &mut dz);
+        for j in 0..substeps {
+            let t0 = t + j as f64 * h;
+            let (g0, g1) = (record.at(t0), record.at(t0 + h));
+            let gm = 0.5 * (g0 + g1);
+            let (mut a1, mut a2, mut a3, mut a4) = ([0.0; N], [0.0; N], [0.0; N], [0.0; N]);
+            let (mut z1, mut z2, mut z3, mut z4) = ([0.0; N], [0.0; N], [0.0; N], [0.0; N]);
+            deriv(&x, &v, &z, g0, &mut a1, &mut z1);
+            let (x2, v2, zz2) = (
+                lin(&x, 0.5 * h, &v),
+                lin(&v, 0.5 * h, &a1),
+                lin(&z, 0.5 * h, &z1),
+            );
+            deriv(&x2, &v2, &zz2, gm, &mut a2, &mut z2);
+            let (x3, v3, zz3) = (
+                lin(&x, 0.5 * h, &v2),
+                lin(&v, 0.5 * h, &a2),
+                lin(&z, 0.5 * h, &z2),
+            );
+            deriv(&x3, &v3, &zz3, gm, &mut a3, &mut z3);
+            let (x4, v4, zz4) = (lin(&x, h, &v3), lin(&v, h, &a3), lin(&z, h, &z3));
+            deriv(&x4, &v4, &zz4, g1, &mut a4, &mut z4);
+            for i in 0..N {
+                x[i] += h / 6.0 * (v[i] + 2.0 * v2[i] + 2.0 * v3[i] + v4[i]);
+                v[i] += h / 6.0 * (a1[i] + 2.0 * a2[i] + 2.0 * a3[i] + a4[i]);
+                z[i] += h / 6.0 * (z1[i] + 2.0 * z2[i] + 2.0 * z3[i] + z4[i]);
+                z[i] = structure.stories[i].law.project(z[i]);
+            }
+        }
+    }
+    Ok(())
+}
+
+/// `y + h d`, elementwise.
+#[inline]
+fn lin<const N: usize>(y: &[f64; N], h: f64, d: &[f64; N]) -> [f64; N] {
+    let mut out = *y;
+    crate::state::axpy(&mut out, h, d);
+    out
+}
+
+/// The paper's precorrected command (in force units, N): the effective force plus the
+/// linear correction of the expected velocity, `f + gain A v / (Kv Kc CF)`, so that
+/// `CF * out` is the command-plus-correction voltage.
+pub fn precorrected_command<const N: usize>(
+    force: &[[f64; N]],
+    velocity: &[[f64; N]],
+    controllers: &[ControllerParams; N],
+    out: &mut [[f64; N]],
+) -> Result<(), Error> {
+    same_length("velocity", force.len(), velocity.len())?;
+    same_length("out", force.len(), out.len())?;
+    for ((o, f), v) in out.iter_mut().zip(force.iter()).zip(velocity.iter()) {
+        for (((oi, fi), vi), c) in o
+            .iter_mut()
+            .zip(f.iter())
+            .zip(v.iter())
+            .zip(controllers.iter())
+        {
+            *oi = fi + c.correction_gain * c.area * vi / (c.flow_gain * c.kc * c.cf);
+        }
+    }
+    Ok(())
+}
