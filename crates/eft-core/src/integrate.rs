@@ -8,9 +8,11 @@ use crate::math::{ln, sqrt};
 use crate::sensors::Rng;
 use crate::state::PlantState;
 
-/// Radius of the half-disk `|z| <= r, Re z <= 0` that lies inside the RK4 stability region
-/// (the region reaches -2.785 on the real axis and +-2.828i on the imaginary axis).
-pub const RK4_STABLE_RADIUS: f64 = 2.78;
+/// Radius of a half-disk `|z| <= r, Re z <= 0` inside the RK4 stability region. The region
+/// reaches -2.785 on the real axis and +-2.828i on the imaginary axis, but its boundary comes
+/// closest to the origin, at 2.616, near 122 degrees: every eigenvalue with `|lambda h|`
+/// below this radius is integrated stably whatever its damping.
+pub const RK4_STABLE_RADIUS: f64 = 2.6;
 
 /// The radius the stability check allows for `|lambda| h`: [`RK4_STABLE_RADIUS`] less a
 /// 5 % margin for the power-iteration estimate of the fastest eigenvalue.

@@ -1,0 +1,73 @@
+//! What a digital controller adds (physics.md section 5): the held, delayed correction
+//! leaves a residual, and prediction and feedforward remove it.
+
+mod common;
+
+use eft_core::{Config, Correction, FlowLaw, GroundMotion, Record, Timing, Valve};
+
+/// Normalised force-tracking error (%) on El Centro for a timing, rate and remedies.
+fn force_error(
+    timing: Timing,
+    rate: f64,
+    correction: Correction,
+    prediction: bool,
+    feedforward: bool,
+) -> f64 {
+    let (dt, a) = common::elcentro();
+    let mut cfg = Config::paper(Valve::gpm90(FlowLaw::Linear), correction);
+    cfg.clock.timing = timing;
+    cfg.clock.rate = rate;
+    cfg.controllers[0].prediction = prediction;
+    cfg.controllers[0].feedforward = feedforward;
+    let cmd = GroundMotion::new(Record { dt, samples: &a }, [7940.0]).unwrap();
+    let samples = common::run(&cfg, cmd, (31.0 * rate) as usize);
+    let f: Vec<f64> = samples.iter().map(|s| s.force[0]).collect();
+    let fc: Vec<f64> = samples.iter().map(|s| s.force_cmd[0]).collect();
+    common::normalised_error(&f, &fc)
+}
+
+#[test]
+fn correction_at_1024_hz_is_worse_than_analog_and_prediction_recovers_it() {
+    let analog = force_error(Timing::Analog, 4096.0, Correction::Linear, false, false);
+    let digital = force_error(Timing::Digital, 1024.0, Correction::Linear, false, false);
+    let predicted = force_error(Timing::Digital, 1024.0, Correction::Linear, true, false);
+    // Held one period late, the residual kh (v(t) - v(t - 1.5 T)) is large.
+    assert!(
+        digital > analog + 20.0,
+        "digital {digital}% vs analog {analog}%"
+    );
+    // Predicting v across the hold and delay brings it back to the analog loop's lag error.
+    assert!(
+        (predicted - analog).abs() < 2.0,
+        "predicted {predicted}% vs analog {analog}%"
+    );
+    // Without any correction the actuator cannot push at fn (the paper's Fig. 6).
+    let uncorrected = force_error(Timing::Digital, 1024.0, Correction::None, false, false);
+    assert!(uncorrected > 60.0, "uncorrected {uncorrected}%");
+}
+
+#[test]
+fn feedforward_removes_the_force_loop_lag() {
+    let lag_only = force_error(Timing::Analog, 4096.0, Correction::Linear, false, false);
+    let analog_ff = force_error(Timing::Analog, 4096.0, Correction::Linear, false, true);
+    let mixed_ff = force_error(Timing::Mixed, 2048.0, Correction::Linear, true, true);
+    let digital_ff = force_error(Timing::Digital, 4096.0, Correction::Linear, true, true);
+    assert!(analog_ff < 0.1, "analog with feedforward {analog_ff}%");
+    assert!(
+        mixed_ff < 0.25 * lag_only,
+        "mixed 2048 Hz {mixed_ff}% vs lag {lag_only}%"
+    );
+    assert!(
+        digital_ff < 0.25 * lag_only,
+        "digital 4096 Hz {digital_ff}% vs lag {lag_only}%"
+    );
+}
+
+#[test]
+fn error_falls_with_controller_rate_without_prediction() {
+    let e: Vec<f64> = [1024.0, 2048.0, 4096.0]
+        .iter()
+        .map(|r| force_error(Timing::Digital, *r, Correction::Linear, false, false))
+        .collect();
+    assert!(e[0] > e[1] && e[1] > e[2], "errors {e:?}");
+}
