@@ -1,0 +1,867 @@
+//! The run configuration (TOML via serde), its presets, and its translation to eft-core.
+//!
+//! Every key carries its unit in its name (SI). A section may name a `preset`; the preset
+//! gives every key of the section and the file overrides any of them. Unknown keys are
+//! errors that name the file, line and key.
+
+use std::collections::BTreeMap;
+
+use eft_core::hydraulics::{GPM, PAPER_BULK_MODULUS, PSI, q_max_from_rating};
+use serde::{Deserialize, Serialize};
+
+use crate::error::LabError;
+
+/// The whole configuration of a run.
+#[derive(Clone, Debug, PartialEq, Serialize, Deserialize)]
+#[serde(deny_unknown_fields, default)]
+pub struct LabConfig {
+    /// The structure under test.
+    pub specimen: SpecimenConfig,
+    /// The actuator on each mass (all alike).
+    pub actuator: ActuatorConfig,
+    /// The servovalve on each actuator (all alike).
+    pub valve: ValveConfig,
+    /// Controller, correction and timing.
+    pub controller: ControllerConfig,
+    /// Sensor channels (all actuators alike).
+    pub sensors: SensorsConfig,
+    /// Interlock limits.
+    pub interlocks: InterlockConfig,
+}
+
+impl Default for LabConfig {
+    fn default() -> Self {
+        LabConfig {
+            specimen: SpecimenConfig::preset("paper").unwrap_or_else(SpecimenConfig::paper),
+            actuator: ActuatorConfig::paper(),
+            valve: ValveConfig::preset("90gpm").unwrap_or_else(ValveConfig::gpm90),
+            controller: ControllerConfig::default(),
+            sensors: SensorsConfig::default(),
+            interlocks: InterlockConfig::default(),
+        }
+    }
+}
+
+/// The specimen: a shear building of N lumped masses (N = 1 is the paper's SDOF).
+#[derive(Clone, Debug, PartialEq, Serialize, Deserialize)]
+#[serde(deny_unknown_fields, default)]
+pub struct SpecimenConfig {
+    /// Preset the section starts from: "paper" (Table 1) or "custom".
+    pub preset: String,
+    /// Lumped mass of each floor (kg), bottom first.
+    pub masses_kg: Vec<f64>,
+    /// Stiffness of each story (N/m); story i joins floor i-1 (the ground for i = 0) to floor i.
+    pub story_stiffness_n_per_m: Vec<f64>,
+    /// Dashpot of each story (N s/m).
+    pub story_damping_n_s_per_m: Vec<f64>,
+    /// Extra Rayleigh damping ratio on the first and last modes (0 = none).
+    pub rayleigh_zeta: f64,
+    /// Hysteretic stories (absent: linear).
+    pub hysteresis: Vec<HysteresisConfig>,
+}
+
+impl Default for SpecimenConfig {
+    fn default() -> Self {
+        Self::paper()
+    }
+}
+
+impl SpecimenConfig {
+    /// The paper's specimen (Table 1).
+    pub fn paper() -> Self {
+        SpecimenConfig {
+            preset: "paper".into(),
+            masses_kg: vec![7940.0],
+            story_stiffness_n_per_m: vec![11.8e6],
+            story_damping_n_s_per_m: vec![12.2e3],
+            rayleigh_zeta: 0.0,
+            hysteresis: Vec::new(),
+        }
+    }
+
+    fn preset(name: &str) -> Option<Self> {
+        match name {
+            "paper" => Some(Self::paper()),
+            _ => None,
+        }
+    }
+}
+
+/// A hysteretic law for one story.
+#[derive(Clone, Debug, PartialEq, Serialize, Deserialize)]
+#[serde(deny_unknown_fields)]
+pub struct HysteresisConfig {
+    /// Story index (0 = the story on the ground).
+    pub story: usize,
+    /// "bilinear" (kinematic hardening) or "bouc-wen".
+    pub law: String,
+    /// Post-yield to initial stiffness ratio.
+    pub post_yield_ratio: f64,
+    /// Yield drift (m).
+    pub yield_drift_m: f64,
+    /// Bouc-Wen sharpness n (>= 1).
+    #[serde(default = "default_exponent")]
+    pub exponent: f64,
+    /// Bouc-Wen share beta / (beta + gamma).
+    #[serde(default = "default_beta_share")]
+    pub beta_share: f64,
+}
+
+fn default_exponent() -> f64 {
+    2.0
+}
+
+fn default_beta_share() -> f64 {
+    0.5
+}
+
+/// The actuator (Table 2).
+#[derive(Clone, Debug, PartialEq, Serialize, Deserialize)]
+#[serde(deny_unknown_fields, default)]
+pub struct ActuatorConfig {
+    /// Preset the section starts from: "paper" or "custom".
+    pub preset: String,
+    /// Piston area A (m^2).
+    pub area_m2: f64,
+    /// Oil compressibility C12 = V / (4 beta) (m^5/N).
+    pub compressibility_m5_per_n: f64,
+    /// Leakage G of eq. 16 (m^5/(N s)).
+    pub leakage_m5_per_n_s: f64,
+    /// Supply pressure ps (Pa).
+    pub supply_pressure_pa: f64,
+    /// Oil bulk modulus beta (Pa), for the stroke V / A = 4 beta C12 / A.
+    pub bulk_modulus_pa: f64,
+}
+
+impl Default for ActuatorConfig {
+    fn default() -> Self {
+        Self::paper()
+    }
+}
+
+impl ActuatorConfig {
+    /// The paper's 340 kN actuator.
+    pub fn paper() -> Self {
+        let a = eft_core::Actuator::paper();
+        ActuatorConfig {
+            preset: "paper".into(),
+            area_m2: a.area,
+            compressibility_m5_per_n: a.compressibility,
+            leakage_m5_per_n_s: a.leakage,
+            supply_pressure_pa: a.supply_pressure,
+            bulk_modulus_pa: PAPER_BULK_MODULUS,
+        }
+    }
+
+    fn preset(name: &str) -> Option<Self> {
+        (name == "paper").then(Self::paper)
+    }
+
+    /// The core actuator.
+    pub fn to_core(&self) -> eft_core::Actuator {
+        eft_core::Actuator {
+            area: self.area_m2,
+            compressibility: self.compressibility_m5_per_n,
+            leakage: self.leakage_m5_per_n_s,
+            supply_pressure: self.supply_pressure_pa,
+        }
+    }
+}
+
+/// The servovalve and its drive chain (block c of Fig. 8, physics.md section 2).
+#[derive(Clone, Debug, PartialEq, Serialize, Deserialize)]
+#[serde(deny_unknown_fields, default)]
+pub struct ValveConfig {
+    /// Preset the section starts from: "15gpm", "30gpm", "90gpm" or "custom".
+    pub preset: String,
+    /// "linear" (eq. 14) or "nonlinear" (eq. 13).
+    pub flow: String,
+    /// "two" or "three" stages.
+    pub stages: String,
+    /// Mechanical gain Kd (opening per ampere; "20 %/amp" = 20).
+    pub kd_per_a: f64,
+    /// Controller gain Gain1 (V/V).
+    pub gain1: f64,
+    /// Inner spool-loop gain Gain2 (V/V, three-stage only).
+    pub gain2: f64,
+    /// Spool LVDT gain Ksp (opening per volt, three-stage only; "0.1 V/%" = 0.1).
+    pub ksp_per_v: f64,
+    /// Controller resistance R (ohm).
+    pub r_ohm: f64,
+    /// Rated flow ks at the rating drop (gallons per minute).
+    pub rated_flow_gpm: f64,
+    /// Rating pressure drop pd (Pa); 1000 psi.
+    pub rating_drop_pa: f64,
+    /// Linear flow gain Kv (m^3/s); 0 means q_max.
+    pub flow_gain_m3_per_s: f64,
+    /// Linear flow-pressure coefficient Gv (m^5/(N s)).
+    pub pressure_coeff_m5_per_n_s: f64,
+}
+
+impl Default for ValveConfig {
+    fn default() -> Self {
+        Self::gpm90()
+    }
+}
+
+impl ValveConfig {
+    fn rated(preset: &str, gpm: f64, drive: eft_core::ValveDrive) -> Self {
+        let (stages, kd, gain1, gain2, ksp, r) = match drive {
+            eft_core::ValveDrive::TwoStage { kd, gain1, r } => ("two", kd, gain1, 1.0, 0.0, r),
+            eft_core::ValveDrive::ThreeStage {
+                kd,
+                gain1,
+                gain2,
+                ksp,
+                r,
+            } => ("three", kd, gain1, gain2, ksp, r),
+        };
+        ValveConfig {
+            preset: preset.into(),
+            flow: "linear".into(),
+            stages: stages.into(),
+            kd_per_a: kd,
+            gain1,
+            gain2,
+            ksp_per_v: ksp,
+            r_ohm: r,
+            rated_flow_gpm: gpm,
+            rating_drop_pa: 1000.0 * PSI,
+            flow_gain_m3_per_s: 0.0,
+            pressure_coeff_m5_per_n_s: 0.0,
+        }
+    }
+
+    /// The 90 gpm three-stage valve of Table 2.
+    pub fn gpm90() -> Self {
+        Self::rated("90gpm", 90.0, eft_core::ValveDrive::PAPER_THREE_STAGE)
+    }
+
+    /// A preset by name.
+    pub fn preset(name: &str) -> Option<Self> {
+        match name {
+            "15gpm" => Some(Self::rated(
+                "15gpm",
+                15.0,
+                eft_core::ValveDrive::PAPER_TWO_STAGE,
+            )),
+            "30gpm" => Some(Self::rated(
+                "30gpm",
+                30.0,
+                eft_core::ValveDrive::PAPER_TWO_STAGE,
+            )),
+            "90gpm" => Some(Self::gpm90()),
+            _ => None,
+        }
+    }
+
+    /// The core valve for supply pressure `ps`.
+    pub fn to_core(&self, ps: f64) -> Result<eft_core::Valve, LabError> {
+        let drive = match self.stages.as_str() {
+            "two" => eft_core::ValveDrive::TwoStage {
+                kd: self.kd_per_a,
+                gain1: self.gain1,
+                r: self.r_ohm,
+            },
+            "three" => eft_core::ValveDrive::ThreeStage {
+                kd: self.kd_per_a,
+                gain1: self.gain1,
+                gain2: self.gain2,
+                ksp: self.ksp_per_v,
+                r: self.r_ohm,
+            },
+            other => {
+                return Err(LabError::field(
+                    "valve.stages",
+                    format!("\"{other}\" is not \"two\" or \"three\""),
+                ));
+            }
+        };
+        let law = match self.flow.as_str() {
+            "linear" => eft_core::FlowLaw::Linear,
+            "nonlinear" => eft_core::FlowLaw::Nonlinear,
+            other => {
+                return Err(LabError::field(
+                    "valve.flow",
+                    format!("\"{other}\" is not \"linear\" or \"nonlinear\""),
+                ));
+            }
+        };
+        let q_max = q_max_from_rating(self.rated_flow_gpm * GPM, ps, self.rating_drop_pa);
+        Ok(eft_core::Valve {
+            drive,
+            q_max,
+            flow_gain: if self.flow_gain_m3_per_s > 0.0 {
+                self.flow_gain_m3_per_s
+            } else {
+                q_max
+            },
+            pressure_coeff: self.pressure_coeff_m5_per_n_s,
+            law,
+        })
+    }
+}
+
+/// Controller, correction and timing.
+#[derive(Clone, Debug, PartialEq, Serialize, Deserialize)]
+#[serde(deny_unknown_fields, default)]
+pub struct ControllerConfig {
+    /// "analog", "digital" or "mixed" (analog force loop, digital command and correction).
+    pub timing: String,
+    /// Controller rate (Hz).
+    pub rate_hz: f64,
+    /// RK4 substeps of the plant per controller period.
+    pub substeps: usize,
+    /// Computation delay (controller periods).
+    pub delay_periods: usize,
+    /// Velocity feedback correction: "none", "linear" or "nonlinear".
+    pub correction: String,
+    /// Velocity of the correction: "measured" or "precorrected".
+    pub velocity_source: String,
+    /// Predict the velocity across the hold and delay.
+    pub prediction: bool,
+    /// Feed the command forward through the inverse force-loop lag.
+    pub feedforward: bool,
+    /// Force calibration CF (V/N); 0.028 V/kN.
+    pub cf_v_per_n: f64,
+    /// Scale on the correction (1 = matched).
+    pub correction_gain: f64,
+    /// Floor on the root of the nonlinear correction.
+    pub min_root: f64,
+    /// Scale on the mass the controller assumes for the effective force (1 = exact).
+    pub assumed_mass_scale: f64,
+    /// Scale on the piston area the correction assumes.
+    pub assumed_area_scale: f64,
+    /// "auto", "rk4" or "propagator".
+    pub integrator: String,
+    /// Seed of the sensor noise.
+    pub seed: u64,
+}
+
+impl Default for ControllerConfig {
+    fn default() -> Self {
+        ControllerConfig {
+            timing: "digital".into(),
+            rate_hz: 4096.0,
+            substeps: 4,
+            delay_periods: 1,
+            correction: "linear".into(),
+            velocity_source: "measured".into(),
+            prediction: false,
+            feedforward: false,
+            cf_v_per_n: 2.8e-5,
+            correction_gain: 1.0,
+            min_root: 0.1,
+            assumed_mass_scale: 1.0,
+            assumed_area_scale: 1.0,
+            integrator: "auto".into(),
+            seed: 1,
+        }
+    }
+}
+
+/// One sensor channel.
+#[derive(Clone, Debug, PartialEq, Serialize, Deserialize)]
+#[serde(deny_unknown_fields, default)]
+pub struct SensorConfig {
+    /// Calibration gain (1 = exact).
+    pub gain: f64,
+    /// Standard deviation of white noise per sample, in the channel's SI unit.
+    pub noise_std: f64,
+    /// ADC bits (0 = none).
+    pub bits: u32,
+    /// ADC full scale +-range, in the channel's SI unit.
+    pub range: f64,
+    /// Delay (controller samples).
+    pub delay_periods: usize,
+}
+
+impl Default for SensorConfig {
+    fn default() -> Self {
+        SensorConfig {
+            gain: 1.0,
+            noise_std: 0.0,
+            bits: 0,
+            range: 0.0,
+            delay_periods: 0,
+        }
+    }
+}
+
+impl SensorConfig {
+    fn to_core(&self) -> eft_core::SensorParams {
+        eft_core::SensorParams {
+            gain: self.gain,
+            noise_std: self.noise_std,
+            bits: self.bits,
+            range: self.range,
+            delay: self.delay_periods,
+        }
+    }
+}
+
+/// The four channels.
+#[derive(Clone, Debug, PartialEq, Serialize, Deserialize, Default)]
+#[serde(deny_unknown_fields, default)]
+pub struct SensorsConfig {
+    /// Load cell (N).
+    pub load_cell: SensorConfig,
+    /// LVDT (m).
+    pub lvdt: SensorConfig,
+    /// Velocity transducer (m/s).
+    pub velocity: SensorConfig,
+    /// Accelerometer (m/s^2).
+    pub accelerometer: SensorConfig,
+}
+
+/// Interlock limits; each 0 means "the physical limit", a negative value switches it off.
+#[derive(Clone, Debug, PartialEq, Serialize, Deserialize)]
+#[serde(deny_unknown_fields, default)]
+pub struct InterlockConfig {
+    /// Whether interlocks are checked at all.
+    pub enabled: bool,
+    /// |force| limit (N); physical: A ps.
+    pub force_n: f64,
+    /// |displacement| limit (m); physical: half the stroke.
+    pub stroke_m: f64,
+    /// |velocity| limit (m/s); physical: q_max / A.
+    pub velocity_m_per_s: f64,
+    /// |spool opening| limit; physical: 1.
+    pub spool: f64,
+    /// |load pressure| limit (Pa); physical: ps.
+    pub pressure_pa: f64,
+}
+
+impl Default for InterlockConfig {
+    fn default() -> Self {
+        InterlockConfig {
+            enabled: true,
+            force_n: 0.0,
+            stroke_m: 0.0,
+            velocity_m_per_s: 0.0,
+            spool: 0.0,
+            pressure_pa: 0.0,
+        }
+    }
+}
+
+/// Parse a TOML configuration; `path` names the file in errors.
+pub fn parse_config(text: &str, path: &str) -> Result<LabConfig, LabError> {
+    // Pass 1: the file alone against the schema, for unknown keys and wrong types with
+    // their line numbers.
+    toml::from_str::<LabConfig>(text).map_err(|e| LabError::config(path, &e))?;
+    // Pass 2: start every section from its preset and lay the file's keys over it.
+    let user: toml::Table = toml::from_str(text).map_err(|e| LabError::config(path, &e))?;
+    let mut merged = toml::Table::try_from(LabConfig::default()).map_err(LabError::internal)?;
+    for (section, value) in user {
+        let base = match (
+            section.as_str(),
+            value.get("preset").and_then(|p| p.as_str()),
+        ) {
+            ("specimen", Some(p)) if p != "custom" => Some(to_table(
+                SpecimenConfig::preset(p).ok_or_else(|| unknown_preset(path, "specimen", p))?,
+            )?),
+            ("actuator", Some(p)) if p != "custom" => Some(to_table(
+                ActuatorConfig::preset(p).ok_or_else(|| unknown_preset(path, "actuator", p))?,
+            )?),
+            ("valve", Some(p)) if p != "custom" => Some(to_table(
+                ValveConfig::preset(p).ok_or_else(|| unknown_preset(path, "valve", p))?,
+            )?),
+            _ => None,
+        };
+        let slot = merged
+            .entry(section.clone())
+            .or_insert_with(|| toml::Value::Table(toml::Table::new()));
+        if let Some(base) = base {
+            *slot = toml::Value::Table(base);
+        }
+        merge(slot, value);
+    }
+    let cfg: LabConfig = toml::Value::Table(merged)
+        .try_into()
+        .map_err(|e: toml::de::Error| LabError::config(path, &e))?;
+    Ok(cfg)
+}
+
+fn to_table<T: Serialize>(v: T) -> Result<toml::Table, LabError> {
+    toml::Table::try_from(v).map_err(LabError::internal)
+}
+
+fn unknown_preset(path: &str, section: &str, name: &str) -> LabError {
+    LabError::Config {
+        path: path.into(),
+        message: format!("[{section}] preset \"{name}\" is unknown; see `eft presets`"),
+    }
+}
+
+/// Lay `over` onto `base`, table by table.
+fn merge(base: &mut toml::Value, over: toml::Value) {
+    match (base, over) {
+        (toml::Value::Table(b), toml::Value::Table(o)) => {
+            for (k, v) in o {
+                match b.get_mut(&k) {
+                    Some(slot) => merge(slot, v),
+                    None => {
+                        b.insert(k, v);
+                    }
+                }
+            }
+        }
+        (slot, v) => *slot = v,
+    }
+}
+
+/// Read and parse a configuration file.
+pub fn load_config(path: &std::path::Path) -> Result<LabConfig, LabError> {
+    let text = std::fs::read_to_string(path).map_err(|e| LabError::io(path, e))?;
+    parse_config(&text, &path.display().to_string())
+}
+
+/// The default configuration as TOML, every key followed by its documentation.
+pub fn dump_default() -> Result<String, LabError> {
+    let text = toml::to_string(&LabConfig::default()).map_err(LabError::internal)?;
+    let docs = field_docs();
+    let mut out = String::from(
+        "# eft configuration (SI units; units in the key names).\n\
+         # A section's `preset` gives all its keys; keys written here override them.\n",
+    );
+    let mut section = String::new();
+    for line in text.lines() {
+        if let Some(name) = line.strip_prefix('[').and_then(|l| l.strip_suffix(']')) {
+            section = name.trim_matches('[').trim_matches(']').to_string();
+            out.push('\n');
+            out.push_str(line);
+            out.push('\n');
+            continue;
+        }
+        let key = line.split('=').next().unwrap_or("").trim();
+        match docs.get(&format!("{section}.{key}")) {
+            Some(doc) if !key.is_empty() => out.push_str(&format!("{line:<48} # {doc}\n")),
+            _ => {
+                out.push_str(line);
+                out.push('\n');
+            }
+        }
+    }
+    Ok(out)
+}
+
+/// One line of documentation per configuration key (`section.key`).
+pub fn field_docs() -> BTreeMap<String, &'static str> {
+    [
+        ("specimen.preset", "\"paper\" (Table 1) or \"custom\""),
+        ("specimen.masses_kg", "lumped mass of each floor, bottom first (kg)"),
+        ("specimen.story_stiffness_n_per_m", "story stiffness; story i joins floor i-1 (ground) to floor i (N/m)"),
+        ("specimen.story_damping_n_s_per_m", "story dashpots (N s/m)"),
+        ("specimen.rayleigh_zeta", "extra Rayleigh damping ratio on the first and last modes (0 = none)"),
+        ("specimen.hysteresis", "[[specimen.hysteresis]] story, law = bilinear|bouc-wen, post_yield_ratio, yield_drift_m, exponent, beta_share"),
+        ("actuator.preset", "\"paper\" (340 kN, Table 2) or \"custom\""),
+        ("actuator.area_m2", "piston area A (m^2)"),
+        ("actuator.compressibility_m5_per_n", "oil compressibility C12 = V/(4 beta) (m^5/N)"),
+        ("actuator.leakage_m5_per_n_s", "leakage G of eq. 16 (m^5/(N s))"),
+        ("actuator.supply_pressure_pa", "supply pressure ps (Pa)"),
+        ("actuator.bulk_modulus_pa", "oil bulk modulus beta, for the stroke 4 beta C12 / A (Pa)"),
+        ("valve.preset", "\"15gpm\", \"30gpm\", \"90gpm\" or \"custom\""),
+        ("valve.flow", "\"linear\" (eq. 14) or \"nonlinear\" (eq. 13, spool saturation)"),
+        ("valve.stages", "\"two\" or \"three\" (inner spool loop)"),
+        ("valve.kd_per_a", "mechanical gain Kd, opening per ampere (\"20 %/amp\" = 20)"),
+        ("valve.gain1", "controller gain Gain1 (V/V)"),
+        ("valve.gain2", "inner spool-loop gain Gain2 (V/V, three-stage)"),
+        ("valve.ksp_per_v", "spool LVDT gain Ksp, opening per volt (\"0.1 V/%\" = 0.1)"),
+        ("valve.r_ohm", "controller resistance R (ohm)"),
+        ("valve.rated_flow_gpm", "rated flow ks at the rating drop (gal/min)"),
+        ("valve.rating_drop_pa", "rating pressure drop pd (Pa; 1000 psi)"),
+        ("valve.flow_gain_m3_per_s", "linear flow gain Kv (m^3/s; 0 = q_max = ks sqrt(ps/pd))"),
+        ("valve.pressure_coeff_m5_per_n_s", "linear flow-pressure coefficient Gv (m^5/(N s))"),
+        ("controller.timing", "\"analog\", \"digital\" or \"mixed\" (analog force loop, digital command + correction via DAC)"),
+        ("controller.rate_hz", "controller rate (Hz); analog: output and interlock rate"),
+        ("controller.substeps", "RK4 plant substeps per controller period"),
+        ("controller.delay_periods", "computation delay (controller periods, <= 64)"),
+        ("controller.correction", "velocity feedback correction: \"none\", \"linear\", \"nonlinear\""),
+        ("controller.velocity_source", "\"measured\" (transducer) or \"precorrected\" (expected velocity)"),
+        ("controller.prediction", "predict the velocity across hold and delay with the acceleration"),
+        ("controller.feedforward", "invert the force-loop lag a/(s+a) on the known command"),
+        ("controller.cf_v_per_n", "force calibration CF (V/N; 0.028 V/kN)"),
+        ("controller.correction_gain", "scale on the correction volts (1 = matched)"),
+        ("controller.min_root", "floor on sqrt(1 - sgn(alpha) p/ps) in the nonlinear correction"),
+        ("controller.assumed_mass_scale", "scale on the mass used for the command -m ag (1 = exact)"),
+        ("controller.assumed_area_scale", "scale on the piston area the correction assumes (1 = exact)"),
+        ("controller.integrator", "\"auto\", \"rk4\" or \"propagator\" (linear models)"),
+        ("controller.seed", "seed of the sensor noise"),
+        ("interlocks.enabled", "check the interlocks (a trip closes every valve)"),
+        ("interlocks.force_n", "|force| limit (N); 0 = A ps, < 0 = off"),
+        ("interlocks.stroke_m", "|displacement| limit (m); 0 = half the stroke, < 0 = off"),
+        ("interlocks.velocity_m_per_s", "|velocity| limit (m/s); 0 = q_max/A, < 0 = off"),
+        ("interlocks.spool", "|spool opening| limit; 0 = 1, < 0 = off"),
+        ("interlocks.pressure_pa", "|load pressure| limit (Pa); 0 = ps, < 0 = off"),
+    ]
+    .into_iter()
+    .map(|(k, d)| (k.to_string(), d))
+    .chain(
+        ["load_cell", "lvdt", "velocity", "accelerometer"]
+            .into_iter()
+            .flat_map(|ch| {
+                [
+                    ("gain", "calibration gain (1 = exact)"),
+                    ("noise_std", "white noise std per sample, channel SI unit"),
+                    ("bits", "ADC bits (0 = none)"),
+                    ("range", "ADC full scale +-range, channel SI unit"),
+                    ("delay_periods", "delay (controller samples, <= 64)"),
+                ]
+                .map(move |(k, d)| (format!("sensors.{ch}.{k}"), d))
+            }),
+    )
+    .collect()
+}
+
+impl LabConfig {
+    /// Number of masses.
+    pub fn masses(&self) -> usize {
+        self.specimen.masses_kg.len()
+    }
+}
+
+/// The per-N core configuration built from a [`LabConfig`].
+pub(crate) struct CoreParts<const N: usize> {
+    pub(crate) config: eft_core::Config<N>,
+    /// Masses the command is built with (the controller's assumption).
+    pub(crate) command_masses: [f64; N],
+}
+
+fn parse_choice<T: Copy>(key: &str, value: &str, choices: &[(&str, T)]) -> Result<T, LabError> {
+    choices
+        .iter()
+        .find(|(name, _)| *name == value)
+        .map(|(_, v)| *v)
+        .ok_or_else(|| {
+            let names: Vec<String> = choices.iter().map(|(n, _)| format!("\"{n}\"")).collect();
+            LabError::field(
+                key,
+                format!("\"{value}\" is not one of {}", names.join(", ")),
+            )
+        })
+}
+
+impl LabConfig {
+    /// Translate to the core configuration for exactly N masses.
+    pub(crate) fn to_core<const N: usize>(&self) -> Result<CoreParts<N>, LabError> {
+        let s = &self.specimen;
+        let n = s.masses_kg.len();
+        if n != N {
+            return Err(LabError::internal(format!(
+                "dispatch for {N} masses got {n}"
+            )));
+        }
+        for (key, len) in [
+            (
+                "specimen.story_stiffness_n_per_m",
+                s.story_stiffness_n_per_m.len(),
+            ),
+            (
+                "specimen.story_damping_n_s_per_m",
+                s.story_damping_n_s_per_m.len(),
+            ),
+        ] {
+            if len != n {
+                return Err(LabError::field(
+                    key,
+                    format!("has {len} entries for {n} masses"),
+                ));
+            }
+        }
+        let mut structure = eft_core::Structure::<N>::uniform(1.0, 1.0, 0.0);
+        for i in 0..N {
+            structure.mass[i] = s.masses_kg[i];
+            structure.stories[i] =
+                eft_core::Story::linear(s.story_stiffness_n_per_m[i], s.story_damping_n_s_per_m[i]);
+        }
+        for h in &s.hysteresis {
+            let Some(story) = structure.stories.get_mut(h.story) else {
+                return Err(LabError::field(
+                    "specimen.hysteresis.story",
+                    format!("story {} does not exist ({n} stories)", h.story),
+                ));
+            };
+            story.law = match h.law.as_str() {
+                "bilinear" => eft_core::StoryLaw::Bilinear {
+                    post_yield_ratio: h.post_yield_ratio,
+                    yield_drift: h.yield_drift_m,
+                },
+                "bouc-wen" => eft_core::StoryLaw::BoucWen {
+                    post_yield_ratio: h.post_yield_ratio,
+                    yield_drift: h.yield_drift_m,
+                    exponent: h.exponent,
+                    beta_share: h.beta_share,
+                },
+                other => {
+                    return Err(LabError::field(
+                        "specimen.hysteresis.law",
+                        format!("\"{other}\" is not \"bilinear\" or \"bouc-wen\""),
+                    ));
+                }
+            };
+        }
+        structure.validate().map_err(LabError::core)?;
+        if s.rayleigh_zeta != 0.0 {
+            if !(s.rayleigh_zeta > 0.0 && s.rayleigh_zeta < 1.0) {
+                return Err(LabError::field(
+                    "specimen.rayleigh_zeta",
+                    "must be in [0, 1)".into(),
+                ));
+            }
+            let w = structure.natural_frequencies();
+            let (w1, w2) = (w[0], w[N - 1]);
+            structure.rayleigh = if N == 1 {
+                eft_core::Rayleigh::from_modes(s.rayleigh_zeta, w1, w1)
+            } else {
+                eft_core::Rayleigh::from_modes(s.rayleigh_zeta, w1, w2)
+            };
+        }
+        let actuator = self.actuator.to_core();
+        let valve = self.valve.to_core(actuator.supply_pressure)?;
+        let c = &self.controller;
+        let correction = parse_choice(
+            "controller.correction",
+            &c.correction,
+            &[
+                ("none", eft_core::Correction::None),
+                ("linear", eft_core::Correction::Linear),
+                ("nonlinear", eft_core::Correction::Nonlinear),
+            ],
+        )?;
+        let mut ctrl = eft_core::ControllerParams::matched(&actuator, &valve, correction);
+        ctrl.cf = c.cf_v_per_n;
+        ctrl.velocity_source = parse_choice(
+            "controller.velocity_source",
+            &c.velocity_source,
+            &[
+                ("measured", eft_core::VelocitySource::Measured),
+                ("precorrected", eft_core::VelocitySource::Precorrected),
+            ],
+        )?;
+        ctrl.prediction = c.prediction;
+        ctrl.feedforward = c.feedforward;
+        ctrl.correction_gain = c.correction_gain;
+        ctrl.min_root = c.min_root;
+        ctrl.area *= c.assumed_area_scale;
+        let timing = parse_choice(
+            "controller.timing",
+            &c.timing,
+            &[
+                ("analog", eft_core::Timing::Analog),
+                ("digital", eft_core::Timing::Digital),
+                ("mixed", eft_core::Timing::Mixed),
+            ],
+        )?;
+        let integrator = parse_choice(
+            "controller.integrator",
+            &c.integrator,
+            &[
+                ("auto", eft_core::Integrator::Auto),
+                ("rk4", eft_core::Integrator::Rk4),
+                ("propagator", eft_core::Integrator::Propagator),
+            ],
+        )?;
+        let sensors = eft_core::SensorSet {
+            force: self.sensors.load_cell.to_core(),
+            displacement: self.sensors.lvdt.to_core(),
+            velocity: self.sensors.velocity.to_core(),
+            acceleration: self.sensors.accelerometer.to_core(),
+        };
+        let physical = eft_core::Limits {
+            stroke: 0.5 * 4.0 * self.actuator.bulk_modulus_pa * actuator.compressibility
+                / actuator.area,
+            ..eft_core::Limits::physical(&actuator, &valve)
+        };
+        let il = &self.interlocks;
+        let pick = |v: f64, phys: f64| {
+            if !il.enabled || v < 0.0 {
+                f64::INFINITY
+            } else if v == 0.0 {
+                phys
+            } else {
+                v
+            }
+        };
+        let limits = eft_core::Limits {
+            force: pick(il.force_n, physical.force),
+            stroke: pick(il.stroke_m, physical.stroke),
+            velocity: pick(il.velocity_m_per_s, physical.velocity),
+            spool: pick(il.spool, physical.spool),
+            pressure: pick(il.pressure_pa, physical.pressure),
+        };
+        if !(c.assumed_mass_scale.is_finite() && c.assumed_mass_scale > 0.0) {
+            return Err(LabError::field(
+                "controller.assumed_mass_scale",
+                "must be > 0".into(),
+            ));
+        }
+        let mut command_masses = structure.mass;
+        for m in command_masses.iter_mut() {
+            *m *= c.assumed_mass_scale;
+        }
+        Ok(CoreParts {
+            config: eft_core::Config {
+                plant: eft_core::Plant {
+                    structure,
+                    actuators: [actuator; N],
+                    valves: [valve; N],
+                },
+                controllers: [ctrl; N],
+                sensors: [sensors; N],
+                limits: [limits; N],
+                clock: eft_core::Clock {
+                    timing,
+                    rate: c.rate_hz,
+                    substeps: c.substeps,
+                    delay: c.delay_periods,
+                },
+                integrator,
+                seed: c.seed,
+            },
+            command_masses,
+        })
+    }
+}
+
+/// Names and one-line descriptions of the built-in presets.
+pub fn presets() -> Vec<(&'static str, &'static str, String)> {
+    let act = ActuatorConfig::paper().to_core();
+    let mut out = vec![
+        (
+            "specimen",
+            "paper",
+            "SDOF of Table 1: m = 7940 kg, k = 11.8e6 N/m, c = 12.2e3 N s/m (zeta 2 %, fn 6.13 Hz)"
+                .to_string(),
+        ),
+        (
+            "actuator",
+            "paper",
+            format!(
+                "340 kN actuator: A = 0.0174 m^2, C12 = 1.93e-12 m^5/N, ps = 17.2 MPa (A ps = {:.0} kN, kh = {:.4e} N/m)",
+                act.force_capacity() / 1e3,
+                act.hydraulic_stiffness()
+            ),
+        ),
+    ];
+    for name in ["15gpm", "30gpm", "90gpm"] {
+        if let Some(v) = ValveConfig::preset(name) {
+            if let Ok(core) = v.to_core(act.supply_pressure) {
+                let a = eft_core::hydraulics::force_loop_pole(&act, &core, 2.8e-5);
+                out.push((
+                    "valve",
+                    name,
+                    format!(
+                        "{}-stage, ks = {:.3} L/s, q_max = {:.2} L/s, Kc = {:.3} /V, force-loop pole a = {:.0} /s",
+                        v.stages,
+                        v.rated_flow_gpm * GPM * 1e3,
+                        core.q_max * 1e3,
+                        core.drive.kc(),
+                        a
+                    ),
+                ));
+            }
+        }
+    }
+    out
+}

@@ -1,0 +1,181 @@
+//! One error type for the std layer; each variant names the file, line or field at fault.
+
+use std::fmt;
+use std::path::Path;
+
+use crate::record::RecordError;
+
+/// What went wrong in a run, a config, a record or an output.
+#[derive(Debug)]
+pub enum LabError {
+    /// A record could not be read.
+    Record(RecordError),
+    /// A configuration file does not parse or has unknown keys (the message names the line).
+    Config {
+        /// The file.
+        path: String,
+        /// What is wrong, with line and key.
+        message: String,
+    },
+    /// A configuration value is out of range.
+    Field {
+        /// The key, as `section.key`.
+        key: String,
+        /// What is wrong.
+        message: String,
+    },
+    /// The run stopped: divergence or a step RK4 cannot integrate.
+    Numerical(eft_core::Error),
+    /// An interlock tripped and the caller asked for trips to be errors.
+    Interlock(eft_core::Trip),
+    /// Reading or writing a file failed.
+    Io {
+        /// The file.
+        path: String,
+        /// The operating system's error.
+        source: std::io::Error,
+    },
+    /// An output file exists and overwriting was not asked for.
+    OutputExists {
+        /// The file.
+        path: String,
+    },
+    /// A bug: something that cannot happen did.
+    Internal(String),
+}
+
+impl LabError {
+    /// A bad value of configuration key `key`.
+    pub fn field(key: &str, message: String) -> Self {
+        LabError::Field {
+            key: key.into(),
+            message,
+        }
+    }
+
+    /// A TOML error in file `path` (toml's message names the line and column).
+    pub(crate) fn config(path: &str, e: &toml::de::Error) -> Self {
+        LabError::Config {
+            path: path.into(),
+            message: e.to_string().trim_end().to_string(),
+        }
+    }
+
+    /// An I/O error on `path`.
+    pub fn io(path: &Path, source: std::io::Error) -> Self {
+        LabError::Io {
+            path: path.display().to_string(),
+            source,
+        }
+    }
+
+    /// An internal error.
+    pub(crate) fn internal(e: impl fmt::Display) -> Self {
+        LabError::Internal(e.to_string())
+    }
+
+    /// A core error, with its field turned into the configuration key it comes from.
+    pub fn core(e: eft_core::Error) -> Self {
+        match e {
+            eft_core::Error::Invalid {
+                field,
+                index,
+                value,
+                expected,
+            } => LabError::Field {
+                key: config_key(field).into(),
+                message: format!("{value} at index {index} is invalid (expected {expected})"),
+            },
+            eft_core::Error::NoExpectedResponse { .. }
+            | eft_core::Error::PropagatorNeedsLinearModel => LabError::Field {
+                key: "controller".into(),
+                message: e.to_string(),
+            },
+            other => LabError::Numerical(other),
+        }
+    }
+
+    /// The process exit code the CLI uses for this error: 2 for bad input, 3 for a run
+    /// that stopped (numerical or interlock), 4 for I/O, 70 for internal errors.
+    pub fn exit_code(&self) -> i32 {
+        match self {
+            LabError::Record(_)
+            | LabError::Config { .. }
+            | LabError::Field { .. }
+            | LabError::OutputExists { .. } => 2,
+            LabError::Io { source, .. } if source.kind() == std::io::ErrorKind::NotFound => 2,
+            LabError::Numerical(_) | LabError::Interlock(_) => 3,
+            LabError::Io { .. } => 4,
+            LabError::Internal(_) => 70,
+        }
+    }
+}
+
+/// Map a core field to the configuration key that sets it.
+fn config_key(field: eft_core::Field) -> &'static str {
+    use eft_core::Field as F;
+    match field {
+        F::Mass => "specimen.masses_kg",
+        F::StoryStiffness => "specimen.story_stiffness_n_per_m",
+        F::StoryDamping => "specimen.story_damping_n_s_per_m",
+        F::Rayleigh => "specimen.rayleigh_zeta",
+        F::Hysteresis => "specimen.hysteresis",
+        F::Area => "actuator.area_m2",
+        F::Compressibility => "actuator.compressibility_m5_per_n",
+        F::Leakage => "actuator.leakage_m5_per_n_s",
+        F::SupplyPressure => "actuator.supply_pressure_pa",
+        F::ValveDrive => "valve (kd_per_a, gain1, gain2, ksp_per_v, r_ohm)",
+        F::ValveFlow => "valve.rated_flow_gpm",
+        F::ValvePressureCoefficient => "valve.pressure_coeff_m5_per_n_s",
+        F::Calibration => "controller.cf_v_per_n",
+        F::Correction => "controller (correction_gain, min_root)",
+        F::Rate => "controller.rate_hz",
+        F::Substeps => "controller.substeps",
+        F::Delay => "controller.delay_periods",
+        F::Sensor => "sensors",
+        F::Interlock => "interlocks",
+        F::Record => "record",
+        F::Buffer => "buffer",
+    }
+}
+
+impl fmt::Display for LabError {
+    fn fmt(&self, f: &mut fmt::Formatter<'_>) -> fmt::Result {
+        match self {
+            LabError::Record(e) => write!(f, "{e}"),
+            LabError::Config { path, message } => write!(f, "{path}: {message}"),
+            LabError::Field { key, message } => write!(f, "config `{key}`: {message}"),
+            LabError::Numerical(e) => write!(f, "{e}"),
+            LabError::Interlock(t) => write!(
+                f,
+                "interlock tripped: {} limit on actuator {} at t = {:.6} s ({} beyond {})",
+                t.limit.name(),
+                t.actuator,
+                t.time,
+                t.value,
+                t.threshold
+            ),
+            LabError::Io { path, source } => write!(f, "{path}: {source}"),
+            LabError::OutputExists { path } => {
+                write!(f, "{path}: already exists (use --force to overwrite)")
+            }
+            LabError::Internal(m) => write!(f, "internal error: {m}"),
+        }
+    }
+}
+
+impl std::error::Error for LabError {
+    fn source(&self) -> Option<&(dyn std::error::Error + 'static)> {
+        match self {
+            LabError::Record(e) => Some(e),
+            LabError::Io { source, .. } => Some(source),
+            _ => None,
+        }
+    }
+}
+
+impl From<RecordError> for LabError {
+    fn from(e: RecordError) -> Self {
+        LabError::Record(e)
+    }
+}

@@ -1,0 +1,132 @@
+//! Tracking metrics (physics.md section 7, after the real-time hybrid simulation benchmark)
+//! and the Fourier amplitude ratio around the natural frequency.
+
+use serde::{Deserialize, Serialize};
+
+/// How well a measured signal follows its target.
+#[derive(Clone, Copy, Debug, PartialEq, Serialize, Deserialize)]
+pub struct Tracking {
+    /// Lag maximising the cross-correlation (ms; positive = measured behind target).
+    pub delay_ms: f64,
+    /// 100 std(m - t) / std(t) (%).
+    pub normalised_error_pct: f64,
+    /// 100 max|m - t| / max|t| (%).
+    pub peak_error_pct: f64,
+}
+
+/// All three tracking metrics of `measured` against `target`, sampled at `dt`, searching
+/// lags up to `max_lag_s` either way.
+pub fn tracking(measured: &[f64], target: &[f64], dt: f64, max_lag_s: f64) -> Tracking {
+    let max_lag = (max_lag_s / dt).round() as usize;
+    Tracking {
+        delay_ms: delay_samples(measured, target, max_lag) as f64 * dt * 1e3,
+        normalised_error_pct: normalised_error(measured, target),
+        peak_error_pct: peak_error(measured, target),
+    }
+}
+
+fn std_dev(x: impl Iterator<Item = f64> + Clone) -> f64 {
+    let n = x.clone().count() as f64;
+    if n == 0.0 {
+        return 0.0;
+    }
+    let mean = x.clone().sum::<f64>() / n;
+    (x.map(|v| (v - mean) * (v - mean)).sum::<f64>() / n).sqrt()
+}
+
+/// Normalised error 100 std(m - t) / std(t) (%); NaN when the target is constant.
+pub fn normalised_error(measured: &[f64], target: &[f64]) -> f64 {
+    let n = measured.len().min(target.len());
+    let e = (0..n).map(|i| measured[i] - target[i]);
+    let s = std_dev(target[..n].iter().copied());
+    if s > 0.0 {
+        100.0 * std_dev(e) / s
+    } else {
+        f64::NAN
+    }
+}
+
+/// Peak error 100 max|m - t| / max|t| (%); NaN when the target is zero.
+pub fn peak_error(measured: &[f64], target: &[f64]) -> f64 {
+    let n = measured.len().min(target.len());
+    let e = (0..n)
+        .map(|i| (measured[i] - target[i]).abs())
+        .fold(0.0, f64::max);
+    let t = target[..n].iter().map(|v| v.abs()).fold(0.0, f64::max);
+    if t > 0.0 { 100.0 * e / t } else { f64::NAN }
+}
+
+/// The lag in samples (-max_lag..=max_lag) maximising sum m[i + lag] t[i].
+pub fn delay_samples(measured: &[f64], target: &[f64], max_lag: usize) -> i64 {
+    let n = measured.len().min(target.len());
+    let corr = |lag: i64| -> f64 {
+        let mut c = 0.0;
+        if lag >= 0 {
+            let l = lag as usize;
+            for i in 0..n.saturating_sub(l) {
+                c += measured[i + l] * target[i];
+            }
+        } else {
+            let l = (-lag) as usize;
+            for i in 0..n.saturating_sub(l) {
+                c += measured[i] * target[i + l];
+            }
+        }
+        c
+    };
+    let max_lag = max_lag.min(n.saturating_sub(1)) as i64;
+    let mut best = (0i64, f64::NEG_INFINITY);
+    for lag in -max_lag..=max_lag {
+        let c = corr(lag);
+        // Ties go to the smaller |lag| because lags are scanned outward from the left only
+        // when strictly better.
+        if c > best.1 || (c == best.1 && lag.abs() < best.0.abs()) {
+            best = (lag, c);
+        }
+    }
+    best.0
+}
+
+/// Ratio of the Fourier amplitudes of `measured` and `target` over the DFT bins in
+/// `[f_lo, f_hi]` Hz: sqrt(sum |M(f)|^2 / sum |T(f)|^2). 1 means the band is delivered.
+pub fn band_amplitude_ratio(
+    measured: &[f64],
+    target: &[f64],
+    dt: f64,
+    f_lo: f64,
+    f_hi: f64,
+) -> f64 {
+    let n = measured.len().min(target.len());
+    if n < 2 {
+        return f64::NAN;
+    }
+    let df = 1.0 / (n as f64 * dt);
+    let (k0, k1) = ((f_lo / df).ceil() as usize, (f_hi / df).floor() as usize);
+    let (mut em, mut et) = (0.0, 0.0);
+    for k in k0.max(1)..=k1.max(k0.max(1)) {
+        let (m, t) = (dft_bin(&measured[..n], k), dft_bin(&target[..n], k));
+        em += m.0 * m.0 + m.1 * m.1;
+        et += t.0 * t.0 + t.1 * t.1;
+    }
+    if et > 0.0 { (em / et).sqrt() } else { f64::NAN }
+}
+
+/// DFT coefficient `k` of `x` by a rotating phasor, re-anchored every 1024 samples so the
+/// rounding of the rotation does not accumulate.
+fn dft_bin(x: &[f64], k: usize) -> (f64, f64) {
+    let n = x.len();
+    let w = -2.0 * std::f64::consts::PI * k as f64 / n as f64;
+    let (s1, c1) = w.sin_cos();
+    let (mut re, mut im) = (0.0, 0.0);
+    let (mut pr, mut pi) = (1.0, 0.0);
+    for (i, xi) in x.iter().enumerate() {
+        if i % 1024 == 0 {
+            let (s, c) = (w * i as f64).sin_cos();
+            (pr, pi) = (c, s);
+        }
+        re += xi * pr;
+        im += xi * pi;
+        (pr, pi) = (pr * c1 - pi * s1, pr * s1 + pi * c1);
+    }
+    (re, im)
+}

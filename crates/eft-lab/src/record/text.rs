@@ -1,0 +1,182 @@
+//! Text helpers shared by the readers: decoding, line numbering, tokens and numbers.
+
+use std::borrow::Cow;
+
+use super::RecordError;
+
+/// Decodes bytes as UTF-8 (lossily) and drops a leading byte-order mark.
+pub(crate) fn decode(bytes: &[u8]) -> Cow<'_, str> {
+    let bytes = bytes.strip_prefix(b"\xEF\xBB\xBF").unwrap_or(bytes);
+    String::from_utf8_lossy(bytes)
+}
+
+/// The lines of `text` with their 1-based numbers (`\n` or `\r\n` endings).
+pub(crate) fn numbered_lines(text: &str) -> impl Iterator<Item = (usize, &str)> {
+    text.lines().enumerate().map(|(i, l)| (i + 1, l))
+}
+
+/// Number of the last line of `text` (0 if it has none).
+pub(crate) fn last_line(text: &str) -> usize {
+    text.lines().count()
+}
+
+/// Fails with [`RecordError::Empty`] if `text` holds nothing but whitespace.
+pub(crate) fn ensure_not_empty(text: &str, path: &str) -> Result<(), RecordError> {
+    if text.trim().is_empty() {
+        Err(RecordError::Empty {
+            path: path.to_string(),
+        })
+    } else {
+        Ok(())
+    }
+}
+
+/// How many samples to reserve: never more than the file could hold (every value takes at
+/// least two bytes, a digit and a separator), whatever a header claims.
+pub(crate) fn capacity_hint(npts: usize, file_len: usize) -> usize {
+    npts.min(file_len / 2 + 16)
+}
+
+/// Splits a whitespace-separated token where fixed-width Fortran output glued two numbers
+/// together: a `-` or `+` right after a digit or `.` (not after an exponent letter
+/// `E`/`e`/`D`/`d`) starts a new number, so `.1234E-02-.5678E-03` is two values.
+pub(crate) fn split_glued(token: &str) -> impl Iterator<Item = &str> {
+    let mut rest = token;
+    std::iter::from_fn(move || {
+        if rest.is_empty() {
+            return None;
+        }
+        let mut prev: Option<char> = None;
+        let mut cut = rest.len();
+        for (i, c) in rest.char_indices() {
+            if (c == '-' || c == '+') && prev.is_some_and(|p| p.is_ascii_digit() || p == '.') {
+                cut = i;
+                break;
+            }
+            prev = Some(c);
+        }
+        let (head, tail) = rest.split_at_checked(cut).unwrap_or((rest, ""));
+        rest = tail;
+        Some(head)
+    })
+}
+
+/// Parses one value token; accepts Fortran `D` exponents. `column` is 1-based.
+pub(crate) fn parse_value(
+    token: &str,
+    path: &str,
+    line: usize,
+    column: usize,
+) -> Result<f64, RecordError> {
+    match parse_number(token) {
+        Some(v) if v.is_finite() => Ok(v),
+        Some(_) => Err(RecordError::NonFinite {
+            path: path.to_string(),
+            line,
+            column,
+            token: token.to_string(),
+        }),
+        None => Err(RecordError::NotANumber {
+            path: path.to_string(),
+            line,
+            column,
+            token: token.to_string(),
+        }),
+    }
+}
+
+/// Parses a value converted to m/s² by `factor`; an overflow to infinity is
+/// [`RecordError::NonFinite`].
+pub(crate) fn parse_si(
+    token: &str,
+    factor: f64,
+    path: &str,
+    line: usize,
+    column: usize,
+) -> Result<f64, RecordError> {
+    let si = parse_value(token, path, line, column)? * factor;
+    if si.is_finite() {
+        Ok(si)
+    } else {
+        Err(RecordError::NonFinite {
+            path: path.to_string(),
+            line,
+            column,
+            token: token.to_string(),
+        })
+    }
+}
+
+/// A float in Rust syntax or with a Fortran `D`/`d` exponent; `None` if it is not one.
+pub(crate) fn parse_number(token: &str) -> Option<f64> {
+    let t = token.trim();
+    if let Ok(v) = t.parse::<f64>() {
+        return Some(v);
+    }
+    if t.contains(['d', 'D']) && !t.contains(['e', 'E']) {
+        let swapped: String = t
+            .chars()
+            .map(|c| if c == 'd' || c == 'D' { 'E' } else { c })
+            .collect();
+        return swapped.parse::<f64>().ok();
+    }
+    None
+}
+
+/// A non-negative integer count (`5372`, also `+5372`); `None` otherwise.
+pub(crate) fn parse_count(token: &str) -> Option<usize> {
+    let t = token.trim();
+    let t = t.strip_prefix('+').unwrap_or(t);
+    if t.is_empty() || !t.bytes().all(|b| b.is_ascii_digit()) {
+        return None;
+    }
+    t.parse::<usize>().ok()
+}
+
+/// Checks a time step: positive and finite, else [`RecordError::InvalidDt`].
+pub(crate) fn check_dt(dt: f64, path: &str, line: Option<usize>) -> Result<f64, RecordError> {
+    if dt.is_finite() && dt > 0.0 {
+        Ok(dt)
+    } else {
+        Err(RecordError::InvalidDt {
+            path: path.to_string(),
+            line,
+            dt,
+        })
+    }
+}
+
+#[cfg(test)]
+mod tests {
+    use super::*;
+
+    #[test]
+    fn glued_values_split_after_digits_only() {
+        let parts: Vec<&str> = split_glued(".1234E-02-.5678E-03").collect();
+        assert_eq!(parts, [".1234E-02", "-.5678E-03"]);
+        let parts: Vec<&str> = split_glued("-1.5-2.5+3.5").collect();
+        assert_eq!(parts, ["-1.5", "-2.5", "+3.5"]);
+        let parts: Vec<&str> = split_glued("1.0D-03").collect();
+        assert_eq!(parts, ["1.0D-03"]);
+        let parts: Vec<&str> = split_glued("abc-1").collect();
+        assert_eq!(parts, ["abc-1"]);
+        let parts: Vec<&str> = split_glued("1.-2.").collect();
+        assert_eq!(parts, ["1.", "-2."]);
+    }
+
+    #[test]
+    fn numbers() {
+        assert_eq!(parse_number(".1234E-02"), Some(0.1234e-2));
+        assert_eq!(parse_number("0.5D+01"), Some(5.0));
+        assert_eq!(parse_number("1.2E-0x"), None);
+        assert_eq!(parse_count("5372"), Some(5372));
+        assert_eq!(parse_count("-3"), None);
+        assert_eq!(parse_count("3.0"), None);
+    }
+
+    #[test]
+    fn capacity_is_bounded_by_file_size() {
+        assert_eq!(capacity_hint(1_000_000_000_000, 100), 66);
+        assert_eq!(capacity_hint(10, 1_000_000), 10);
+    }
+}

@@ -1,0 +1,373 @@
+//! One run of the closed loop on a record, its signals, and its summary; and the default
+//! comparison set (no correction, linear correction, best available).
+
+use serde::{Deserialize, Serialize};
+
+use crate::config::LabConfig;
+use crate::error::LabError;
+use crate::metrics::{Tracking, band_amplitude_ratio, tracking};
+use crate::record::Record;
+use eft_core::{Command, ExpectedResponse, GroundMotion, Signal, Simulation};
+
+/// Masses the std layer can simulate (the core is generic over a compile-time N).
+pub const SUPPORTED_MASSES: &[usize] = &[
+    1, 2, 3, 4, 5, 6, 7, 8, 9, 10, 12, 15, 16, 20, 25, 30, 40, 50,
+];
+
+/// Signals of one actuator, one value per controller sample.
+#[derive(Clone, Debug, Default, PartialEq)]
+pub struct ActuatorSignals {
+    /// Command force f_cmd (N).
+    pub force_cmd: Vec<f64>,
+    /// Command volts Vc (V).
+    pub command_volts: Vec<f64>,
+    /// Correction volts Vvfc (V).
+    pub correction_volts: Vec<f64>,
+    /// Error volts Ve applied to the valve (V).
+    pub error_volts: Vec<f64>,
+    /// Spool opening alpha (1 = fully open).
+    pub spool: Vec<f64>,
+    /// Flow into the actuator (m^3/s).
+    pub flow: Vec<f64>,
+    /// Load pressure (Pa).
+    pub pressure: Vec<f64>,
+    /// Actuator force (N).
+    pub force: Vec<f64>,
+}
+
+/// Signals of one mass.
+#[derive(Clone, Debug, Default, PartialEq)]
+pub struct MassSignals {
+    /// Displacement relative to the ground (m).
+    pub x: Vec<f64>,
+    /// Velocity (m/s).
+    pub v: Vec<f64>,
+    /// Acceleration (m/s^2).
+    pub a: Vec<f64>,
+    /// Expected displacement: the base-excited structure (m).
+    pub x_expected: Vec<f64>,
+    /// Expected velocity (m/s).
+    pub v_expected: Vec<f64>,
+}
+
+/// Every signal of a run, sampled at the controller rate.
+#[derive(Clone, Debug, Default, PartialEq)]
+pub struct Signals {
+    /// Sample interval (s).
+    pub dt: f64,
+    /// Time of each sample (s).
+    pub time: Vec<f64>,
+    /// Ground acceleration at each sample (m/s^2).
+    pub ground_accel: Vec<f64>,
+    /// Per actuator.
+    pub actuators: Vec<ActuatorSignals>,
+    /// Per mass.
+    pub masses: Vec<MassSignals>,
+    /// Whether the interlock had tripped at each sample.
+    pub tripped: Vec<bool>,
+}
+
+/// The interlock trip of a run.
+#[derive(Clone, Debug, PartialEq, Serialize, Deserialize)]
+pub struct TripSummary {
+    /// "force", "stroke", "velocity", "spool" or "pressure".
+    pub limit: String,
+    /// Actuator (0-based).
+    pub actuator: usize,
+    /// Time of the trip (s).
+    pub time_s: f64,
+    /// The value that tripped it (SI).
+    pub value: f64,
+    /// The limit (SI).
+    pub threshold: f64,
+}
+
+/// The numbers of one actuator and its mass.
+#[derive(Clone, Debug, PartialEq, Serialize, Deserialize)]
+pub struct ActuatorSummary {
+    /// Force F against the command f_cmd.
+    pub force: Tracking,
+    /// Displacement x against the expected x.
+    pub displacement: Tracking,
+    /// Fourier amplitude ratio F / f_cmd over fn +- 10 % (fn the first mode).
+    pub fourier_ratio_near_fn: f64,
+    /// Peak |F| (N).
+    pub peak_force_n: f64,
+    /// A ps (N).
+    pub force_capacity_n: f64,
+    /// Peak |v| (m/s).
+    pub peak_velocity_m_per_s: f64,
+    /// q_max / A (m/s).
+    pub velocity_capacity_m_per_s: f64,
+    /// Peak |q| (m^3/s).
+    pub peak_flow_m3_per_s: f64,
+    /// q_max (m^3/s).
+    pub flow_capacity_m3_per_s: f64,
+    /// Peak |alpha|.
+    pub peak_spool: f64,
+    /// Peak |x| (m).
+    pub peak_displacement_m: f64,
+    /// Peak |expected x| (m).
+    pub peak_expected_displacement_m: f64,
+}
+
+/// The summary of one run (one variant).
+#[derive(Clone, Debug, PartialEq, Serialize, Deserialize)]
+pub struct RunSummary {
+    /// Variant name.
+    pub variant: String,
+    /// Correction, prediction, feedforward, timing, rate in words.
+    pub description: String,
+    /// Controller periods simulated.
+    pub steps: usize,
+    /// Controller rate (Hz).
+    pub rate_hz: f64,
+    /// Simulated duration (s).
+    pub duration_s: f64,
+    /// First natural frequency (Hz).
+    pub natural_frequency_hz: f64,
+    /// Whether the precomputed propagator integrated the plant.
+    pub propagator: bool,
+    /// Fastest eigenvalue magnitude found by the stability check (1/s).
+    pub fastest_eigenvalue_per_s: f64,
+    /// Per actuator.
+    pub actuators: Vec<ActuatorSummary>,
+    /// The interlock trip, if any.
+    pub interlock: Option<TripSummary>,
+}
+
+/// A finished run: signals and summary.
+#[derive(Clone, Debug, PartialEq)]
+pub struct RunOutput {
+    /// Its summary.
+    pub summary: RunSummary,
+    /// Its signals.
+    pub signals: Signals,
+}
+
+/// One named configuration of a comparison set.
+#[derive(Clone, Debug, PartialEq)]
+pub struct Variant {
+    /// Name (also the MCAP topic prefix).
+    pub name: String,
+    /// Its configuration.
+    pub config: LabConfig,
+}
+
+/// The default comparison: no correction, linear correction, and the best available mode
+/// (the correction that matches the valve's flow law, with prediction and feedforward).
+pub fn comparison_set(base: &LabConfig) -> Vec<Variant> {
+    let with = |correction: &str, prediction: bool, feedforward: bool| {
+        let mut c = base.clone();
+        c.controller.correction = correction.into();
+        c.controller.prediction = prediction;
+        c.controller.feedforward = feedforward;
+        c
+    };
+    let best = if base.valve.flow == "nonlinear" {
+        "nonlinear"
+    } else {
+        "linear"
+    };
+    vec![
+        Variant {
+            name: "no-correction".into(),
+            config: with("none", false, false),
+        },
+        Variant {
+            name: "linear".into(),
+            config: with("linear", false, false),
+        },
+        Variant {
+            name: "best".into(),
+            config: with(best, true, true),
+        },
+    ]
+}
+
+fn describe(c: &LabConfig) -> String {
+    let k = &c.controller;
+    let mut parts = vec![format!("{} {} Hz", k.timing, k.rate_hz)];
+    if k.timing != "analog" {
+        parts.push(format!("delay {}", k.delay_periods));
+    }
+    parts.push(format!("correction {}", k.correction));
+    if k.correction != "none" && k.velocity_source != "measured" {
+        parts.push(k.velocity_source.clone());
+    }
+    if k.prediction {
+        parts.push("prediction".into());
+    }
+    if k.feedforward {
+        parts.push("feedforward".into());
+    }
+    parts.push(format!("valve {} {}", c.valve.preset, c.valve.flow));
+    parts.join(", ")
+}
+
+/// Run `config` on `record` for the record's duration.
+pub fn run(record: &Record, config: &LabConfig, variant: &str) -> Result<RunOutput, LabError> {
+    let n = config.masses();
+    macro_rules! dispatch {
+        ($($k:literal)*) => {
+            match n {
+                $($k => run_n::<$k>(record, config, variant),)*
+                _ => Err(LabError::field(
+                    "specimen.masses_kg",
+                    format!("{n} masses; supported: {SUPPORTED_MASSES:?}"),
+                )),
+            }
+        };
+    }
+    dispatch!(1 2 3 4 5 6 7 8 9 10 12 15 16 20 25 30 40 50)
+}
+
+fn run_n<const N: usize>(
+    record: &Record,
+    config: &LabConfig,
+    variant: &str,
+) -> Result<RunOutput, LabError> {
+    let parts = config.to_core::<N>()?;
+    let cfg = parts.config;
+    let rate = cfg.clock.rate;
+    if !(rate.is_finite() && rate > 0.0) {
+        return Err(LabError::core(eft_core::Error::Invalid {
+            field: eft_core::Field::Rate,
+            index: 0,
+            value: rate,
+            expected: "a rate > 0 Hz",
+        }));
+    }
+    let dt = 1.0 / rate;
+    let steps = (record.duration() * rate).floor() as usize + 1;
+    let core_record = eft_core::Record {
+        dt: record.dt(),
+        samples: record.accel(),
+    };
+    // The expected (base-excited) response at the controller rate, computed before the run.
+    let mut x_exp = vec![[0.0; N]; steps];
+    let mut v_exp = vec![[0.0; N]; steps];
+    let mut a_exp = vec![[0.0; N]; steps];
+    eft_core::offline::expected_response(
+        &cfg.plant.structure,
+        &core_record,
+        dt,
+        cfg.clock.substeps.max(1),
+        &mut x_exp,
+        &mut v_exp,
+        &mut a_exp,
+    )
+    .map_err(LabError::core)?;
+    let expected = ExpectedResponse {
+        velocity: Signal {
+            dt,
+            samples: &v_exp,
+        },
+        acceleration: Signal {
+            dt,
+            samples: &a_exp,
+        },
+    };
+    let command = GroundMotion::new(core_record, parts.command_masses)
+        .and_then(|c| c.with_expected(expected))
+        .map_err(LabError::core)?;
+    let mut sim = Simulation::new(&cfg, command).map_err(LabError::core)?;
+    let mut sig = Signals {
+        dt,
+        time: Vec::with_capacity(steps),
+        ground_accel: Vec::with_capacity(steps),
+        actuators: vec![ActuatorSignals::default(); N],
+        masses: vec![MassSignals::default(); N],
+        tripped: Vec::with_capacity(steps),
+    };
+    for a in &mut sig.actuators {
+        for v in [
+            &mut a.force_cmd,
+            &mut a.command_volts,
+            &mut a.correction_volts,
+            &mut a.error_volts,
+            &mut a.spool,
+            &mut a.flow,
+            &mut a.pressure,
+            &mut a.force,
+        ] {
+            v.reserve_exact(steps);
+        }
+    }
+    for k in 0..steps {
+        let s = sim.step().map_err(LabError::core)?;
+        sig.time.push(s.time);
+        sig.ground_accel.push(core_record.at(s.time));
+        sig.tripped.push(s.tripped);
+        for i in 0..N {
+            let a = &mut sig.actuators[i];
+            a.force_cmd.push(s.force_cmd[i]);
+            a.command_volts.push(s.command_volts[i]);
+            a.correction_volts.push(s.correction_volts[i]);
+            a.error_volts.push(s.drive_volts[i]);
+            a.spool.push(s.spool[i]);
+            a.flow.push(s.flow[i]);
+            a.pressure.push(s.pressure[i]);
+            a.force.push(s.force[i]);
+            let m = &mut sig.masses[i];
+            m.x.push(s.x[i]);
+            m.v.push(s.v[i]);
+            m.a.push(s.a[i]);
+            m.x_expected.push(x_exp[k][i]);
+            m.v_expected.push(v_exp[k][i]);
+        }
+    }
+    let fn_hz = cfg.plant.structure.natural_frequencies()[0] / (2.0 * std::f64::consts::PI);
+    let peak = |v: &[f64]| v.iter().map(|x| x.abs()).fold(0.0, f64::max);
+    let actuators = (0..N)
+        .map(|i| {
+            let a = &sig.actuators[i];
+            let m = &sig.masses[i];
+            let act = &cfg.plant.actuators[i];
+            let valve = &cfg.plant.valves[i];
+            ActuatorSummary {
+                force: tracking(&a.force, &a.force_cmd, dt, 0.1),
+                displacement: tracking(&m.x, &m.x_expected, dt, 0.1),
+                fourier_ratio_near_fn: band_amplitude_ratio(
+                    &a.force,
+                    &a.force_cmd,
+                    dt,
+                    0.9 * fn_hz,
+                    1.1 * fn_hz,
+                ),
+                peak_force_n: peak(&a.force),
+                force_capacity_n: act.force_capacity(),
+                peak_velocity_m_per_s: peak(&m.v),
+                velocity_capacity_m_per_s: valve.q_max / act.area,
+                peak_flow_m3_per_s: peak(&a.flow),
+                flow_capacity_m3_per_s: valve.q_max,
+                peak_spool: peak(&a.spool),
+                peak_displacement_m: peak(&m.x),
+                peak_expected_displacement_m: peak(&m.x_expected),
+            }
+        })
+        .collect();
+    let interlock = sim.trip().map(|t| TripSummary {
+        limit: t.limit.name().into(),
+        actuator: t.actuator,
+        time_s: t.time,
+        value: t.value,
+        threshold: t.threshold,
+    });
+    let _ = sim.command().has_expected_response();
+    Ok(RunOutput {
+        summary: RunSummary {
+            variant: variant.into(),
+            description: describe(config),
+            steps,
+            rate_hz: rate,
+            duration_s: steps as f64 * dt,
+            natural_frequency_hz: fn_hz,
+            propagator: sim.uses_propagator(),
+            fastest_eigenvalue_per_s: sim.fastest_eigenvalue(),
+            actuators,
+            interlock,
+        },
+        signals: sig,
+    })
+}
