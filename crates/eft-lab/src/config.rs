@@ -865,3 +865,42 @@ pub fn presets() -> Vec<(&'static str, &'static str, String)> {
     }
     out
 }
+
+/// The resolved configuration as TOML (presets expanded).
+pub fn to_toml(cfg: &LabConfig) -> Result<String, LabError> {
+    toml::to_string(cfg).map_err(LabError::internal)
+}
+
+/// Check a configuration completely: every value, and that RK4 can integrate its loop.
+pub fn validate(cfg: &LabConfig) -> Result<(), LabError> {
+    crate::dispatch::with_masses!(cfg.masses(), validate_n(cfg))
+}
+
+fn validate_n<const N: usize>(cfg: &LabConfig) -> Result<(), LabError> {
+    let parts = cfg.to_core::<N>()?;
+    let zeros = [0.0; 2];
+    let expected = [[0.0; N]; 2];
+    let dt = 1.0;
+    let command = eft_core::GroundMotion::new(
+        eft_core::Record {
+            dt,
+            samples: &zeros,
+        },
+        parts.command_masses,
+    )
+    .and_then(|c| {
+        c.with_expected(eft_core::ExpectedResponse {
+            velocity: eft_core::Signal {
+                dt,
+                samples: &expected,
+            },
+            acceleration: eft_core::Signal {
+                dt,
+                samples: &expected,
+            },
+        })
+    })
+    .map_err(LabError::core)?;
+    eft_core::Simulation::new(&parts.config, command).map_err(LabError::core)?;
+    Ok(())
+}

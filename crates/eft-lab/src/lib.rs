@@ -20,10 +20,17 @@
 //! ```
 #![deny(missing_docs)]
 
+pub mod batch;
 pub mod config;
+mod dispatch;
+pub mod envelope;
 pub mod error;
+pub mod inputs;
+pub mod mcap_out;
 pub mod metrics;
+pub mod output;
 pub mod record;
+pub mod report;
 pub mod run;
 
 pub use record::{Format, Provenance, ReadOptions, Record, RecordError, Units};

@@ -56,7 +56,7 @@ pub fn peak_error(measured: &[f64], target: &[f64]) -> f64 {
     if t > 0.0 { 100.0 * e / t } else { f64::NAN }
 }
 
-/// The lag in samples (-max_lag..=max_lag) maximising sum m[i + lag] t[i].
+/// The lag in samples (`-max_lag..=max_lag`) maximising `sum m[i + lag] t[i]`.
 pub fn delay_samples(measured: &[f64], target: &[f64], max_lag: usize) -> i64 {
     let n = measured.len().min(target.len());
     let corr = |lag: i64| -> f64 {

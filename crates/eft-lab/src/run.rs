@@ -205,21 +205,19 @@ fn describe(c: &LabConfig) -> String {
     parts.join(", ")
 }
 
+/// Run every variant on `record`, in parallel; the results do not depend on the thread
+/// count (each run is independent and deterministic).
+pub fn run_all(record: &Record, variants: &[Variant]) -> Result<Vec<RunOutput>, LabError> {
+    use rayon::prelude::*;
+    variants
+        .par_iter()
+        .map(|v| run(record, &v.config, &v.name))
+        .collect()
+}
+
 /// Run `config` on `record` for the record's duration.
 pub fn run(record: &Record, config: &LabConfig, variant: &str) -> Result<RunOutput, LabError> {
-    let n = config.masses();
-    macro_rules! dispatch {
-        ($($k:literal)*) => {
-            match n {
-                $($k => run_n::<$k>(record, config, variant),)*
-                _ => Err(LabError::field(
-                    "specimen.masses_kg",
-                    format!("{n} masses; supported: {SUPPORTED_MASSES:?}"),
-                )),
-            }
-        };
-    }
-    dispatch!(1 2 3 4 5 6 7 8 9 10 12 15 16 20 25 30 40 50)
+    crate::dispatch::with_masses!(config.masses(), run_n(record, config, variant))
 }
 
 fn run_n<const N: usize>(

@@ -1,0 +1,99 @@
+//! `eft run`: one record through the closed loop, as the comparison set or a single run.
+
+use std::path::PathBuf;
+
+use clap::Args;
+use eft_lab::error::LabError;
+use eft_lab::mcap_out::{McapOptions, McapRun};
+use eft_lab::report::Summary;
+use eft_lab::run::{Variant, comparison_set};
+
+use crate::inputs::{ConfigArgs, RecordArgs};
+
+/// Arguments of `eft run`.
+#[derive(Args)]
+pub(crate) struct RunArgs {
+    #[command(flatten)]
+    record: RecordArgs,
+    #[command(flatten)]
+    config: ConfigArgs,
+    /// Run the configuration as given instead of the comparison set (no correction, linear
+    /// correction, correction + prediction + feedforward).
+    #[arg(long)]
+    single: bool,
+    /// Write the summary as JSON to this file.
+    #[arg(long, value_name = "FILE.json")]
+    summary: Option<PathBuf>,
+    /// Write every signal to this MCAP file.
+    #[arg(long, value_name = "FILE.mcap", default_value = "run.mcap")]
+    out: PathBuf,
+    /// Do not write the MCAP file.
+    #[arg(long)]
+    no_mcap: bool,
+    /// Keep every K-th sample in the MCAP file.
+    #[arg(long, value_name = "K", default_value_t = 1)]
+    decimate: usize,
+    /// Compress the MCAP file with zstd.
+    #[arg(long)]
+    zstd: bool,
+    /// Overwrite existing output files.
+    #[arg(long)]
+    force: bool,
+}
+
+/// Run, print the table, write the outputs.
+pub(crate) fn run(args: &RunArgs) -> Result<(), LabError> {
+    let rec = args.record.request().load()?;
+    let cfg = args.config.load()?;
+    eft_lab::config::validate(&cfg)?;
+    let variants = if args.single {
+        vec![Variant {
+            name: "run".into(),
+            config: cfg,
+        }]
+    } else {
+        comparison_set(&cfg)
+    };
+    // Refuse existing outputs before the work, not after it.
+    for path in [args.summary.as_ref(), (!args.no_mcap).then_some(&args.out)]
+        .into_iter()
+        .flatten()
+    {
+        if path.exists() && !args.force {
+            return Err(LabError::OutputExists {
+                path: path.display().to_string(),
+            });
+        }
+    }
+    let outputs = eft_lab::run::run_all(&rec, &variants)?;
+    let summary = Summary::new(&rec, outputs.iter().map(|o| o.summary.clone()).collect());
+    print!("{}", summary.table());
+    if let Some(path) = &args.summary {
+        eft_lab::output::write_atomic(path, summary.to_json().as_bytes(), args.force)?;
+        println!("summary {}", path.display());
+    }
+    if !args.no_mcap {
+        let runs: Vec<McapRun<'_>> = variants
+            .iter()
+            .zip(&outputs)
+            .map(|(v, o)| McapRun {
+                config: &v.config,
+                output: o,
+            })
+            .collect();
+        let options = McapOptions {
+            decimate: args.decimate,
+            compression: args.zstd,
+            overwrite: args.force,
+        };
+        let stats = eft_lab::mcap_out::write(&args.out, &rec, &runs, &options)?;
+        println!(
+            "mcap    {} ({} bytes, {} messages, {:.1} bytes/message)",
+            args.out.display(),
+            stats.bytes,
+            stats.total_messages,
+            stats.bytes_per_message
+        );
+    }
+    Ok(())
+}

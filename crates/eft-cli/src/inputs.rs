@@ -1,0 +1,123 @@
+//! Flags shared by subcommands that read a record and a configuration.
+
+use std::path::PathBuf;
+
+use clap::Args;
+use eft_lab::config::LabConfig;
+use eft_lab::error::LabError;
+use eft_lab::inputs::{Overrides, RecordRequest};
+use eft_lab::record::{Format, Units};
+
+/// Which record, how to read it, and what to do to it.
+#[derive(Args, Clone, Debug)]
+pub(crate) struct RecordArgs {
+    /// Ground-motion record (PEER .AT2, two-column CSV, eqsig or single-column text).
+    #[arg(long, value_name = "FILE")]
+    pub(crate) record: PathBuf,
+    /// Force the format: at2, csv, single or eqsig.
+    #[arg(long, value_parser = parse_format)]
+    pub(crate) format: Option<Format>,
+    /// Units of the values (overrides the file's): g, cm/s2 (gal), m/s2.
+    #[arg(long, value_parser = parse_units)]
+    pub(crate) units: Option<Units>,
+    /// Sample interval (s), for single-column files.
+    #[arg(long)]
+    pub(crate) dt: Option<f64>,
+    /// Start of the segment to run (s).
+    #[arg(long)]
+    pub(crate) from: Option<f64>,
+    /// End of the segment to run (s).
+    #[arg(long)]
+    pub(crate) to: Option<f64>,
+    /// Scale the record by this factor.
+    #[arg(long)]
+    pub(crate) scale: Option<f64>,
+    /// Scale the record to this peak ground acceleration (g).
+    #[arg(long, value_name = "G")]
+    pub(crate) pga: Option<f64>,
+}
+
+fn parse_format(s: &str) -> Result<Format, String> {
+    s.parse()
+        .map_err(|e: eft_lab::record::RecordError| e.to_string())
+}
+
+fn parse_units(s: &str) -> Result<Units, String> {
+    s.parse()
+        .map_err(|e: eft_lab::record::RecordError| e.to_string())
+}
+
+impl RecordArgs {
+    /// The record request these flags describe.
+    pub(crate) fn request(&self) -> RecordRequest {
+        RecordRequest {
+            path: self.record.clone(),
+            format: self.format,
+            units: self.units,
+            dt: self.dt,
+            from: self.from,
+            to: self.to,
+            scale: self.scale,
+            pga_g: self.pga,
+        }
+    }
+}
+
+/// The configuration file and the flags that override it.
+#[derive(Args, Clone, Debug)]
+pub(crate) struct ConfigArgs {
+    /// Configuration file (TOML; see `eft config --dump`); default: the paper's specimen and
+    /// 90 gpm valve, digital controller at 4096 Hz.
+    #[arg(long, value_name = "FILE")]
+    pub(crate) config: Option<PathBuf>,
+    /// Valve preset: 15gpm, 30gpm or 90gpm.
+    #[arg(long)]
+    pub(crate) valve: Option<String>,
+    /// Flow law: linear or nonlinear.
+    #[arg(long)]
+    pub(crate) flow: Option<String>,
+    /// Controller timing: analog, digital or mixed.
+    #[arg(long)]
+    pub(crate) timing: Option<String>,
+    /// Controller rate (Hz).
+    #[arg(long, value_name = "HZ")]
+    pub(crate) rate: Option<f64>,
+    /// Computation delay (controller periods).
+    #[arg(long, value_name = "PERIODS")]
+    pub(crate) delay: Option<usize>,
+    /// RK4 substeps per controller period.
+    #[arg(long)]
+    pub(crate) substeps: Option<usize>,
+    /// Velocity feedback correction: none, linear or nonlinear (with --single).
+    #[arg(long)]
+    pub(crate) correction: Option<String>,
+    /// Predict the velocity across the hold and delay (with --single).
+    #[arg(long)]
+    pub(crate) prediction: bool,
+    /// Feed the command forward through the inverse force-loop lag (with --single).
+    #[arg(long)]
+    pub(crate) feedforward: bool,
+}
+
+impl ConfigArgs {
+    /// Load the configuration and apply the flags.
+    pub(crate) fn load(&self) -> Result<LabConfig, LabError> {
+        let mut cfg = match &self.config {
+            Some(path) => eft_lab::config::load_config(path)?,
+            None => LabConfig::default(),
+        };
+        Overrides {
+            valve: self.valve.clone(),
+            flow: self.flow.clone(),
+            timing: self.timing.clone(),
+            rate_hz: self.rate,
+            delay_periods: self.delay,
+            substeps: self.substeps,
+            correction: self.correction.clone(),
+            prediction: self.prediction.then_some(true),
+            feedforward: self.feedforward.then_some(true),
+        }
+        .apply(&mut cfg)?;
+        Ok(cfg)
+    }
+}

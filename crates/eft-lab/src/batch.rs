@@ -1,0 +1,481 @@
+//! Sweeps: records x any configuration keys, run in parallel, one row per run, resumable,
+//! and identical whatever the thread count.
+//!
+//! A sweep file (TOML):
+//!
+//! ```toml
+//! records = ["records/elcentro.csv"]        # paths relative to the sweep file
+//! config = "base.toml"                      # optional base configuration
+//! [sweep]                                   # each key: a config key, or record.scale
+//! "valve.preset" = ["30gpm", "90gpm"]
+//! "controller.correction" = ["none", "linear"]
+//! "controller.rate_hz" = [1024.0, 4096.0]
+//! "record.scale" = [1.0]
+//! ```
+//!
+//! Runs are numbered in a fixed order (records outermost, then the sweep keys sorted by
+//! name, each in the order of its values), so run ids and rows never depend on scheduling.
+
+use std::collections::BTreeMap;
+use std::io::{BufRead, Write};
+use std::path::{Path, PathBuf};
+use std::sync::Mutex;
+
+use rayon::prelude::*;
+use serde::{Deserialize, Serialize};
+
+use crate::config::LabConfig;
+use crate::error::LabError;
+use crate::inputs::RecordRequest;
+use crate::record::Record;
+use crate::run::{RunSummary, run};
+
+/// A sweep as written in its file.
+#[derive(Clone, Debug, PartialEq, Serialize, Deserialize)]
+#[serde(deny_unknown_fields)]
+pub struct SweepFile {
+    /// Record files (relative to the sweep file).
+    pub records: Vec<PathBuf>,
+    /// Base configuration file (relative to the sweep file); default: the built-in default.
+    #[serde(default)]
+    pub config: Option<PathBuf>,
+    /// Keep only this segment of each record (s).
+    #[serde(default)]
+    pub from_s: Option<f64>,
+    /// End of the segment (s).
+    #[serde(default)]
+    pub to_s: Option<f64>,
+    /// Swept keys and their values.
+    #[serde(default)]
+    pub sweep: BTreeMap<String, Vec<toml::Value>>,
+}
+
+/// One run of a sweep: its id, record and parameter values.
+#[derive(Clone, Debug, PartialEq)]
+pub struct RunSpec {
+    /// 0-based id in the fixed order.
+    pub id: usize,
+    /// Index into the record list.
+    pub record: usize,
+    /// (key, value) for every swept key, sorted by key.
+    pub params: Vec<(String, toml::Value)>,
+}
+
+/// A loaded sweep, ready to run.
+#[derive(Clone, Debug)]
+pub struct Sweep {
+    /// Records, loaded once.
+    pub records: Vec<Record>,
+    /// Base configuration.
+    pub base: LabConfig,
+    /// Every run.
+    pub runs: Vec<RunSpec>,
+    /// Swept keys, sorted.
+    pub keys: Vec<String>,
+}
+
+/// The result row of one run (worst over actuators for N > 1).
+#[derive(Clone, Debug, PartialEq, Serialize, Deserialize)]
+pub struct Row {
+    /// Run id.
+    pub id: usize,
+    /// Record path.
+    pub record: String,
+    /// Swept parameters, as their TOML text.
+    pub params: BTreeMap<String, String>,
+    /// The run's summary, or None when it failed.
+    pub summary: Option<RunSummary>,
+    /// The error, when it failed.
+    pub error: Option<String>,
+}
+
+/// Parse a sweep file and load its records and base configuration.
+pub fn load_sweep(path: &Path) -> Result<Sweep, LabError> {
+    let text = std::fs::read_to_string(path).map_err(|e| LabError::io(path, e))?;
+    let file: SweepFile =
+        toml::from_str(&text).map_err(|e| LabError::config(&path.display().to_string(), &e))?;
+    let dir = path.parent().unwrap_or(Path::new("."));
+    let base = match &file.config {
+        Some(c) => crate::config::load_config(&dir.join(c))?,
+        None => LabConfig::default(),
+    };
+    if file.records.is_empty() {
+        return Err(LabError::field(
+            "records",
+            "the sweep names no record".into(),
+        ));
+    }
+    let records = file
+        .records
+        .iter()
+        .map(|r| {
+            RecordRequest {
+                path: dir.join(r),
+                from: file.from_s,
+                to: file.to_s,
+                ..RecordRequest::default()
+            }
+            .load()
+        })
+        .collect::<Result<Vec<_>, _>>()?;
+    for (key, values) in &file.sweep {
+        if values.is_empty() {
+            return Err(LabError::field(
+                &format!("sweep.{key}"),
+                "has no values".into(),
+            ));
+        }
+    }
+    let keys: Vec<String> = file.sweep.keys().cloned().collect();
+    let mut runs = Vec::new();
+    for r in 0..records.len() {
+        let mut combos: Vec<Vec<(String, toml::Value)>> = vec![Vec::new()];
+        for key in &keys {
+            let values = &file.sweep[key];
+            combos = combos
+                .into_iter()
+                .flat_map(|c| {
+                    values.iter().map(move |v| {
+                        let mut c = c.clone();
+                        c.push((key.clone(), v.clone()));
+                        c
+                    })
+                })
+                .collect();
+        }
+        for params in combos {
+            runs.push(RunSpec {
+                id: runs.len(),
+                record: r,
+                params,
+            });
+        }
+    }
+    let sweep = Sweep {
+        records,
+        base,
+        runs,
+        keys,
+    };
+    // Every combination must make a valid configuration before anything runs.
+    for spec in &sweep.runs {
+        let (cfg, _) = sweep.config_of(spec)?;
+        crate::config::validate(&cfg)?;
+    }
+    Ok(sweep)
+}
+
+impl Sweep {
+    /// The configuration and record scale of one run.
+    pub fn config_of(&self, spec: &RunSpec) -> Result<(LabConfig, f64), LabError> {
+        let mut table = toml::Table::try_from(&self.base).map_err(LabError::internal)?;
+        let mut scale = 1.0;
+        for (key, value) in &spec.params {
+            if key == "record.scale" {
+                scale = value
+                    .as_float()
+                    .or_else(|| value.as_integer().map(|i| i as f64))
+                    .ok_or_else(|| {
+                        LabError::field("sweep.record.scale", format!("{value} is not a number"))
+                    })?;
+                continue;
+            }
+            let (section, field) = key.split_once('.').ok_or_else(|| {
+                LabError::field(&format!("sweep.{key}"), "is not `section.key`".into())
+            })?;
+            let sec = table
+                .get_mut(section)
+                .and_then(|s| s.as_table_mut())
+                .ok_or_else(|| {
+                    LabError::field(&format!("sweep.{key}"), format!("no section [{section}]"))
+                })?;
+            if field == "preset" {
+                let name = value.as_str().unwrap_or_default();
+                let preset = match section {
+                    "valve" => crate::config::ValveConfig::preset(name)
+                        .map(|mut v| {
+                            v.flow = self.base.valve.flow.clone();
+                            toml::Table::try_from(v)
+                        })
+                        .transpose()
+                        .map_err(LabError::internal)?,
+                    _ => None,
+                };
+                match preset {
+                    Some(p) => *sec = p,
+                    None => {
+                        return Err(LabError::field(
+                            &format!("sweep.{key}"),
+                            format!("unknown preset {value}"),
+                        ));
+                    }
+                }
+                continue;
+            }
+            if !sec.contains_key(field) {
+                return Err(LabError::field(
+                    &format!("sweep.{key}"),
+                    "is not a configuration key".into(),
+                ));
+            }
+            // Integers are accepted where the config has floats (rate_hz = [1024, 4096]).
+            let v = match (sec.get(field), value) {
+                (Some(toml::Value::Float(_)), toml::Value::Integer(i)) => {
+                    toml::Value::Float(*i as f64)
+                }
+                _ => value.clone(),
+            };
+            sec.insert(field.into(), v);
+        }
+        let cfg: LabConfig =
+            toml::Value::Table(table)
+                .try_into()
+                .map_err(|e: toml::de::Error| {
+                    LabError::field(&format!("sweep (run {})", spec.id), e.message().into())
+                })?;
+        Ok((cfg, scale))
+    }
+
+    /// Run one spec.
+    pub fn run_one(&self, spec: &RunSpec) -> Row {
+        let params = spec
+            .params
+            .iter()
+            .map(|(k, v)| (k.clone(), param_text(v)))
+            .collect();
+        let record_path = self.records[spec.record].provenance().path.clone();
+        let result = self.config_of(spec).and_then(|(cfg, scale)| {
+            let rec = if scale == 1.0 {
+                self.records[spec.record].clone()
+            } else {
+                self.records[spec.record].scale(scale)?
+            };
+            run(&rec, &cfg, &format!("run{}", spec.id))
+        });
+        match result {
+            Ok(out) => Row {
+                id: spec.id,
+                record: record_path,
+                params,
+                summary: Some(out.summary),
+                error: None,
+            },
+            Err(e) => Row {
+                id: spec.id,
+                record: record_path,
+                params,
+                summary: None,
+                error: Some(e.to_string()),
+            },
+        }
+    }
+}
+
+/// A parameter value as a CSV cell: strings bare, everything else as TOML writes it.
+fn param_text(v: &toml::Value) -> String {
+    match v {
+        toml::Value::String(s) => s.clone(),
+        other => other.to_string(),
+    }
+}
+
+/// Where a sweep writes: `results.csv`, `results.jsonl`, and a journal while running.
+#[derive(Clone, Debug)]
+pub struct BatchOutput {
+    /// The output directory.
+    pub dir: PathBuf,
+}
+
+impl BatchOutput {
+    fn journal(&self) -> PathBuf {
+        self.dir.join("journal.jsonl")
+    }
+
+    /// Rows already finished by an earlier, interrupted run of the same sweep.
+    pub fn finished(&self) -> BTreeMap<usize, Row> {
+        let mut done = BTreeMap::new();
+        for path in [self.dir.join("results.jsonl"), self.journal()] {
+            if let Ok(f) = std::fs::File::open(&path) {
+                for line in std::io::BufReader::new(f).lines().map_while(Result::ok) {
+                    if let Ok(row) = serde_json::from_str::<Row>(&line) {
+                        done.insert(row.id, row);
+                    }
+                }
+            }
+        }
+        done
+    }
+}
+
+/// Run every spec not yet finished, `threads` at once (0 = all cores), calling `progress`
+/// with (finished, total) after each. Returns every row in id order.
+pub fn run_sweep(
+    sweep: &Sweep,
+    out: &BatchOutput,
+    threads: usize,
+    progress: &(dyn Fn(usize, usize) + Sync),
+) -> Result<Vec<Row>, LabError> {
+    std::fs::create_dir_all(&out.dir).map_err(|e| LabError::io(&out.dir, e))?;
+    let mut done = out.finished();
+    // A row from another sweep with the same id would be wrong: keep it only if it matches.
+    done.retain(|id, row| {
+        sweep.runs.get(*id).is_some_and(|spec| {
+            let params: BTreeMap<String, String> = spec
+                .params
+                .iter()
+                .map(|(k, v)| (k.clone(), param_text(v)))
+                .collect();
+            params == row.params && sweep.records[spec.record].provenance().path == row.record
+        })
+    });
+    let todo: Vec<&RunSpec> = sweep
+        .runs
+        .iter()
+        .filter(|s| !done.contains_key(&s.id))
+        .collect();
+    let journal = std::fs::OpenOptions::new()
+        .create(true)
+        .append(true)
+        .open(out.journal())
+        .map_err(|e| LabError::io(&out.journal(), e))?;
+    let journal = Mutex::new(journal);
+    let total = sweep.runs.len();
+    let finished = std::sync::atomic::AtomicUsize::new(done.len());
+    progress(done.len(), total);
+    let pool = rayon::ThreadPoolBuilder::new()
+        .num_threads(threads)
+        .build()
+        .map_err(LabError::internal)?;
+    let rows: Vec<Row> = pool.install(|| {
+        todo.par_iter()
+            .map(|spec| {
+                let row = sweep.run_one(spec);
+                if let Ok(line) = serde_json::to_string(&row) {
+                    if let Ok(mut j) = journal.lock() {
+                        let _ = writeln!(j, "{line}");
+                    }
+                }
+                let n = finished.fetch_add(1, std::sync::atomic::Ordering::SeqCst) + 1;
+                progress(n, total);
+                row
+            })
+            .collect()
+    });
+    for row in rows {
+        done.insert(row.id, row);
+    }
+    let rows: Vec<Row> = done.into_values().collect();
+    let mut jsonl = String::new();
+    for row in &rows {
+        jsonl.push_str(&serde_json::to_string(row).map_err(LabError::internal)?);
+        jsonl.push('\n');
+    }
+    crate::output::write_atomic(&out.dir.join("results.jsonl"), jsonl.as_bytes(), true)?;
+    crate::output::write_atomic(
+        &out.dir.join("results.csv"),
+        to_csv(&sweep.keys, &rows).as_bytes(),
+        true,
+    )?;
+    let _ = std::fs::remove_file(out.journal());
+    Ok(rows)
+}
+
+/// Metric columns of the CSV, in order.
+pub const METRIC_COLUMNS: [&str; 14] = [
+    "force_delay_ms",
+    "force_normalised_error_pct",
+    "force_peak_error_pct",
+    "displacement_delay_ms",
+    "displacement_normalised_error_pct",
+    "displacement_peak_error_pct",
+    "fourier_ratio_near_fn",
+    "peak_force_n",
+    "peak_velocity_m_per_s",
+    "peak_flow_m3_per_s",
+    "peak_spool",
+    "peak_displacement_m",
+    "peak_expected_displacement_m",
+    "interlock",
+];
+
+/// The metric values of a summary in [`METRIC_COLUMNS`] order (worst over actuators).
+pub fn metric_values(s: &RunSummary) -> Vec<String> {
+    let worst = |f: &dyn Fn(&crate::run::ActuatorSummary) -> f64| {
+        s.actuators.iter().map(f).fold(f64::NEG_INFINITY, f64::max)
+    };
+    let min = |f: &dyn Fn(&crate::run::ActuatorSummary) -> f64| {
+        s.actuators.iter().map(f).fold(f64::INFINITY, f64::min)
+    };
+    let mut v: Vec<String> = [
+        worst(&|a| a.force.delay_ms),
+        worst(&|a| a.force.normalised_error_pct),
+        worst(&|a| a.force.peak_error_pct),
+        worst(&|a| a.displacement.delay_ms),
+        worst(&|a| a.displacement.normalised_error_pct),
+        worst(&|a| a.displacement.peak_error_pct),
+        min(&|a| a.fourier_ratio_near_fn),
+        worst(&|a| a.peak_force_n),
+        worst(&|a| a.peak_velocity_m_per_s),
+        worst(&|a| a.peak_flow_m3_per_s),
+        worst(&|a| a.peak_spool),
+        worst(&|a| a.peak_displacement_m),
+        worst(&|a| a.peak_expected_displacement_m),
+    ]
+    .iter()
+    // `{:?}` prints the shortest text that parses back to the same f64.
+    .map(|x| format!("{x:?}"))
+    .collect();
+    v.push(
+        s.interlock
+            .as_ref()
+            .map(|t| format!("{}@{:?}", t.limit, t.time_s))
+            .unwrap_or_default(),
+    );
+    v
+}
+
+fn csv_field(s: &str) -> String {
+    if s.contains([',', '"', '\n']) {
+        format!("\"{}\"", s.replace('"', "\"\""))
+    } else {
+        s.to_string()
+    }
+}
+
+/// The rows as CSV: id, record, swept keys, metrics, error.
+pub fn to_csv(keys: &[String], rows: &[Row]) -> String {
+    let mut out = String::new();
+    let mut header: Vec<String> = vec!["id".into(), "record".into()];
+    header.extend(keys.iter().cloned());
+    header.extend(METRIC_COLUMNS.iter().map(|s| s.to_string()));
+    header.push("error".into());
+    out.push_str(
+        &header
+            .iter()
+            .map(|h| csv_field(h))
+            .collect::<Vec<_>>()
+            .join(","),
+    );
+    out.push('\n');
+    for row in rows {
+        let mut cells = vec![row.id.to_string(), row.record.clone()];
+        cells.extend(
+            keys.iter()
+                .map(|k| row.params.get(k).cloned().unwrap_or_default()),
+        );
+        match &row.summary {
+            Some(s) => cells.extend(metric_values(s)),
+            None => cells.extend(std::iter::repeat_n(String::new(), METRIC_COLUMNS.len())),
+        }
+        cells.push(row.error.clone().unwrap_or_default());
+        out.push_str(
+            &cells
+                .iter()
+                .map(|c| csv_field(c))
+                .collect::<Vec<_>>()
+                .join(","),
+        );
+        out.push('\n');
+    }
+    out
+}

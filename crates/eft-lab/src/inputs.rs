@@ -1,0 +1,125 @@
+//! What a front end asks for, in one place: a record file with its reading options and
+//! processing (segment, scale), and configuration overrides from flags.
+
+use std::path::PathBuf;
+
+use crate::config::LabConfig;
+use crate::error::LabError;
+use crate::record::{self, Format, ReadOptions, Record, Units};
+
+/// A record to load and prepare.
+#[derive(Clone, Debug, Default, PartialEq)]
+pub struct RecordRequest {
+    /// The file.
+    pub path: PathBuf,
+    /// Force a format (else from the extension and contents).
+    pub format: Option<Format>,
+    /// Units of the values (overrides the file's).
+    pub units: Option<Units>,
+    /// Sample interval (s) for formats without one.
+    pub dt: Option<f64>,
+    /// Keep from this time (s).
+    pub from: Option<f64>,
+    /// Keep up to this time (s).
+    pub to: Option<f64>,
+    /// Multiply every value.
+    pub scale: Option<f64>,
+    /// Scale to this peak ground acceleration (in g).
+    pub pga_g: Option<f64>,
+}
+
+impl RecordRequest {
+    /// Read, segment and scale, in that order.
+    pub fn load(&self) -> Result<Record, LabError> {
+        let options = ReadOptions {
+            format: self.format,
+            dt: self.dt,
+            units: self.units,
+        };
+        let mut rec = record::read(&self.path, &options)?;
+        if self.from.is_some() || self.to.is_some() {
+            let from = self.from.unwrap_or(0.0);
+            let to = self.to.unwrap_or(rec.duration());
+            rec = rec.segment(from, to)?;
+        }
+        if self.scale.is_some() && self.pga_g.is_some() {
+            return Err(LabError::field(
+                "record",
+                "give --scale or --pga, not both".into(),
+            ));
+        }
+        if let Some(s) = self.scale {
+            rec = rec.scale(s)?;
+        }
+        if let Some(pga) = self.pga_g {
+            rec = rec.scale_to_pga(pga * record::G)?;
+        }
+        Ok(rec)
+    }
+}
+
+/// Configuration overrides a front end offers as flags; `None` leaves the config's value.
+#[derive(Clone, Debug, Default, PartialEq)]
+pub struct Overrides {
+    /// Valve preset ("15gpm", "30gpm", "90gpm").
+    pub valve: Option<String>,
+    /// Flow law ("linear" or "nonlinear").
+    pub flow: Option<String>,
+    /// Timing ("analog", "digital", "mixed").
+    pub timing: Option<String>,
+    /// Controller rate (Hz).
+    pub rate_hz: Option<f64>,
+    /// Computation delay (periods).
+    pub delay_periods: Option<usize>,
+    /// RK4 substeps per period.
+    pub substeps: Option<usize>,
+    /// Correction ("none", "linear", "nonlinear").
+    pub correction: Option<String>,
+    /// Velocity prediction.
+    pub prediction: Option<bool>,
+    /// Force-loop feedforward.
+    pub feedforward: Option<bool>,
+}
+
+impl Overrides {
+    /// Apply to `cfg`; a valve preset replaces the whole valve section (keeping its flow law
+    /// unless `flow` is given too).
+    pub fn apply(&self, cfg: &mut LabConfig) -> Result<(), LabError> {
+        if let Some(name) = &self.valve {
+            let flow = cfg.valve.flow.clone();
+            cfg.valve = crate::config::ValveConfig::preset(name).ok_or_else(|| {
+                LabError::field(
+                    "valve.preset",
+                    format!("\"{name}\" is unknown; see `eft presets`"),
+                )
+            })?;
+            cfg.valve.flow = flow;
+        }
+        let c = &mut cfg.controller;
+        if let Some(v) = &self.flow {
+            cfg.valve.flow = v.clone();
+        }
+        if let Some(v) = &self.timing {
+            c.timing = v.clone();
+        }
+        if let Some(v) = self.rate_hz {
+            c.rate_hz = v;
+        }
+        if let Some(v) = self.delay_periods {
+            c.delay_periods = v;
+        }
+        if let Some(v) = self.substeps {
+            c.substeps = v;
+        }
+        if let Some(v) = &self.correction {
+            c.correction = v.clone();
+        }
+        if let Some(v) = self.prediction {
+            c.prediction = v;
+        }
+        if let Some(v) = self.feedforward {
+            c.feedforward = v;
+        }
+        Ok(())
+    }
+}

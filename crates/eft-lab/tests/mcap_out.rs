@@ -1,0 +1,581 @@
+//! MCAP output read back with the `mcap` crate's reader and checked against the run's own
+//! signals, configuration and summary; field lists and time rules come from the spec
+//! (ROS 2 `.msg` text, CDR little-endian layout, `round(t * 1e9)` ns), not from the writer.
+
+use std::collections::BTreeMap;
+use std::path::{Path, PathBuf};
+use std::sync::OnceLock;
+use std::time::Instant;
+
+use eft_lab::config::LabConfig;
+use eft_lab::error::LabError;
+use eft_lab::mcap_out::{McapOptions, McapRun, McapStats, write, write_run};
+use eft_lab::record::Record;
+use eft_lab::run::{RunOutput, RunSummary, Variant, comparison_set, run};
+
+const ACTUATOR_TEXT: &str = "float64 force_cmd\nfloat64 command_volts\nfloat64 correction_volts\n\
+float64 error_volts\nfloat64 spool\nfloat64 flow\nfloat64 pressure\nfloat64 force\n";
+const MASS_TEXT: &str = "float64 x\nfloat64 v\nfloat64 a\nfloat64 x_expected\nfloat64 v_expected\n";
+const GROUND_TEXT: &str = "float64 accel\n";
+
+/// The El Centro record and the default comparison set run on it, computed once.
+struct Fixture {
+    record: Record,
+    variants: Vec<Variant>,
+    outputs: Vec<RunOutput>,
+}
+
+fn fixture() -> &'static Fixture {
+    static F: OnceLock<Fixture> = OnceLock::new();
+    F.get_or_init(|| {
+        let path = Path::new(env!("CARGO_MANIFEST_DIR")).join("../../records/elcentro.csv");
+        let record = eft_lab::record::read(&path, &Default::default()).expect("read El Centro");
+        let variants = comparison_set(&LabConfig::default());
+        let outputs = variants
+            .iter()
+            .map(|v| run(&record, &v.config, &v.name).expect("run"))
+            .collect();
+        Fixture {
+            record,
+            variants,
+            outputs,
+        }
+    })
+}
+
+fn runs(f: &Fixture) -> Vec<McapRun<'_>> {
+    f.variants
+        .iter()
+        .zip(&f.outputs)
+        .map(|(v, output)| McapRun {
+            config: &v.config,
+            output,
+        })
+        .collect()
+}
+
+/// The columns a topic of `out` must carry, in the spec's field order.
+fn columns<'a>(out: &'a RunOutput, kind: &str, i: usize) -> Vec<&'a [f64]> {
+    let s = &out.signals;
+    match kind {
+        "actuator" => {
+            let a = &s.actuators[i];
+            vec![
+                &a.force_cmd,
+                &a.command_volts,
+                &a.correction_volts,
+                &a.error_volts,
+                &a.spool,
+                &a.flow,
+                &a.pressure,
+                &a.force,
+            ]
+        }
+        "mass" => {
+            let m = &s.masses[i];
+            vec![&m.x, &m.v, &m.a, &m.x_expected, &m.v_expected]
+        }
+        "ground" => vec![&s.ground_accel],
+        _ => unreachable!(),
+    }
+}
+
+/// Decodes a CDR little-endian payload of `n` float64 fields.
+fn decode(data: &[u8], n: usize) -> Vec<f64> {
+    assert_eq!(&data[..4], &[0x00, 0x01, 0x00, 0x00], "CDR_LE header");
+    assert_eq!(data.len(), 4 + 8 * n, "payload length");
+    data[4..]
+        .chunks_exact(8)
+        .map(|b| f64::from_le_bytes(b.try_into().unwrap()))
+        .collect()
+}
+
+fn ns(t: f64) -> u64 {
+    (t * 1e9).round() as u64
+}
+
+/// Every metadata record of the file: (name, map), in file order.
+fn metadata(bytes: &[u8]) -> Vec<(String, BTreeMap<String, String>)> {
+    let summary = mcap::Summary::read(bytes)
+        .expect("summary")
+        .expect("file has a summary");
+    summary
+        .metadata_indexes
+        .iter()
+        .map(|ix| {
+            let m = mcap::read::metadata(bytes, ix).expect("metadata record");
+            (m.name, m.metadata)
+        })
+        .collect()
+}
+
+/// Checks a file holding `outs` (with their configs) written with `decimate`, message by
+/// message; returns the per-topic counts it read.
+fn check_file(
+    bytes: &[u8],
+    f: &Fixture,
+    outs: &[(&LabConfig, &RunOutput)],
+    decimate: usize,
+) -> BTreeMap<String, u64> {
+    // Topics, schemas, encodings, channel metadata.
+    let summary = mcap::Summary::read(bytes).unwrap().unwrap();
+    let mut channels: Vec<_> = summary.channels.values().cloned().collect();
+    channels.sort_by_key(|c| c.id);
+    let mut expected_topics = vec!["/ground_motion".to_string()];
+    for (_, o) in outs {
+        let v = &o.summary.variant;
+        for i in 0..o.signals.actuators.len() {
+            expected_topics.push(format!("/{v}/actuator{i}"));
+            expected_topics.push(format!("/{v}/mass{i}"));
+        }
+    }
+    let topics: Vec<String> = channels.iter().map(|c| c.topic.clone()).collect();
+    assert_eq!(topics, expected_topics);
+    for c in &channels {
+        assert_eq!(c.message_encoding, "cdr", "{}", c.topic);
+        let schema = c.schema.as_ref().expect("schema");
+        assert_eq!(schema.encoding, "ros2msg", "{}", c.topic);
+        let (name, text, units) = if c.topic == "/ground_motion" {
+            ("eft/msg/GroundMotion", GROUND_TEXT, "accel m/s^2")
+        } else if c.topic.contains("/actuator") {
+            (
+                "eft/msg/Actuator",
+                ACTUATOR_TEXT,
+                "force_cmd N, command_volts V, correction_volts V, error_volts V, spool 1, \
+                 flow m^3/s, pressure Pa, force N",
+            )
+        } else {
+            (
+                "eft/msg/Mass",
+                MASS_TEXT,
+                "x m, v m/s, a m/s^2, x_expected m, v_expected m/s",
+            )
+        };
+        assert_eq!(schema.name, name, "{}", c.topic);
+        assert_eq!(std::str::from_utf8(&schema.data).unwrap(), text);
+        assert_eq!(c.metadata.get("units").map(String::as_str), Some(units));
+    }
+    assert_eq!(summary.schemas.len(), 3, "one schema per message type");
+
+    // Messages: counts, times, sequence, values bit for bit, time order in the file.
+    let by_topic: BTreeMap<String, (&RunOutput, &str, usize)> = expected_topics
+        .iter()
+        .map(|t| {
+            if t == "/ground_motion" {
+                return (t.clone(), (outs[0].1, "ground", 0));
+            }
+            let (_, rest) = t.split_at(1);
+            let (variant, leaf) = rest.split_once('/').unwrap();
+            let out = outs
+                .iter()
+                .find(|(_, o)| o.summary.variant == variant)
+                .unwrap()
+                .1;
+            let (kind, i) = if let Some(i) = leaf.strip_prefix("actuator") {
+                ("actuator", i)
+            } else {
+                ("mass", leaf.strip_prefix("mass").unwrap())
+            };
+            (t.clone(), (out, kind, i.parse().unwrap()))
+        })
+        .collect();
+    let mut counts: BTreeMap<String, u64> = BTreeMap::new();
+    let mut last_time = 0u64;
+    for m in mcap::MessageStream::new(bytes).expect("stream") {
+        let m = m.expect("message");
+        let topic = &m.channel.topic;
+        let (out, kind, i) = by_topic[topic.as_str()];
+        let k_msg = counts.entry(topic.clone()).or_default();
+        let k = *k_msg as usize * decimate;
+        *k_msg += 1;
+        assert_eq!(m.sequence as usize, k, "{topic} sequence");
+        let dt = out.signals.dt;
+        assert_eq!(m.log_time, ns(k as f64 * dt), "{topic} log_time at {k}");
+        assert_eq!(m.log_time, ns(out.signals.time[k]), "{topic} time at {k}");
+        assert_eq!(m.publish_time, m.log_time);
+        assert!(
+            m.log_time >= last_time,
+            "file not in time order at {topic} {k}"
+        );
+        last_time = m.log_time;
+        let cols = columns(out, kind, i);
+        let got = decode(&m.data, cols.len());
+        for (j, c) in cols.iter().enumerate() {
+            assert_eq!(got[j].to_bits(), c[k].to_bits(), "{topic} field {j} at {k}");
+        }
+    }
+    for (t, (out, _, _)) in &by_topic {
+        let n = out.signals.time.len();
+        assert_eq!(
+            counts.get(t).copied(),
+            Some(n.div_ceil(decimate) as u64),
+            "{t}"
+        );
+    }
+
+    // Metadata records.
+    let meta = metadata(bytes);
+    let named = |name: &str| -> Vec<&BTreeMap<String, String>> {
+        meta.iter()
+            .filter(|(n, _)| n == name)
+            .map(|(_, m)| m)
+            .collect()
+    };
+    let rec = named("eft.record");
+    assert_eq!(rec.len(), 1);
+    let p = f.record.provenance();
+    assert_eq!(rec[0]["path"], p.path);
+    assert_eq!(rec[0]["format"], "CSV");
+    assert_eq!(
+        rec[0]["description"],
+        p.description.clone().unwrap_or_default()
+    );
+    assert_eq!(rec[0]["npts"].parse::<usize>().unwrap(), p.npts);
+    assert_eq!(rec[0]["dt_s"].parse::<f64>().unwrap(), p.dt);
+    assert_eq!(rec[0]["pga_m_s2"].parse::<f64>().unwrap(), p.pga);
+    assert_eq!(rec[0]["pga_time_s"].parse::<f64>().unwrap(), p.pga_time);
+    assert_eq!(rec[0]["processing"], p.processing.join("; "));
+    let configs = named("eft.config");
+    let summaries = named("eft.summary");
+    assert_eq!(configs.len(), outs.len());
+    assert_eq!(summaries.len(), outs.len());
+    for (cfg, out) in outs {
+        let v = &out.summary.variant;
+        let c = configs.iter().find(|m| &m["variant"] == v).expect(v);
+        let parsed: LabConfig = toml::from_str(&c["toml"]).expect("config TOML parses");
+        assert_eq!(&parsed, *cfg, "{v} config");
+        let s = summaries.iter().find(|m| &m["variant"] == v).expect(v);
+        // The text is exactly serde_json's (shortest round-trip floats) ...
+        assert_eq!(
+            s["json"],
+            serde_json::to_string(&out.summary).unwrap(),
+            "{v} summary"
+        );
+        // ... and it parses; serde_json without its `float_roundtrip` feature may read a
+        // float 1 ULP off, so the floats are compared to 2 ULP here.
+        let parsed: RunSummary = serde_json::from_str(&s["json"]).expect("summary JSON parses");
+        assert_eq!(parsed.variant, *v);
+        assert_eq!(parsed.steps, out.summary.steps);
+        assert_eq!(parsed.description, out.summary.description);
+        assert_eq!(parsed.interlock.is_some(), out.summary.interlock.is_some());
+        json_close(
+            &serde_json::to_value(&parsed).unwrap(),
+            &serde_json::to_value(&out.summary).unwrap(),
+            v,
+        );
+    }
+    let output = named("eft.output");
+    assert_eq!(output.len(), 1);
+    assert_eq!(output[0]["decimate"], decimate.to_string());
+    counts
+}
+
+/// `a` and `b` equal, floats to 2 ULP.
+fn json_close(a: &serde_json::Value, b: &serde_json::Value, at: &str) {
+    use serde_json::Value as V;
+    match (a, b) {
+        (V::Object(x), V::Object(y)) => {
+            assert_eq!(x.len(), y.len(), "{at}");
+            for (k, v) in x {
+                json_close(v, &y[k], &format!("{at}.{k}"));
+            }
+        }
+        (V::Array(x), V::Array(y)) => {
+            assert_eq!(x.len(), y.len(), "{at}");
+            for (i, (p, q)) in x.iter().zip(y).enumerate() {
+                json_close(p, q, &format!("{at}[{i}]"));
+            }
+        }
+        (V::Number(p), V::Number(q)) if p.is_f64() || q.is_f64() => {
+            let (p, q) = (p.as_f64().unwrap(), q.as_f64().unwrap());
+            let ulps = (p.to_bits() as i64 - q.to_bits() as i64).unsigned_abs();
+            assert!(ulps <= 2 && p.signum() == q.signum(), "{at}: {p} vs {q}");
+        }
+        _ => assert_eq!(a, b, "{at}"),
+    }
+}
+
+fn check_stats(stats: &McapStats, bytes: &[u8], counts: &BTreeMap<String, u64>) {
+    assert_eq!(stats.bytes, bytes.len() as u64);
+    assert_eq!(&stats.messages, counts);
+    let total: u64 = counts.values().sum();
+    assert_eq!(stats.total_messages, total);
+    assert_eq!(stats.bytes_per_message, bytes.len() as f64 / total as f64);
+}
+
+/// Names of the entries of `dir`.
+fn entries(dir: &Path) -> Vec<String> {
+    let mut v: Vec<String> = std::fs::read_dir(dir)
+        .unwrap()
+        .map(|e| e.unwrap().file_name().to_string_lossy().into_owned())
+        .collect();
+    v.sort();
+    v
+}
+
+/// Where a file kept for `tests/python/check_mcap.py` goes: under the OS temp dir, never
+/// in the repository.
+fn kept_path(name: &str) -> PathBuf {
+    let dir = std::env::temp_dir().join("eft-lab-mcap-test");
+    std::fs::create_dir_all(&dir).unwrap();
+    dir.join(name)
+}
+
+#[test]
+fn comparison_set_round_trips_bit_for_bit() {
+    let f = fixture();
+    let path = kept_path("elcentro-comparison.mcap");
+    let options = McapOptions {
+        overwrite: true,
+        ..Default::default()
+    };
+    let t0 = Instant::now();
+    let stats = write(&path, &f.record, &runs(f), &options).expect("write");
+    let elapsed = t0.elapsed();
+    let bytes = std::fs::read(&path).unwrap();
+    let outs: Vec<_> = f
+        .variants
+        .iter()
+        .map(|v| &v.config)
+        .zip(&f.outputs)
+        .collect();
+    let counts = check_file(&bytes, f, &outs, 1);
+    check_stats(&stats, &bytes, &counts);
+    assert_eq!(counts.len(), 7, "ground + 3 variants x (actuator + mass)");
+    let summary = mcap::Summary::read(&bytes).unwrap().unwrap();
+    assert!(summary.chunk_indexes.len() > 1);
+    assert!(
+        summary
+            .chunk_indexes
+            .iter()
+            .all(|c| c.compression.is_empty())
+    );
+    eprintln!(
+        "wrote {} in {:.3} s: {} bytes, {} messages, {:.1} bytes/message, {} chunks",
+        path.display(),
+        elapsed.as_secs_f64(),
+        stats.bytes,
+        stats.total_messages,
+        stats.bytes_per_message,
+        stats.chunks
+    );
+}
+
+#[test]
+fn decimate_10_gives_a_tenth_of_the_messages() {
+    let f = fixture();
+    let dir = tempfile::tempdir().unwrap();
+    let path = dir.path().join("best.mcap");
+    let (cfg, out) = (&f.variants[2].config, &f.outputs[2]);
+    let options = McapOptions {
+        decimate: 10,
+        ..Default::default()
+    };
+    let stats = write_run(&path, &f.record, cfg, out, &options).expect("write");
+    let bytes = std::fs::read(&path).unwrap();
+    let counts = check_file(&bytes, f, &[(cfg, out)], 10);
+    check_stats(&stats, &bytes, &counts);
+    let n = out.signals.time.len() as u64;
+    assert_eq!(counts["/best/actuator0"], n.div_ceil(10));
+    assert_eq!(counts["/ground_motion"], n.div_ceil(10));
+    assert_eq!(entries(dir.path()), ["best.mcap"]);
+    std::fs::copy(&path, kept_path("elcentro-best-decimate10.mcap")).unwrap();
+}
+
+#[test]
+fn decimate_zero_is_an_error_naming_the_option() {
+    let f = fixture();
+    let dir = tempfile::tempdir().unwrap();
+    let path = dir.path().join("x.mcap");
+    let options = McapOptions {
+        decimate: 0,
+        ..Default::default()
+    };
+    let e = write(&path, &f.record, &runs(f), &options).unwrap_err();
+    assert!(
+        matches!(&e, LabError::Field { key, .. } if key.contains("decimate")),
+        "{e:?}"
+    );
+    assert!(e.to_string().contains("decimate"), "{e}");
+    assert!(entries(dir.path()).is_empty());
+}
+
+#[test]
+fn decimate_beyond_the_run_keeps_only_sample_zero() {
+    let f = fixture();
+    let dir = tempfile::tempdir().unwrap();
+    let path = dir.path().join("one.mcap");
+    let options = McapOptions {
+        decimate: usize::MAX,
+        ..Default::default()
+    };
+    let stats = write(&path, &f.record, &runs(f), &options).expect("write");
+    let bytes = std::fs::read(&path).unwrap();
+    let outs: Vec<_> = f
+        .variants
+        .iter()
+        .map(|v| &v.config)
+        .zip(&f.outputs)
+        .collect();
+    let counts = check_file(&bytes, f, &outs, usize::MAX);
+    check_stats(&stats, &bytes, &counts);
+    assert!(counts.values().all(|&c| c == 1), "{counts:?}");
+}
+
+#[test]
+fn existing_output_is_refused_without_overwrite_and_replaced_with_it() {
+    let f = fixture();
+    let dir = tempfile::tempdir().unwrap();
+    let path = dir.path().join("out.mcap");
+    std::fs::write(&path, b"old contents").unwrap();
+    let (cfg, out) = (&f.variants[0].config, &f.outputs[0]);
+    let options = McapOptions {
+        decimate: 64,
+        ..Default::default()
+    };
+    let e = write_run(&path, &f.record, cfg, out, &options).unwrap_err();
+    assert!(
+        matches!(&e, LabError::OutputExists { path: p } if p.ends_with("out.mcap")),
+        "{e:?}"
+    );
+    assert_eq!(std::fs::read(&path).unwrap(), b"old contents");
+    assert_eq!(entries(dir.path()), ["out.mcap"]);
+
+    let replace = McapOptions {
+        overwrite: true,
+        ..options
+    };
+    let stats = write_run(&path, &f.record, cfg, out, &replace).expect("overwrite");
+    let bytes = std::fs::read(&path).unwrap();
+    assert_eq!(&bytes[..8], b"\x89MCAP0\r\n");
+    let counts = check_file(&bytes, f, &[(cfg, out)], 64);
+    check_stats(&stats, &bytes, &counts);
+    assert_eq!(entries(dir.path()), ["out.mcap"], "no temp file left");
+}
+
+#[test]
+fn missing_directory_fails_and_leaves_nothing_behind() {
+    let f = fixture();
+    let dir = tempfile::tempdir().unwrap();
+    let path = dir.path().join("no-such-dir").join("out.mcap");
+    let e = write(&path, &f.record, &runs(f), &McapOptions::default()).unwrap_err();
+    match &e {
+        LabError::Io { path: p, source } => {
+            assert!(p.ends_with("out.mcap"), "{p}");
+            assert_eq!(source.kind(), std::io::ErrorKind::NotFound);
+        }
+        other => panic!("expected Io, got {other:?}"),
+    }
+    assert!(entries(dir.path()).is_empty());
+}
+
+#[test]
+fn dev_full_gives_an_io_error_naming_it_and_stays_a_device() {
+    let full = Path::new("/dev/full");
+    let Ok(before) = std::fs::metadata(full) else {
+        eprintln!("no /dev/full here; skipped");
+        return;
+    };
+    let f = fixture();
+    for overwrite in [false, true] {
+        let options = McapOptions {
+            overwrite,
+            ..Default::default()
+        };
+        let e = write(full, &f.record, &runs(f), &options).unwrap_err();
+        match &e {
+            LabError::Io { path, source } => {
+                assert_eq!(path, "/dev/full");
+                assert_eq!(source.kind(), std::io::ErrorKind::StorageFull, "{source}");
+            }
+            other => panic!("expected Io, got {other:?}"),
+        }
+        let after = std::fs::metadata(full).unwrap();
+        assert_eq!(after.file_type(), before.file_type(), "still a device");
+    }
+}
+
+#[test]
+fn a_directory_as_target_is_an_io_error() {
+    let f = fixture();
+    let dir = tempfile::tempdir().unwrap();
+    let options = McapOptions {
+        overwrite: true,
+        ..Default::default()
+    };
+    let e = write(dir.path(), &f.record, &runs(f), &options).unwrap_err();
+    assert!(matches!(&e, LabError::Io { .. }), "{e:?}");
+    assert!(entries(dir.path()).is_empty());
+}
+
+#[test]
+fn duplicate_variant_names_are_refused() {
+    let f = fixture();
+    let dir = tempfile::tempdir().unwrap();
+    let path = dir.path().join("dup.mcap");
+    let r = McapRun {
+        config: &f.variants[0].config,
+        output: &f.outputs[0],
+    };
+    let e = write(&path, &f.record, &[r, r], &McapOptions::default()).unwrap_err();
+    assert!(matches!(&e, LabError::Field { .. }), "{e:?}");
+    assert!(entries(dir.path()).is_empty());
+}
+
+#[cfg(not(feature = "zstd"))]
+#[test]
+fn compression_without_the_zstd_feature_is_an_error_saying_so() {
+    let f = fixture();
+    let dir = tempfile::tempdir().unwrap();
+    let path = dir.path().join("z.mcap");
+    let options = McapOptions {
+        compression: true,
+        ..Default::default()
+    };
+    let e = write(&path, &f.record, &runs(f), &options).unwrap_err();
+    assert!(
+        matches!(&e, LabError::Field { key, .. } if key.contains("compression")),
+        "{e:?}"
+    );
+    assert!(e.to_string().contains("zstd"), "{e}");
+    assert!(entries(dir.path()).is_empty());
+}
+
+#[cfg(feature = "zstd")]
+#[test]
+fn zstd_compressed_file_round_trips() {
+    let f = fixture();
+    let dir = tempfile::tempdir().unwrap();
+    let path = dir.path().join("z.mcap");
+    let options = McapOptions {
+        compression: true,
+        decimate: 4,
+        ..Default::default()
+    };
+    let t0 = Instant::now();
+    let stats = write(&path, &f.record, &runs(f), &options).expect("write");
+    let elapsed = t0.elapsed();
+    let bytes = std::fs::read(&path).unwrap();
+    let outs: Vec<_> = f
+        .variants
+        .iter()
+        .map(|v| &v.config)
+        .zip(&f.outputs)
+        .collect();
+    let counts = check_file(&bytes, f, &outs, 4);
+    check_stats(&stats, &bytes, &counts);
+    let summary = mcap::Summary::read(&bytes).unwrap().unwrap();
+    assert!(
+        summary
+            .chunk_indexes
+            .iter()
+            .all(|c| c.compression == "zstd")
+    );
+    std::fs::copy(&path, kept_path("elcentro-comparison-zstd-decimate4.mcap")).unwrap();
+    eprintln!(
+        "zstd, decimate 4: {:.3} s, {} bytes, {:.1} bytes/message",
+        elapsed.as_secs_f64(),
+        stats.bytes,
+        stats.bytes_per_message
+    );
+}

@@ -1,0 +1,214 @@
+#!/usr/bin/env python3
+"""Check an MCAP file written by eft-lab's `mcap_out` with the `mcap` Python package.
+
+Usage: check_mcap.py FILE.mcap [--expect TOPIC=COUNT ...]
+
+Opens FILE with `mcap.reader.make_reader`, iterates every message, decodes each CDR
+payload with `struct.unpack_from('<' + 'd' * n, data, 4)` using the field list parsed
+from the channel's ros2msg schema text, and checks:
+
+* schema encoding `ros2msg`, message encoding `cdr`, CDR_LE header `00 01 00 00`, payload
+  length 4 + 8 n, every field `float64`;
+* the topics are `/ground_motion` plus `/{variant}/actuator{i}` and `/{variant}/mass{i}`,
+  with the same number of messages on every topic of one variant;
+* `log_time` strictly increases on each topic, `publish_time == log_time`, and (when the
+  `eft.output` metadata gives the decimation K) the sequence of the k-th message is k K;
+* every value is finite;
+* the `eft.record`, `eft.config` and `eft.summary` metadata records are present, one
+  config and one summary per variant, the summary JSON parses;
+* `--expect TOPIC=COUNT` counts, if given.
+
+Prints one JSON line `{topic: count}` and exits 0; on any failure prints the reasons to
+stderr and exits 1 (2 for bad usage or a file that cannot be opened).
+"""
+
+import argparse
+import json
+import math
+import re
+import struct
+import sys
+from collections import defaultdict
+
+from mcap.reader import make_reader
+
+TOPIC_RE = re.compile(r"^/(?P<variant>[^/\s]+)/(?P<kind>actuator|mass)(?P<index>\d+)$")
+EXPECTED_SCHEMAS = {
+    "/ground_motion": "eft/msg/GroundMotion",
+    "actuator": "eft/msg/Actuator",
+    "mass": "eft/msg/Mass",
+}
+
+
+def parse_fields(text):
+    """Field names of a ros2msg schema made only of float64 fields."""
+    fields = []
+    for raw in text.splitlines():
+        line = raw.split("#", 1)[0].strip()
+        if not line:
+            continue
+        parts = line.split()
+        if len(parts) != 2 or parts[0] != "float64":
+            raise ValueError(f"unsupported schema line {raw!r} (expected 'float64 name')")
+        fields.append(parts[1])
+    if not fields:
+        raise ValueError("schema has no fields")
+    return fields
+
+
+class Checker:
+    """Accumulates counts and failures while reading one file."""
+
+    def __init__(self):
+        self.errors = []
+        self.counts = defaultdict(int)
+        self.last_time = {}
+        self.fields_of = {}  # schema id -> field list, or None if unusable
+        self.meta = defaultdict(list)
+        self.summary = None
+
+    def fail(self, msg):
+        if len(self.errors) < 50:
+            self.errors.append(msg)
+
+    def read(self, f):
+        reader = make_reader(f)
+        self.summary = reader.get_summary()
+        if self.summary is None:
+            self.fail("no summary section")
+        for m in reader.iter_metadata():
+            self.meta[m.name].append(dict(m.metadata))
+        output = self.meta.get("eft.output", [{}])[0]
+        decimate = int(output["decimate"]) if "decimate" in output else None
+        for schema, channel, message in reader.iter_messages(log_time_order=False):
+            self.message(schema, channel, message, decimate)
+
+    def schema_fields(self, schema, topic):
+        if schema.id in self.fields_of:
+            return self.fields_of[schema.id]
+        if schema.encoding != "ros2msg":
+            self.fail(f"{topic}: schema encoding {schema.encoding!r}, want 'ros2msg'")
+        try:
+            fields = parse_fields(schema.data.decode("utf-8"))
+        except (ValueError, UnicodeDecodeError) as e:
+            self.fail(f"{topic}: schema {schema.name!r}: {e}")
+            fields = None
+        m = TOPIC_RE.match(topic)
+        want = EXPECTED_SCHEMAS.get(topic) or (m and EXPECTED_SCHEMAS[m.group("kind")])
+        if want is None:
+            self.fail(f"unexpected topic {topic!r}")
+        elif schema.name != want:
+            self.fail(f"{topic}: schema {schema.name!r}, want {want!r}")
+        self.fields_of[schema.id] = fields
+        return fields
+
+    def message(self, schema, channel, message, decimate):
+        topic = channel.topic
+        k = self.counts[topic]
+        self.counts[topic] += 1
+        if schema is None:
+            self.fail(f"{topic}: no schema")
+            return
+        fields = self.schema_fields(schema, topic)
+        if fields is None:
+            return
+        if channel.message_encoding != "cdr":
+            self.fail(f"{topic}: message encoding {channel.message_encoding!r}, want 'cdr'")
+        data = message.data
+        n = len(fields)
+        if data[:4] != b"\x00\x01\x00\x00":
+            self.fail(f"{topic}[{k}]: CDR header {bytes(data[:4]).hex()}, want 00010000")
+        if len(data) != 4 + 8 * n:
+            self.fail(f"{topic}[{k}]: payload {len(data)} bytes, want {4 + 8 * n}")
+            return
+        values = struct.unpack_from("<" + "d" * n, data, 4)
+        for name, v in zip(fields, values):
+            if not math.isfinite(v):
+                self.fail(f"{topic}[{k}].{name} = {v}")
+        t = message.log_time
+        if topic in self.last_time and t <= self.last_time[topic]:
+            self.fail(f"{topic}[{k}]: log_time {t} not after {self.last_time[topic]}")
+        self.last_time[topic] = t
+        if message.publish_time != t:
+            self.fail(f"{topic}[{k}]: publish_time {message.publish_time} != log_time {t}")
+        if decimate is not None and message.sequence != (k * decimate) % 2**32:
+            self.fail(f"{topic}[{k}]: sequence {message.sequence}, want {k * decimate}")
+
+    def finish(self, expect):
+        counts = self.counts
+        if "/ground_motion" not in counts:
+            self.fail("no /ground_motion messages")
+        per_variant = defaultdict(dict)
+        for topic, c in counts.items():
+            m = TOPIC_RE.match(topic)
+            if m:
+                per_variant[m.group("variant")][topic] = c
+        if not per_variant:
+            self.fail("no actuator or mass topics")
+        for variant, topics in per_variant.items():
+            if len(set(topics.values())) != 1:
+                self.fail(f"variant {variant!r}: unequal counts {topics}")
+        if self.summary is not None and self.summary.statistics is not None:
+            for cid, c in self.summary.statistics.channel_message_counts.items():
+                topic = self.summary.channels[cid].topic
+                if counts.get(topic, 0) != c:
+                    self.fail(f"{topic}: read {counts.get(topic, 0)} messages, statistics say {c}")
+
+        records = self.meta.get("eft.record", [])
+        if len(records) != 1:
+            self.fail(f"want one eft.record metadata record, got {len(records)}")
+        for name, key in (("eft.config", "toml"), ("eft.summary", "json")):
+            got = {m.get("variant"): m for m in self.meta.get(name, [])}
+            if set(got) != set(per_variant):
+                self.fail(f"{name} variants {sorted(map(str, got))}, topics {sorted(per_variant)}")
+            for variant, m in got.items():
+                if not m.get(key):
+                    self.fail(f"{name} {variant!r}: no {key!r}")
+                elif key == "json":
+                    try:
+                        s = json.loads(m[key])
+                    except ValueError as e:
+                        self.fail(f"{name} {variant!r}: JSON does not parse: {e}")
+                        continue
+                    if s.get("variant") != variant:
+                        self.fail(f"{name} {variant!r}: JSON variant {s.get('variant')!r}")
+
+        for topic, want in expect.items():
+            if counts.get(topic, 0) != want:
+                self.fail(f"{topic}: {counts.get(topic, 0)} messages, expected {want}")
+
+
+def main(argv=None):
+    ap = argparse.ArgumentParser(description=__doc__.splitlines()[0])
+    ap.add_argument("path")
+    ap.add_argument("--expect", action="append", default=[], metavar="TOPIC=COUNT")
+    args = ap.parse_args(argv)
+    expect = {}
+    for e in args.expect:
+        topic, sep, count = e.rpartition("=")
+        if not sep or not count.isdigit():
+            ap.error(f"--expect {e!r}: want TOPIC=COUNT")
+        expect[topic] = int(count)
+
+    try:
+        f = open(args.path, "rb")
+    except OSError as e:
+        print(f"check_mcap: {args.path}: {e}", file=sys.stderr)
+        return 2
+    c = Checker()
+    try:
+        with f:
+            c.read(f)
+    except Exception as e:  # a damaged file is a failure to report, not a traceback
+        c.fail(f"reading {args.path}: {type(e).__name__}: {e}")
+    c.finish(expect)
+    if c.errors:
+        for e in c.errors:
+            print(f"check_mcap: {e}", file=sys.stderr)
+        return 1
+    print(json.dumps(dict(sorted(c.counts.items()))))
+    return 0
+
+
+if __name__ == "__main__":
+    sys.exit(main())
