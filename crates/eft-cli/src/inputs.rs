@@ -35,6 +35,10 @@ pub(crate) struct RecordArgs {
     /// Scale the record to this peak ground acceleration (g).
     #[arg(long, value_name = "G")]
     pub(crate) pga: Option<f64>,
+    /// Resample the record to this interval (s) before the run (linear between samples,
+    /// which is how the simulation reads a record anyway).
+    #[arg(long, value_name = "S")]
+    pub(crate) resample: Option<f64>,
 }
 
 fn parse_format(s: &str) -> Result<Format, String> {
@@ -59,6 +63,7 @@ impl RecordArgs {
             to: self.to,
             scale: self.scale,
             pga_g: self.pga,
+            resample_dt: self.resample,
         }
     }
 }

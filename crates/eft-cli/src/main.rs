@@ -3,6 +3,7 @@
 
 mod cmd_batch;
 mod cmd_config;
+mod cmd_envelope;
 mod cmd_presets;
 mod cmd_run;
 mod inputs;
@@ -21,6 +22,8 @@ struct Cli {
 enum Command {
     /// Run a record through the closed loop (by default the comparison set).
     Run(Box<cmd_run::RunArgs>),
+    /// Servovalve sizing: the record's force-velocity demand against each valve (Fig. 5).
+    Envelope(Box<cmd_envelope::EnvelopeArgs>),
     /// Run a sweep over records and configuration keys, in parallel.
     Batch(cmd_batch::BatchArgs),
     /// List the built-in presets.
@@ -34,6 +37,7 @@ fn main() {
     let result = match cli.command {
         Command::Run(args) => cmd_run::run(&args),
         Command::Batch(args) => cmd_batch::run(&args),
+        Command::Envelope(args) => cmd_envelope::run(&args),
         Command::Presets => cmd_presets::run(),
         Command::Config(args) => cmd_config::run(&args),
     };

@@ -442,3 +442,62 @@ fn batch_rows_equal_single_runs_for_any_thread_count_and_resume() {
     assert_eq!(rows[1..], csv_rows(&one)[1..]);
     assert!(!out.join("journal.jsonl").exists());
 }
+
+#[test]
+fn envelope_verdicts_for_el_centro() {
+    let dir = tempfile::tempdir().unwrap();
+    let out = eft(
+        &[
+            "envelope",
+            "--record",
+            &record("elcentro.csv"),
+            "--summary",
+            "e.json",
+        ],
+        dir.path(),
+    );
+    assert!(
+        out.status.success(),
+        "{}",
+        String::from_utf8_lossy(&out.stderr)
+    );
+    let text = String::from_utf8(out.stdout).unwrap();
+    assert!(text.contains("smallest adequate valve: 90gpm"), "{text}");
+    let report: serde_json::Value =
+        serde_json::from_str(&std::fs::read_to_string(dir.path().join("e.json")).unwrap()).unwrap();
+    let verdict = |name: &str| {
+        report["valves"]
+            .as_array()
+            .unwrap()
+            .iter()
+            .find(|v| v["name"] == name)
+            .unwrap()["adequate"]
+            .as_bool()
+            .unwrap()
+    };
+    // The paper: 90 gpm adequate for El Centro; 15 and 30 gpm not for the full record.
+    assert!(verdict("90gpm"));
+    assert!(!verdict("15gpm") && !verdict("30gpm"));
+    // Independent bound: peak relative velocity 0.233 m/s (records/README.md) exceeds
+    // alpha q_max / A of the 30 gpm valve, 0.8 * 1.893e-3 * sqrt(17.2/6.895) / 0.0174.
+    let usable_30 =
+        0.8 * 30.0 * 3.785411784e-3 / 60.0 * (17.2e6f64 / 6.894757293168e6).sqrt() / 0.0174;
+    assert!(usable_30 < 0.233);
+    // The configured valve alone.
+    let out = eft(
+        &[
+            "envelope",
+            "--record",
+            &record("elcentro.csv"),
+            "--configured",
+            "--valve",
+            "30gpm",
+        ],
+        dir.path(),
+    );
+    let text = String::from_utf8(out.stdout).unwrap();
+    assert!(
+        text.contains("30gpm") && text.contains("INADEQUATE") && !text.contains("90gpm"),
+        "{text}"
+    );
+}

@@ -13,6 +13,9 @@
 //! "record.scale" = [1.0]
 //! ```
 //!
+//! Optional keys: `from_s`/`to_s` (segment every record), `mcap = true` (write each run to
+//! `runs/run{id}.mcap`) and `mcap_decimate = K`.
+//!
 //! Runs are numbered in a fixed order (records outermost, then the sweep keys sorted by
 //! name, each in the order of its values), so run ids and rows never depend on scheduling.
 
@@ -45,9 +48,19 @@ pub struct SweepFile {
     /// End of the segment (s).
     #[serde(default)]
     pub to_s: Option<f64>,
+    /// Also write every run's signals to `runs/run{id}.mcap` in the output directory.
+    #[serde(default)]
+    pub mcap: bool,
+    /// Keep every K-th sample in those MCAP files.
+    #[serde(default = "one")]
+    pub mcap_decimate: usize,
     /// Swept keys and their values.
     #[serde(default)]
     pub sweep: BTreeMap<String, Vec<toml::Value>>,
+}
+
+fn one() -> usize {
+    1
 }
 
 /// One run of a sweep: its id, record and parameter values.
@@ -72,6 +85,8 @@ pub struct Sweep {
     pub runs: Vec<RunSpec>,
     /// Swept keys, sorted.
     pub keys: Vec<String>,
+    /// Keep every K-th sample of each run in `runs/run{id}.mcap`; None: no MCAP per run.
+    pub mcap_decimate: Option<usize>,
 }
 
 /// The result row of one run (worst over actuators for N > 1).
@@ -156,6 +171,7 @@ pub fn load_sweep(path: &Path) -> Result<Sweep, LabError> {
         base,
         runs,
         keys,
+        mcap_decimate: file.mcap.then_some(file.mcap_decimate),
     };
     // Every combination must make a valid configuration before anything runs.
     for spec in &sweep.runs {
@@ -236,8 +252,8 @@ impl Sweep {
         Ok((cfg, scale))
     }
 
-    /// Run one spec.
-    pub fn run_one(&self, spec: &RunSpec) -> Row {
+    /// Run one spec; with `mcap_dir`, also write its MCAP file there.
+    pub fn run_one(&self, spec: &RunSpec, mcap_dir: Option<&Path>) -> Row {
         let params = spec
             .params
             .iter()
@@ -250,7 +266,23 @@ impl Sweep {
             } else {
                 self.records[spec.record].scale(scale)?
             };
-            run(&rec, &cfg, &format!("run{}", spec.id))
+            let name = format!("run{}", spec.id);
+            let out = run(&rec, &cfg, &name)?;
+            if let (Some(dir), Some(decimate)) = (mcap_dir, self.mcap_decimate) {
+                let options = crate::mcap_out::McapOptions {
+                    decimate,
+                    compression: false,
+                    overwrite: true,
+                };
+                crate::mcap_out::write_run(
+                    dir.join(format!("{name}.mcap")),
+                    &rec,
+                    &cfg,
+                    &out,
+                    &options,
+                )?;
+            }
+            Ok(out)
         });
         match result {
             Ok(out) => Row {
@@ -333,6 +365,10 @@ pub fn run_sweep(
         .iter()
         .filter(|s| !done.contains_key(&s.id))
         .collect();
+    let mcap_dir = out.dir.join("runs");
+    if sweep.mcap_decimate.is_some() {
+        std::fs::create_dir_all(&mcap_dir).map_err(|e| LabError::io(&mcap_dir, e))?;
+    }
     let journal = std::fs::OpenOptions::new()
         .create(true)
         .append(true)
@@ -349,7 +385,7 @@ pub fn run_sweep(
     let rows: Vec<Row> = pool.install(|| {
         todo.par_iter()
             .map(|spec| {
-                let row = sweep.run_one(spec);
+                let row = sweep.run_one(spec, Some(&mcap_dir));
                 if let Ok(line) = serde_json::to_string(&row) {
                     if let Ok(mut j) = journal.lock() {
                         let _ = writeln!(j, "{line}");

@@ -26,10 +26,12 @@ pub struct RecordRequest {
     pub scale: Option<f64>,
     /// Scale to this peak ground acceleration (in g).
     pub pga_g: Option<f64>,
+    /// Resample to this interval (s), linearly (the record's own interpretation).
+    pub resample_dt: Option<f64>,
 }
 
 impl RecordRequest {
-    /// Read, segment and scale, in that order.
+    /// Read, segment, scale and resample, in that order.
     pub fn load(&self) -> Result<Record, LabError> {
         let options = ReadOptions {
             format: self.format,
@@ -53,6 +55,9 @@ impl RecordRequest {
         }
         if let Some(pga) = self.pga_g {
             rec = rec.scale_to_pga(pga * record::G)?;
+        }
+        if let Some(dt) = self.resample_dt {
+            rec = rec.resample(dt)?;
         }
         Ok(rec)
     }
