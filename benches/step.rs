@@ -1,10 +1,17 @@
-//! Cost of one controller period of the closed loop (4 RK4 substeps unless named), and
-//! allocations per step (divan's allocation profiler: must read 0).
+//! Cost of one controller period of the closed loop (4 RK4 substeps unless named), of a
+//! whole El Centro run, and allocations per step (divan's allocation profiler: must read 0).
+//!
+//! The per-period benchmarks drive the loop with the El Centro record (tiled, so a long
+//! benchmark never runs past its end into a decaying, denormal-prone tail) through
+//! `GroundMotion`, the command of a real test: `SineForce` would spend most of its time in
+//! libm's sin and cos.
+
+use std::sync::OnceLock;
 
 use divan::{AllocProfiler, Bencher, black_box};
 use eft_core::{
-    Actuator, Clock, Config, ControllerParams, Correction, FlowLaw, Integrator, Limits, Plant,
-    SensorSet, Simulation, SineForce, Structure, Timing, Valve,
+    Actuator, Clock, Config, ControllerParams, Correction, FlowLaw, GroundMotion, Integrator,
+    Limits, Plant, Record, SensorSet, Simulation, Structure, Timing, Valve,
 };
 
 #[global_allocator]
@@ -12,6 +19,41 @@ static ALLOC: AllocProfiler = AllocProfiler::system();
 
 fn main() {
     divan::main();
+}
+
+/// Controller rate of every benchmark (Hz).
+const RATE: f64 = 4096.0;
+
+/// `records/elcentro.csv` in m/s^2 (its second column is in g) and its interval (s).
+fn elcentro() -> &'static (f64, Vec<f64>) {
+    static RECORD: OnceLock<(f64, Vec<f64>)> = OnceLock::new();
+    RECORD.get_or_init(|| {
+        let path = concat!(env!("CARGO_MANIFEST_DIR"), "/records/elcentro.csv");
+        let text = std::fs::read_to_string(path).expect("records/elcentro.csv");
+        let mut t = Vec::new();
+        let mut a = Vec::new();
+        for line in text.lines().skip(1).filter(|l| !l.trim().is_empty()) {
+            let mut cols = line.split(',');
+            let mut next = || -> f64 { cols.next().unwrap().trim().parse().unwrap() };
+            t.push(next());
+            a.push(next() * eft_core::G);
+        }
+        (t[1] - t[0], a)
+    })
+}
+
+/// The El Centro record repeated end to end (about 2.2 h of motion, 32 M periods).
+fn tiled_elcentro() -> &'static [f64] {
+    static TILED: OnceLock<Vec<f64>> = OnceLock::new();
+    TILED.get_or_init(|| {
+        let (_, a) = elcentro();
+        let mut out = Vec::with_capacity(a.len() * 256);
+        for _ in 0..256 {
+            // Drop the closing sample so the copies join without a repeated point.
+            out.extend_from_slice(&a[..a.len() - 1]);
+        }
+        out
+    })
 }
 
 fn sdof(law: FlowLaw, corr: Correction, timing: Timing, integrator: Integrator) -> Config<1> {
@@ -25,10 +67,11 @@ fn sdof(law: FlowLaw, corr: Correction, timing: Timing, integrator: Integrator) 
 }
 
 fn bench_steps<const N: usize>(b: Bencher, cfg: Config<N>) {
-    let cmd = SineForce {
-        amplitude: [1e3; N],
-        omega: 20.0,
+    let record = Record {
+        dt: elcentro().0,
+        samples: tiled_elcentro(),
     };
+    let cmd = GroundMotion::new(record, cfg.plant.structure.mass).unwrap();
     let mut sim = Simulation::new(&cfg, cmd).unwrap();
     b.bench_local(|| black_box(sim.step().unwrap().force[0]));
 }
@@ -86,7 +129,7 @@ fn building<const N: usize>(integrator: Integrator) -> Config<N> {
         limits: [Limits::NONE; N],
         clock: Clock {
             timing: Timing::Digital,
-            rate: 4096.0,
+            rate: RATE,
             substeps: 4,
             delay: 1,
         },
@@ -96,13 +139,75 @@ fn building<const N: usize>(integrator: Integrator) -> Config<N> {
 }
 
 /// Shear buildings of N masses, linear stories, RK4 on the tridiagonal structure.
-#[divan::bench(consts = [1, 2, 5, 10, 20, 50])]
+#[divan::bench(consts = [1, 2, 5, 10, 15, 20, 25, 30, 40, 50])]
 fn building_rk4<const N: usize>(b: Bencher) {
     bench_steps(b, building::<N>(Integrator::Rk4));
 }
 
 /// Shear buildings of N masses with the dense propagator.
-#[divan::bench(consts = [1, 2, 5, 10, 20])]
+#[divan::bench(consts = [1, 2, 5, 10, 15, 20, 25, 30, 40])]
 fn building_propagator<const N: usize>(b: Bencher) {
     bench_steps(b, building::<N>(Integrator::Propagator));
+}
+
+/// The paper's default test, `Config::paper` with prediction and feedforward, for the
+/// named flow law and correction.
+fn elcentro_config(law: FlowLaw, corr: Correction) -> Config<1> {
+    let mut c = Config::paper(Valve::gpm90(law), corr);
+    c.controllers[0].prediction = true;
+    c.controllers[0].feedforward = true;
+    c
+}
+
+/// Periods in the whole El Centro record (31.2 s at 4096 Hz).
+fn elcentro_periods() -> usize {
+    let (dt, a) = elcentro();
+    ((a.len() - 1) as f64 * dt * RATE).round() as usize
+}
+
+fn bench_elcentro(b: Bencher, cfg: Config<1>) {
+    let (dt, a) = elcentro();
+    let record = Record {
+        dt: *dt,
+        samples: a,
+    };
+    let periods = elcentro_periods();
+    b.with_inputs(|| Simulation::new(&cfg, GroundMotion::new(record, [7940.0]).unwrap()).unwrap())
+        .bench_local_values(|mut sim| {
+            let mut peak = 0.0_f64;
+            for _ in 0..periods {
+                peak = peak.max(sim.step().unwrap().force[0].abs());
+            }
+            black_box(peak)
+        });
+}
+
+/// A whole El Centro run (127,795 periods of 4 substeps), simulation only: the record is
+/// parsed and the `Simulation` built outside the timed region.
+#[divan::bench(sample_count = 20)]
+fn elcentro_run_linear_flow_linear_correction(b: Bencher) {
+    bench_elcentro(b, elcentro_config(FlowLaw::Linear, Correction::Linear));
+}
+
+/// The same with nonlinear flow and the nonlinear correction.
+#[divan::bench(sample_count = 20)]
+fn elcentro_run_nonlinear_flow_nonlinear_correction(b: Bencher) {
+    bench_elcentro(
+        b,
+        elcentro_config(FlowLaw::Nonlinear, Correction::Nonlinear),
+    );
+}
+
+/// Building the simulation of the default test (validation, stability check, propagator).
+#[divan::bench]
+fn elcentro_setup(b: Bencher) {
+    let (dt, a) = elcentro();
+    let record = Record {
+        dt: *dt,
+        samples: a,
+    };
+    let cfg = elcentro_config(FlowLaw::Linear, Correction::Linear);
+    b.bench_local(|| {
+        black_box(Simulation::new(&cfg, GroundMotion::new(record, [7940.0]).unwrap()).is_ok())
+    });
 }

@@ -210,7 +210,8 @@ impl Valve {
 pub fn signed_root(d: f64) -> f64 {
     let eps = FLOW_ROOT_REGULARISATION;
     if d.abs() >= eps {
-        sgn(d) * sqrt(d.abs())
+        // `sgn(d) sqrt(|d|)` for the nonzero d here, without a multiply after the root.
+        sqrt(d.abs()).copysign(d)
     } else {
         d / sqrt(eps)
     }

@@ -1,12 +1,9 @@
 //! Fixed-step RK4, its stability check, and the precomputed propagator of linear models.
 
-use nalgebra::SMatrix;
-use nalgebra::SVector;
-
 use crate::command::CommandSample;
 use crate::math::{ln, sqrt};
 use crate::sensors::Rng;
-use crate::state::PlantState;
+use crate::state::{PlantState, axpy};
 
 /// Radius of a half-disk `|z| <= r, Re z <= 0` inside the RK4 stability region. The region
 /// reaches -2.785 on the real axis and +-2.828i on the imaginary axis, but its boundary comes
@@ -57,6 +54,57 @@ where
     s.add_scaled(2.0 * h6, &k2);
     s.add_scaled(2.0 * h6, &k3);
     s.add_scaled(h6, &k4);
+}
+
+/// A derivative `eval(state, command, out)` for [`rk4_step_with`]; implementors mark
+/// `eval` `#[inline(always)]` so the four stages are inlined into one straight-line body
+/// and the stage states stay in registers.
+pub(crate) trait Derivative<const N: usize> {
+    /// Write the derivative at `s` under `cmd` into `out`.
+    fn eval(&self, s: &PlantState<N>, cmd: &CommandSample<N>, out: &mut PlantState<N>);
+}
+
+/// [`rk4_step`] with the command given at the start, midpoint and end of the step, and
+/// the derivative `f`. With `SKIP_Z` the hysteretic block is left
+/// untouched (a linear structure, whose `z` stays zero and whose derivative leaves `dz`
+/// zero); otherwise it is the same arithmetic as [`rk4_step`], in the same order.
+#[inline(always)]
+pub(crate) fn rk4_step_with<const N: usize, const SKIP_Z: bool, F>(
+    s: &mut PlantState<N>,
+    h: f64,
+    cmd: [&CommandSample<N>; 3],
+    f: &F,
+) where
+    F: Derivative<N>,
+{
+    let [start, mid, end] = cmd;
+    let stage = |base: &PlantState<N>, hk: f64, k: &PlantState<N>| {
+        let mut tmp = *base;
+        axpy(&mut tmp.x, hk, &k.x);
+        axpy(&mut tmp.v, hk, &k.v);
+        axpy(&mut tmp.p, hk, &k.p);
+        if !SKIP_Z {
+            axpy(&mut tmp.z, hk, &k.z);
+        }
+        tmp
+    };
+    let mut k1 = PlantState::ZERO;
+    let mut k2 = PlantState::ZERO;
+    let mut k3 = PlantState::ZERO;
+    let mut k4 = PlantState::ZERO;
+    f.eval(s, start, &mut k1);
+    f.eval(&stage(s, 0.5 * h, &k1), mid, &mut k2);
+    f.eval(&stage(s, 0.5 * h, &k2), mid, &mut k3);
+    f.eval(&stage(s, h, &k3), end, &mut k4);
+    let h6 = h / 6.0;
+    for (w, k) in [(h6, &k1), (2.0 * h6, &k2), (2.0 * h6, &k3), (h6, &k4)] {
+        axpy(&mut s.x, w, &k.x);
+        axpy(&mut s.v, w, &k.v);
+        axpy(&mut s.p, w, &k.p);
+        if !SKIP_Z {
+            axpy(&mut s.z, w, &k.z);
+        }
+    }
 }
 
 /// Scales that make the state components comparable for the power iteration (m, m/s, Pa, m).
@@ -138,14 +186,52 @@ where
 /// start and at the end of the substep.
 const INPUT_KINDS: usize = 9;
 
-type Block<const N: usize> = SMatrix<f64, N, N>;
+/// One column of a linear map onto the linear state `(x, v, p)`.
+type Column<const N: usize> = [[f64; N]; 3];
+
+/// `out += col * u`. Column by column, so the rows vectorise and every entry sums its terms
+/// in column order (a term with an exactly zero coefficient never changes a sum that starts
+/// at +0, which keeps decoupled masses bit-identical to their own smaller model).
+#[inline(always)]
+fn add_column<const N: usize>(out: &mut Column<N>, col: &Column<N>, u: f64) {
+    for (o, c) in out.iter_mut().zip(col.iter()) {
+        for (oi, ci) in o.iter_mut().zip(c.iter()) {
+            *oi += ci * u;
+        }
+    }
+}
+
+/// `out += sum_j cols[j] * u[j]`.
+#[inline(always)]
+fn add_columns<const N: usize>(out: &mut Column<N>, cols: &[Column<N>; N], u: &[f64; N]) {
+    for (col, uj) in cols.iter().zip(u.iter()) {
+        add_column(out, col, *uj);
+    }
+}
+
+/// The state's linear blocks `(x, v, p)` as one column.
+#[inline(always)]
+fn linear_part<const N: usize>(s: &PlantState<N>) -> Column<N> {
+    [s.x, s.v, s.p]
+}
+
+/// Write a column back into the state's linear blocks.
+#[inline(always)]
+fn set_linear_part<const N: usize>(s: &mut PlantState<N>, c: &Column<N>) {
+    let [x, v, p] = *c;
+    s.x = x;
+    s.v = v;
+    s.p = p;
+}
 
 /// RK4 of a linear model as one precomputed linear map:
 /// `[x v p]' = Phi [x v p] + sum_k Gamma_k u_k`, equal to [`rk4_step`] to rounding.
 #[derive(Clone, Copy, Debug, PartialEq)]
 pub struct Propagator<const N: usize> {
-    phi: [[Block<N>; 3]; 3],
-    gamma: [[Block<N>; INPUT_KINDS]; 3],
+    /// Columns of Phi, by state block (x, v, p) and index.
+    phi: [[Column<N>; N]; 3],
+    /// Columns of each Gamma_k.
+    gamma: [[Column<N>; N]; INPUT_KINDS],
     used: [bool; INPUT_KINDS],
 }
 
@@ -177,20 +263,30 @@ fn input_mut<const N: usize>(inputs: &mut StepInputs<N>, kind: usize) -> &mut [f
     }
 }
 
-fn block_of<const N: usize>(s: &PlantState<N>, b: usize) -> &[f64; N] {
-    match b {
-        0 => &s.x,
-        1 => &s.v,
-        _ => &s.p,
-    }
-}
-
 fn block_of_mut<const N: usize>(s: &mut PlantState<N>, b: usize) -> &mut [f64; N] {
     match b {
         0 => &mut s.x,
         1 => &mut s.v,
         _ => &mut s.p,
     }
+}
+
+/// Columns of a linear map on (x, v, p): `advance` applied to each unit state.
+fn state_columns<const N: usize>(
+    mut advance: impl FnMut(&mut PlantState<N>),
+) -> [[Column<N>; N]; 3] {
+    let mut phi = [[[[0.0; N]; 3]; N]; 3];
+    for (block, cols) in phi.iter_mut().enumerate() {
+        for (j, col) in cols.iter_mut().enumerate() {
+            let mut s = PlantState::ZERO;
+            if let Some(e) = block_of_mut(&mut s, block).get_mut(j) {
+                *e = 1.0;
+            }
+            advance(&mut s);
+            *col = linear_part(&s);
+        }
+    }
+    phi
 }
 
 impl<const N: usize> Propagator<N> {
@@ -205,46 +301,22 @@ impl<const N: usize> Propagator<N> {
             start: CommandSample::ZERO,
             end: CommandSample::ZERO,
         };
-        let mut phi = [[Block::<N>::zeros(); 3]; 3];
-        let mut gamma = [[Block::<N>::zeros(); INPUT_KINDS]; 3];
-        for col_block in 0..3 {
-            for j in 0..N {
-                let mut s = PlantState::ZERO;
-                if let Some(e) = block_of_mut(&mut s, col_block).get_mut(j) {
-                    *e = 1.0;
-                }
-                rk4_step(&mut s, h, &zero_inputs, f);
-                for (row_block, row) in phi.iter_mut().enumerate() {
-                    for (i, value) in block_of(&s, row_block).iter().enumerate() {
-                        if let Some(m) = row.get_mut(col_block).and_then(|b| b.get_mut((i, j))) {
-                            *m = *value;
-                        }
-                    }
-                }
-            }
-        }
-        for kind in 0..INPUT_KINDS {
-            for j in 0..N {
+        let phi = state_columns(|s| rk4_step(s, h, &zero_inputs, f));
+        let mut gamma = [[[[0.0; N]; 3]; N]; INPUT_KINDS];
+        for (kind, cols) in gamma.iter_mut().enumerate() {
+            for (j, col) in cols.iter_mut().enumerate() {
                 let mut u = zero_inputs;
                 if let Some(e) = input_mut(&mut u, kind).get_mut(j) {
                     *e = 1.0;
                 }
                 let mut s = PlantState::ZERO;
                 rk4_step(&mut s, h, &u, f);
-                for (row_block, row) in gamma.iter_mut().enumerate() {
-                    for (i, value) in block_of(&s, row_block).iter().enumerate() {
-                        if let Some(m) = row.get_mut(kind).and_then(|b| b.get_mut((i, j))) {
-                            *m = *value;
-                        }
-                    }
-                }
+                *col = linear_part(&s);
             }
         }
         let mut used = [false; INPUT_KINDS];
-        for (kind, u) in used.iter_mut().enumerate() {
-            *u = gamma
-                .iter()
-                .any(|row| row.get(kind).is_some_and(|b| b.iter().any(|v| *v != 0.0)));
+        for (u, cols) in used.iter_mut().zip(gamma.iter()) {
+            *u = cols.iter().flatten().flatten().any(|v| *v != 0.0);
         }
         Propagator { phi, gamma, used }
     }
@@ -252,25 +324,71 @@ impl<const N: usize> Propagator<N> {
     /// Advance `s` by one substep.
     #[inline]
     pub fn apply(&self, s: &mut PlantState<N>, inputs: &StepInputs<N>) {
-        let xs = [
-            SVector::<f64, N>::from(s.x),
-            SVector::<f64, N>::from(s.v),
-            SVector::<f64, N>::from(s.p),
-        ];
-        let mut next = [SVector::<f64, N>::zeros(); 3];
-        for ((out, phi_row), gamma_row) in next.iter_mut().zip(&self.phi).zip(&self.gamma) {
-            for (m, x) in phi_row.iter().zip(&xs) {
-                out.gemv(1.0, m, x, 1.0);
-            }
-            for (kind, (m, used)) in gamma_row.iter().zip(&self.used).enumerate() {
-                if *used {
-                    out.gemv(1.0, m, &SVector::from(*input(inputs, kind)), 1.0);
-                }
+        let xs = linear_part(s);
+        let mut next = [[0.0; N]; 3];
+        for (cols, x) in self.phi.iter().zip(xs.iter()) {
+            add_columns(&mut next, cols, x);
+        }
+        for (kind, (cols, used)) in self.gamma.iter().zip(self.used.iter()).enumerate() {
+            if *used {
+                add_columns(&mut next, cols, input(inputs, kind));
             }
         }
-        let [x, v, p] = next;
-        s.x = x.into();
-        s.v = v.into();
-        s.p = p.into();
+        set_linear_part(s, &next);
+    }
+}
+
+/// A linear model advanced over a whole controller period of `n` substeps whose only
+/// input is held constant (digital and mixed timing): `[x v p]_(k+1) = Phi^n [x v p]_k +
+/// (sum_(j<n) Phi^j Gamma_held) held`. It is built by applying the substep [`Propagator`]
+/// `n` times to unit vectors, so it equals `n` plain RK4 substeps to rounding, at the cost
+/// of a single map.
+#[derive(Clone, Copy, Debug, PartialEq)]
+pub struct HeldPropagator<const N: usize> {
+    /// Columns of Phi^n, by state block (x, v, p) and index.
+    phi: [[Column<N>; N]; 3],
+    /// Columns of the held-input map.
+    gamma: [Column<N>; N],
+}
+
+impl<const N: usize> HeldPropagator<N> {
+    /// Compose `substeps` applications of `step` with the held volts as the only input (the
+    /// command inputs of `step` are taken as zero).
+    pub fn compose(step: &Propagator<N>, substeps: usize) -> Self {
+        let zero_inputs = StepInputs {
+            held: [0.0; N],
+            start: CommandSample::ZERO,
+            end: CommandSample::ZERO,
+        };
+        let phi = state_columns(|s| {
+            for _ in 0..substeps {
+                step.apply(s, &zero_inputs);
+            }
+        });
+        let mut gamma = [[[0.0; N]; 3]; N];
+        for (j, col) in gamma.iter_mut().enumerate() {
+            let mut u = zero_inputs;
+            if let Some(e) = u.held.get_mut(j) {
+                *e = 1.0;
+            }
+            let mut s = PlantState::ZERO;
+            for _ in 0..substeps {
+                step.apply(&mut s, &u);
+            }
+            *col = linear_part(&s);
+        }
+        HeldPropagator { phi, gamma }
+    }
+
+    /// Advance `s` by the whole period under `held` volts.
+    #[inline]
+    pub fn apply(&self, s: &mut PlantState<N>, held: &[f64; N]) {
+        let xs = linear_part(s);
+        let mut next = [[0.0; N]; 3];
+        for (cols, x) in self.phi.iter().zip(xs.iter()) {
+            add_columns(&mut next, cols, x);
+        }
+        add_columns(&mut next, &self.gamma, held);
+        set_linear_part(s, &next);
     }
 }

@@ -72,6 +72,12 @@ impl SensorParams {
         delay: 0,
     };
 
+    /// True when a sampled reading equals the true value bit for bit: gain 1, no noise,
+    /// no ADC, no delay.
+    pub fn is_perfect(&self) -> bool {
+        self.gain == 1.0 && self.noise_std <= 0.0 && self.bits == 0 && self.delay == 0
+    }
+
     /// Check the parameters of a channel of actuator `i`.
     pub fn validate(&self, i: usize) -> Result<(), Error> {
         positive(Field::Sensor, i, self.gain)?;

@@ -14,10 +14,13 @@ use crate::controller::{
     Controller, ControllerInput, ControllerOutput, ControllerParams, Correction, VelocitySource,
 };
 use crate::error::{Error, Field};
-use crate::hydraulics::{Actuator, FLOW_ROOT_REGULARISATION, FlowLaw, Valve};
-use crate::integrate::{Propagator, RK4_CHECK_RADIUS, StepInputs, fastest_eigenvalue, rk4_step};
+use crate::hydraulics::{Actuator, FLOW_ROOT_REGULARISATION, FlowLaw, Valve, signed_root};
+use crate::integrate::{
+    Derivative, HeldPropagator, Propagator, RK4_CHECK_RADIUS, StepInputs, fastest_eigenvalue,
+    rk4_step_with,
+};
 use crate::interlock::{Limits, Trip};
-use crate::math::sqrt;
+use crate::math::{sgn, sqrt};
 use crate::plant::Plant;
 use crate::sensors::{DELAY_CAPACITY, DelayLine, Sensor, SensorParams};
 use crate::state::PlantState;
@@ -59,8 +62,17 @@ pub enum Integrator {
 }
 
 /// Largest N for which [`Integrator::Auto`] picks the dense propagator (its cost grows as
-/// N^2 while RK4 on the tridiagonal structure grows as N).
-pub const PROPAGATOR_MAX_N: usize = 6;
+/// N^2 while RK4 on the tridiagonal structure grows as N). Chosen by measurement (benches/
+/// step.rs) for digital and mixed timing, where one composed map advances the whole
+/// controller period: it costs 12 N^2 multiply-adds a period against RK4's 16 derivative
+/// evaluations, and stays ahead of RK4 up to about N = 28.
+pub const PROPAGATOR_MAX_N: usize = 24;
+
+/// Largest N for which [`Integrator::Auto`] picks the dense propagator under analog timing
+/// (at most [`PROPAGATOR_MAX_N`]): the command changes within the period, so the map is
+/// applied every substep with the command inputs as well, about 84 N^2 multiply-adds a
+/// period, and RK4 catches up near N = 8.
+pub const PROPAGATOR_MAX_N_ANALOG: usize = 6;
 
 /// The four sensor channels of one actuator and its mass.
 #[derive(Clone, Copy, Debug, PartialEq)]
@@ -164,6 +176,97 @@ pub struct Sample<const N: usize> {
     pub tripped: bool,
 }
 
+/// Derivative modes, one monomorphised derivative each: volts held over the period
+/// (digital timing, and every timing once tripped, with zero volts), the mixed analog
+/// force loop around held volts, and the analog controller.
+const HELD: u8 = 0;
+const MIXED: u8 = 1;
+const ANALOG: u8 = 2;
+
+/// Constants of the derivative derived once from the plant, so the step path does no
+/// division and no drive-chain arithmetic (`ValveDrive::kc`).
+#[derive(Clone, Copy, Debug)]
+struct Derived<const N: usize> {
+    /// Story stiffness k (N/m).
+    stiffness: [f64; N],
+    /// Story damping plus the Rayleigh stiffness term, `c + a1 k` (N s/m).
+    damping: [f64; N],
+    /// Rayleigh mass term `a0 m` (N s/m).
+    mass_damping: [f64; N],
+    /// `1 / m` (1/kg).
+    inv_mass: [f64; N],
+    /// Piston area A (m^2).
+    area: [f64; N],
+    /// Valve drive gain Kc (1/V).
+    kc: [f64; N],
+    /// Linear-law flow gain Kv and flow-pressure coefficient Gv.
+    flow_gain: [f64; N],
+    pressure_coeff: [f64; N],
+    /// Nonlinear-law maximum flow q_max (m^3/s).
+    q_max: [f64; N],
+    /// `1 / ps` (1/Pa).
+    inv_supply: [f64; N],
+    /// Leakage G (m^5/(N s)).
+    leakage: [f64; N],
+    /// `1 / C12` (N/m^5).
+    inv_compressibility: [f64; N],
+    /// `G / C12` and `A / C12`, the nonlinear law's pressure-rate coefficients.
+    leakage_rate: [f64; N],
+    area_rate: [f64; N],
+    /// Valves following the nonlinear law.
+    nonlinear: [bool; N],
+    /// Every story linear: no hysteretic state.
+    linear_structure: bool,
+    /// Every valve linear.
+    linear_flow: bool,
+}
+
+impl<const N: usize> Derived<N> {
+    fn new(plant: &Plant<N>) -> Self {
+        let st = &plant.structure;
+        let (a0, a1) = (st.rayleigh.mass_coeff, st.rayleigh.stiffness_coeff);
+        let mut d = Derived {
+            stiffness: [0.0; N],
+            damping: [0.0; N],
+            mass_damping: [0.0; N],
+            inv_mass: [0.0; N],
+            area: [0.0; N],
+            kc: [0.0; N],
+            flow_gain: [0.0; N],
+            pressure_coeff: [0.0; N],
+            q_max: [0.0; N],
+            inv_supply: [0.0; N],
+            leakage: [0.0; N],
+            inv_compressibility: [0.0; N],
+            leakage_rate: [0.0; N],
+            area_rate: [0.0; N],
+            nonlinear: [false; N],
+            linear_structure: st.is_linear(),
+            linear_flow: plant.valves.iter().all(|v| v.law == FlowLaw::Linear),
+        };
+        for i in 0..N {
+            let (story, m) = (&st.stories[i], st.mass[i]);
+            let (act, valve) = (&plant.actuators[i], &plant.valves[i]);
+            d.stiffness[i] = story.stiffness;
+            d.damping[i] = story.damping + a1 * story.stiffness;
+            d.mass_damping[i] = a0 * m;
+            d.inv_mass[i] = 1.0 / m;
+            d.area[i] = act.area;
+            d.kc[i] = valve.drive.kc();
+            d.flow_gain[i] = valve.flow_gain;
+            d.pressure_coeff[i] = valve.pressure_coeff;
+            d.q_max[i] = valve.q_max;
+            d.inv_supply[i] = 1.0 / act.supply_pressure;
+            d.leakage[i] = act.leakage;
+            d.inv_compressibility[i] = 1.0 / act.compressibility;
+            d.leakage_rate[i] = act.leakage / act.compressibility;
+            d.area_rate[i] = act.area / act.compressibility;
+            d.nonlinear[i] = valve.law == FlowLaw::Nonlinear;
+        }
+        d
+    }
+}
+
 /// The part of the loop inside the derivative: plant, controllers and analog sensor gains.
 #[derive(Clone, Copy, Debug)]
 struct Model<const N: usize> {
@@ -171,11 +274,27 @@ struct Model<const N: usize> {
     controllers: [Controller; N],
     sensors: [SensorSet; N],
     timing: Timing,
+    k: Derived<N>,
 }
 
 impl<const N: usize> Model<N> {
+    fn new(
+        plant: Plant<N>,
+        controllers: [Controller; N],
+        sensors: [SensorSet; N],
+        timing: Timing,
+    ) -> Self {
+        Model {
+            plant,
+            controllers,
+            sensors,
+            timing,
+            k: Derived::new(&plant),
+        }
+    }
+
     /// Controller input from the true state through the analog sensor gains.
-    #[inline]
+    #[inline(always)]
     fn analog_input(
         &self,
         i: usize,
@@ -197,9 +316,112 @@ impl<const N: usize> Model<N> {
         }
     }
 
-    /// The derivative of the closed loop; `safe` closes every valve.
-    #[inline]
-    fn derivative(
+    /// Mechanical part of the derivative, as [`Plant::mechanics`] with the constants
+    /// derived once: `x' = v`, `v'` and `z'` (left untouched for a linear structure, `LS`);
+    /// returns the actuator forces.
+    #[inline(always)]
+    fn mechanics<const LS: bool>(&self, s: &PlantState<N>, out: &mut PlantState<N>) -> [f64; N] {
+        let k = &self.k;
+        let mut f = [0.0; N];
+        for i in 0..N {
+            f[i] = k.area[i] * s.p[i];
+        }
+        out.x = s.v;
+        // Story shears: drift and drift rate of story i join mass i - 1 (the ground below
+        // mass 0) to mass i.
+        let mut shear = [0.0; N];
+        if LS {
+            for i in 0..N {
+                let (x_below, v_below) = if i == 0 {
+                    (0.0, 0.0)
+                } else {
+                    (s.x[i - 1], s.v[i - 1])
+                };
+                let u = s.x[i] - x_below;
+                let du = s.v[i] - v_below;
+                shear[i] = k.stiffness[i] * u + k.damping[i] * du;
+            }
+        } else {
+            let stories = &self.plant.structure.stories;
+            for i in 0..N {
+                let (x_below, v_below) = if i == 0 {
+                    (0.0, 0.0)
+                } else {
+                    (s.x[i - 1], s.v[i - 1])
+                };
+                let u = s.x[i] - x_below;
+                let du = s.v[i] - v_below;
+                let law = &stories[i].law;
+                shear[i] = law.force(k.stiffness[i], u, s.z[i]) + k.damping[i] * du;
+                out.z[i] = law.z_rate(du, s.z[i]);
+            }
+        }
+        // Mass i carries +s_i from below and -s_(i+1) from above.
+        for i in 0..N {
+            let above = if i + 1 < N { shear[i + 1] } else { 0.0 };
+            out.v[i] = (f[i] - shear[i] + above - k.mass_damping[i] * s.v[i]) * k.inv_mass[i];
+        }
+        f
+    }
+
+    /// Spool opening and flow of valve `i` under error volts `ve` at load pressure `p`, as
+    /// [`Plant::valve_flow`]; `LF` when every valve is linear.
+    #[inline(always)]
+    fn valve_flow<const LF: bool>(&self, i: usize, ve: f64, p: f64) -> (f64, f64) {
+        let k = &self.k;
+        let alpha = k.kc[i] * ve;
+        if LF || !k.nonlinear[i] {
+            (alpha, k.flow_gain[i] * alpha - k.pressure_coeff[i] * p)
+        } else {
+            let alpha = alpha.clamp(-1.0, 1.0);
+            // `p * (sgn(alpha) / ps)` equals `(sgn(alpha) p) / ps` with the division
+            // cached, keeping the scaling by +-1 off the pressure's dependency chain.
+            let q = k.q_max[i] * alpha * signed_root(1.0 - p * (sgn(alpha) * k.inv_supply[i]));
+            (alpha, q)
+        }
+    }
+
+    /// The derivative of the closed loop in mode `M` (see [`HELD`]), for a linear
+    /// structure (`LS`) and linear valves (`LF`) or not.
+    #[inline(always)]
+    fn derivative<const M: u8, const LS: bool, const LF: bool>(
+        &self,
+        s: &PlantState<N>,
+        held: &[f64; N],
+        cmd: &CommandSample<N>,
+        out: &mut PlantState<N>,
+    ) {
+        let force = self.mechanics::<LS>(s, out);
+        let k = &self.k;
+        for i in 0..N {
+            let ve = match M {
+                HELD => held[i],
+                MIXED => {
+                    self.controllers[i].force_loop(held[i], self.sensors[i].force.gain * force[i])
+                }
+                _ => {
+                    let inp = self.analog_input(i, s, &out.v, &force, cmd);
+                    self.controllers[i].update(&inp).drive_volts
+                }
+            };
+            // Eq. 16: C12 p' = q - G p - A v.
+            if LF || !k.nonlinear[i] {
+                let (_, q) = self.valve_flow::<true>(i, ve, s.p[i]);
+                out.p[i] =
+                    (q - k.leakage[i] * s.p[i] - k.area[i] * s.v[i]) * k.inv_compressibility[i];
+            } else {
+                // Eq. 13 scaled by 1 / C12 before the root, so only a multiply and a
+                // subtraction follow the square root on the pressure's dependency chain.
+                let alpha = (k.kc[i] * ve).clamp(-1.0, 1.0);
+                let scaled_q = k.q_max[i] * alpha * k.inv_compressibility[i];
+                let root = signed_root(1.0 - s.p[i] * (sgn(alpha) * k.inv_supply[i]));
+                out.p[i] = scaled_q * root - (k.leakage_rate[i] * s.p[i] + k.area_rate[i] * s.v[i]);
+            }
+        }
+    }
+
+    /// The derivative with the mode and model chosen at run time; `safe` closes every valve.
+    fn derivative_dyn(
         &self,
         s: &PlantState<N>,
         held: &[f64; N],
@@ -207,25 +429,57 @@ impl<const N: usize> Model<N> {
         safe: bool,
         out: &mut PlantState<N>,
     ) {
-        let force = self.plant.mechanics(s, out);
-        for i in 0..N {
-            let ve = if safe {
-                0.0
-            } else {
-                match self.timing {
-                    Timing::Digital => held[i],
-                    Timing::Mixed => self.controllers[i]
-                        .force_loop(held[i], self.sensors[i].force.gain * force[i]),
-                    Timing::Analog => {
-                        let inp = self.analog_input(i, s, &out.v, &force, cmd);
-                        self.controllers[i].update(&inp).drive_volts
-                    }
-                }
-            };
-            let (_, q) = self.plant.valve_flow(i, ve, s.p[i]);
-            out.p[i] = self.plant.actuators[i].pressure_rate(q, s.p[i], s.v[i]);
+        let zero = [0.0; N];
+        let held = if safe { &zero } else { held };
+        let mode = if safe { HELD } else { mode_of(self.timing) };
+        match (mode, self.k.linear_structure, self.k.linear_flow) {
+            (HELD, true, true) => self.derivative::<HELD, true, true>(s, held, cmd, out),
+            (HELD, true, false) => self.derivative::<HELD, true, false>(s, held, cmd, out),
+            (HELD, false, true) => self.derivative::<HELD, false, true>(s, held, cmd, out),
+            (HELD, false, false) => self.derivative::<HELD, false, false>(s, held, cmd, out),
+            (MIXED, true, true) => self.derivative::<MIXED, true, true>(s, held, cmd, out),
+            (MIXED, true, false) => self.derivative::<MIXED, true, false>(s, held, cmd, out),
+            (MIXED, false, true) => self.derivative::<MIXED, false, true>(s, held, cmd, out),
+            (MIXED, false, false) => self.derivative::<MIXED, false, false>(s, held, cmd, out),
+            (_, true, true) => self.derivative::<ANALOG, true, true>(s, held, cmd, out),
+            (_, true, false) => self.derivative::<ANALOG, true, false>(s, held, cmd, out),
+            (_, false, true) => self.derivative::<ANALOG, false, true>(s, held, cmd, out),
+            (_, false, false) => self.derivative::<ANALOG, false, false>(s, held, cmd, out),
         }
     }
+}
+
+/// [`Model::derivative`] in one mode, with its held volts, for [`rk4_step_with`].
+struct Stage<'a, const N: usize, const M: u8, const LS: bool, const LF: bool> {
+    model: &'a Model<N>,
+    held: &'a [f64; N],
+}
+
+impl<const N: usize, const M: u8, const LS: bool, const LF: bool> Derivative<N>
+    for Stage<'_, N, M, LS, LF>
+{
+    #[inline(always)]
+    fn eval(&self, s: &PlantState<N>, cmd: &CommandSample<N>, out: &mut PlantState<N>) {
+        self.model.derivative::<M, LS, LF>(s, self.held, cmd, out);
+    }
+}
+
+/// The derivative mode of a timing (when not tripped).
+const fn mode_of(timing: Timing) -> u8 {
+    match timing {
+        Timing::Digital => HELD,
+        Timing::Mixed => MIXED,
+        Timing::Analog => ANALOG,
+    }
+}
+
+/// How a linear model is advanced without RK4.
+#[derive(Clone, Copy, Debug)]
+enum Linear<const N: usize> {
+    /// One map per substep (analog timing: the command inputs change every substep).
+    Substep(Propagator<N>),
+    /// One map per controller period (digital and mixed timing: only held volts).
+    Period(HeldPropagator<N>),
 }
 
 /// A running closed-loop simulation driven by command source `C`.
@@ -239,10 +493,13 @@ pub struct Simulation<const N: usize, C> {
     substep: f64,
     substeps: usize,
     sensors: [[Sensor; 4]; N],
+    /// Actuators whose four sampled channels are all perfect (gain 1, no noise, ADC or
+    /// delay): their readings are the true values, bit for bit, without the channel work.
+    ideal_sensors: [bool; N],
     output_delay: [DelayLine; N],
     limits: [Limits; N],
     trip: Option<Trip>,
-    propagator: Option<Propagator<N>>,
+    propagator: Option<Linear<N>>,
     fastest_eigenvalue: f64,
 }
 
@@ -306,16 +563,11 @@ impl<const N: usize, C: Command<N>> Simulation<N, C> {
             }
         }
         let controllers = params.map(Controller::from_validated);
-        let model = Model {
-            plant: config.plant,
-            controllers,
-            sensors: config.sensors,
-            timing: clock.timing,
-        };
+        let model = Model::new(config.plant, controllers, config.sensors, clock.timing);
         let substep = period / clock.substeps as f64;
         let deriv =
             |s: &PlantState<N>, h: &[f64; N], c: &CommandSample<N>, o: &mut PlantState<N>| {
-                model.derivative(s, h, c, false, o);
+                model.derivative_dyn(s, h, c, false, o);
             };
         let fastest = fastest_eigenvalue(&deriv).max(worst_flow_eigenvalue(&config.plant));
         if fastest * substep > RK4_CHECK_RADIUS {
@@ -332,11 +584,25 @@ impl<const N: usize, C: Command<N>> Simulation<N, C> {
                     .all(|c| c.params().correction != Correction::Nonlinear));
         let use_propagator = match config.integrator {
             Integrator::Rk4 => false,
-            Integrator::Auto => linear && N <= PROPAGATOR_MAX_N,
+            Integrator::Auto => {
+                linear
+                    && N <= match clock.timing {
+                        Timing::Analog => PROPAGATOR_MAX_N_ANALOG,
+                        Timing::Digital | Timing::Mixed => PROPAGATOR_MAX_N,
+                    }
+            }
             Integrator::Propagator if linear => true,
             Integrator::Propagator => return Err(Error::PropagatorNeedsLinearModel),
         };
-        let propagator = use_propagator.then(|| Propagator::build(substep, &deriv));
+        let propagator = use_propagator.then(|| {
+            let step = Propagator::build(substep, &deriv);
+            match clock.timing {
+                Timing::Analog => Linear::Substep(step),
+                Timing::Digital | Timing::Mixed => {
+                    Linear::Period(HeldPropagator::compose(&step, clock.substeps))
+                }
+            }
+        });
         let mut sensors = [[Sensor::new(SensorParams::IDEAL, 0); 4]; N];
         for (i, row) in sensors.iter_mut().enumerate() {
             let set = &config.sensors[i];
@@ -360,6 +626,11 @@ impl<const N: usize, C: Command<N>> Simulation<N, C> {
             substep,
             substeps: clock.substeps,
             sensors,
+            ideal_sensors: config.sensors.map(|set| {
+                [set.force, set.displacement, set.velocity, set.acceleration]
+                    .iter()
+                    .all(SensorParams::is_perfect)
+            }),
             output_delay: [DelayLine::new(clock.delay); N],
             limits: config.limits,
             trip: None,
@@ -424,7 +695,11 @@ impl<const N: usize, C: Command<N>> Simulation<N, C> {
         let t = self.time();
         let cmd = self.command.sample(t);
         let mut d = PlantState::ZERO;
-        let force = self.model.plant.mechanics(&self.state, &mut d);
+        let force = if self.model.k.linear_structure {
+            self.model.mechanics::<true>(&self.state, &mut d)
+        } else {
+            self.model.mechanics::<false>(&self.state, &mut d)
+        };
         let acc = d.v;
         let s = self.state;
         let mut held = [0.0; N];
@@ -473,7 +748,7 @@ impl<const N: usize, C: Command<N>> Simulation<N, C> {
             out.correction_volts[i] = c.correction_volts;
             out.feedback_volts[i] = c.feedback_volts;
             out.drive_volts[i] = drive;
-            let (alpha, q) = self.model.plant.valve_flow(i, drive, s.p[i]);
+            let (alpha, q) = self.model.valve_flow::<false>(i, drive, s.p[i]);
             out.spool[i] = alpha;
             out.flow[i] = q;
             if self.trip.is_none() {
@@ -496,7 +771,7 @@ impl<const N: usize, C: Command<N>> Simulation<N, C> {
             out.tripped = true;
             for i in 0..N {
                 out.drive_volts[i] = 0.0;
-                let (alpha, q) = self.model.plant.valve_flow(i, 0.0, s.p[i]);
+                let (alpha, q) = self.model.valve_flow::<false>(i, 0.0, s.p[i]);
                 out.spool[i] = alpha;
                 out.flow[i] = q;
             }
@@ -522,6 +797,18 @@ impl<const N: usize, C: Command<N>> Simulation<N, C> {
         force: &[f64; N],
         acc: &[f64; N],
     ) -> ControllerInput {
+        if self.ideal_sensors[i] {
+            return ControllerInput {
+                force_cmd: cmd.force[i],
+                force_cmd_rate: cmd.force_rate[i],
+                expected_velocity: cmd.velocity[i],
+                expected_acceleration: cmd.acceleration[i],
+                force: force[i],
+                displacement: self.state.x[i],
+                velocity: self.state.v[i],
+                acceleration: acc[i],
+            };
+        }
         let [lc, lvdt, vel, accel] = &mut self.sensors[i];
         ControllerInput {
             force_cmd: cmd.force[i],
@@ -538,29 +825,92 @@ impl<const N: usize, C: Command<N>> Simulation<N, C> {
     /// Integrate the plant over one controller period with `held` volts.
     #[inline]
     fn advance(&mut self, t: f64, cmd: CommandSample<N>, held: &[f64; N], safe: bool) {
-        let analog = self.model.timing == Timing::Analog;
-        let mut inputs = StepInputs {
-            held: *held,
-            start: if analog { cmd } else { CommandSample::ZERO },
-            end: CommandSample::ZERO,
-        };
-        let model = &self.model;
-        let deriv =
-            |s: &PlantState<N>, h: &[f64; N], c: &CommandSample<N>, o: &mut PlantState<N>| {
-                model.derivative(s, h, c, safe, o);
-            };
-        for j in 0..self.substeps {
-            if analog {
-                inputs.end = self.command.sample(t + (j + 1) as f64 * self.substep);
+        if !safe {
+            match &self.propagator {
+                Some(Linear::Period(p)) => {
+                    p.apply(&mut self.state, held);
+                    return;
+                }
+                Some(Linear::Substep(p)) => {
+                    let mut inputs = StepInputs {
+                        held: *held,
+                        start: cmd,
+                        end: CommandSample::ZERO,
+                    };
+                    for j in 0..self.substeps {
+                        inputs.end = self.command.sample(t + (j + 1) as f64 * self.substep);
+                        p.apply(&mut self.state, &inputs);
+                        inputs.start = inputs.end;
+                    }
+                    return;
+                }
+                None => {}
             }
-            match (&self.propagator, safe) {
-                (Some(p), false) => p.apply(&mut self.state, &inputs),
-                _ => {
-                    rk4_step(&mut self.state, self.substep, &inputs, &deriv);
-                    model.plant.project(&mut self.state);
+        }
+        let zero = [0.0; N];
+        let (held, mode) = if safe {
+            (&zero, HELD)
+        } else {
+            (held, mode_of(self.model.timing))
+        };
+        match (
+            mode,
+            self.model.k.linear_structure,
+            self.model.k.linear_flow,
+        ) {
+            (HELD, true, true) => self.rk4_period::<HELD, true, true>(t, cmd, held),
+            (HELD, true, false) => self.rk4_period::<HELD, true, false>(t, cmd, held),
+            (HELD, false, true) => self.rk4_period::<HELD, false, true>(t, cmd, held),
+            (HELD, false, false) => self.rk4_period::<HELD, false, false>(t, cmd, held),
+            (MIXED, true, true) => self.rk4_period::<MIXED, true, true>(t, cmd, held),
+            (MIXED, true, false) => self.rk4_period::<MIXED, true, false>(t, cmd, held),
+            (MIXED, false, true) => self.rk4_period::<MIXED, false, true>(t, cmd, held),
+            (MIXED, false, false) => self.rk4_period::<MIXED, false, false>(t, cmd, held),
+            (_, true, true) => self.rk4_period::<ANALOG, true, true>(t, cmd, held),
+            (_, true, false) => self.rk4_period::<ANALOG, true, false>(t, cmd, held),
+            (_, false, true) => self.rk4_period::<ANALOG, false, true>(t, cmd, held),
+            (_, false, false) => self.rk4_period::<ANALOG, false, false>(t, cmd, held),
+        }
+    }
+
+    /// RK4 over one controller period in derivative mode `M` (see [`HELD`]); the command
+    /// is sampled at every substep end only in analog mode, where the derivative reads it.
+    #[inline(always)]
+    fn rk4_period<const M: u8, const LS: bool, const LF: bool>(
+        &mut self,
+        t: f64,
+        cmd: CommandSample<N>,
+        held: &[f64; N],
+    ) {
+        let Simulation {
+            model,
+            command,
+            state,
+            substep,
+            substeps,
+            ..
+        } = self;
+        let h = *substep;
+        let deriv = Stage::<N, M, LS, LF> { model, held };
+        if M == ANALOG {
+            let mut start = cmd;
+            for j in 0..*substeps {
+                let end = command.sample(t + (j + 1) as f64 * h);
+                let mid = CommandSample::lerp(&start, &end, 0.5);
+                rk4_step_with::<N, LS, _>(state, h, [&start, &mid, &end], &deriv);
+                if !LS {
+                    model.plant.project(state);
+                }
+                start = end;
+            }
+        } else {
+            let none = CommandSample::ZERO;
+            for _ in 0..*substeps {
+                rk4_step_with::<N, LS, _>(state, h, [&none, &none, &none], &deriv);
+                if !LS {
+                    model.plant.project(state);
                 }
             }
-            inputs.start = inputs.end;
         }
     }
 }
