@@ -114,12 +114,7 @@ pub fn load_sweep(path: &Path) -> Result<Sweep, LabError> {
         Some(c) => crate::config::load_config(&dir.join(c))?,
         None => LabConfig::default(),
     };
-    if file.records.is_empty() {
-        return Err(LabError::field(
-            "records",
-            "the sweep names no record".into(),
-        ));
-    }
+    // Record paths are relative to the sweep file.
     let records = file
         .records
         .iter()
@@ -133,55 +128,88 @@ pub fn load_sweep(path: &Path) -> Result<Sweep, LabError> {
             .load()
         })
         .collect::<Result<Vec<_>, _>>()?;
-    for (key, values) in &file.sweep {
-        if values.is_empty() {
-            return Err(LabError::field(
-                &format!("sweep.{key}"),
-                "has no values".into(),
-            ));
-        }
-    }
-    let keys: Vec<String> = file.sweep.keys().cloned().collect();
-    let mut runs = Vec::new();
-    for r in 0..records.len() {
-        let mut combos: Vec<Vec<(String, toml::Value)>> = vec![Vec::new()];
-        for key in &keys {
-            let values = &file.sweep[key];
-            combos = combos
-                .into_iter()
-                .flat_map(|c| {
-                    values.iter().map(move |v| {
-                        let mut c = c.clone();
-                        c.push((key.clone(), v.clone()));
-                        c
-                    })
-                })
-                .collect();
-        }
-        for params in combos {
-            runs.push(RunSpec {
-                id: runs.len(),
-                record: r,
-                params,
-            });
-        }
-    }
-    let sweep = Sweep {
-        records,
-        base,
-        runs,
-        keys,
-        mcap_decimate: file.mcap.then_some(file.mcap_decimate),
-    };
-    // Every combination must make a valid configuration before anything runs.
-    for spec in &sweep.runs {
-        let (cfg, _) = sweep.config_of(spec)?;
-        crate::config::validate(&cfg)?;
-    }
+    let mut sweep = Sweep::from_parts(records, base, &file.sweep)?;
+    sweep.mcap_decimate = file.mcap.then_some(file.mcap_decimate);
     Ok(sweep)
 }
 
 impl Sweep {
+    /// A sweep of `records` over `sweep` (key -> values, as in a sweep file's `[sweep]`
+    /// table) from `base`, numbered as [`load_sweep`] numbers them (records outermost, then
+    /// the keys sorted by name). Every combination is validated before anything runs.
+    pub fn from_parts(
+        records: Vec<Record>,
+        base: LabConfig,
+        sweep: &BTreeMap<String, Vec<toml::Value>>,
+    ) -> Result<Sweep, LabError> {
+        if records.is_empty() {
+            return Err(LabError::field(
+                "records",
+                "the sweep names no record".into(),
+            ));
+        }
+        for (key, values) in sweep {
+            if values.is_empty() {
+                return Err(LabError::field(
+                    &format!("sweep.{key}"),
+                    "has no values".into(),
+                ));
+            }
+        }
+        let keys: Vec<String> = sweep.keys().cloned().collect();
+        let mut runs = Vec::new();
+        for r in 0..records.len() {
+            let mut combos: Vec<Vec<(String, toml::Value)>> = vec![Vec::new()];
+            for key in &keys {
+                let values = &sweep[key];
+                combos = combos
+                    .into_iter()
+                    .flat_map(|c| {
+                        values.iter().map(move |v| {
+                            let mut c = c.clone();
+                            c.push((key.clone(), v.clone()));
+                            c
+                        })
+                    })
+                    .collect();
+            }
+            for params in combos {
+                runs.push(RunSpec {
+                    id: runs.len(),
+                    record: r,
+                    params,
+                });
+            }
+        }
+        let sweep = Sweep {
+            records,
+            base,
+            runs,
+            keys,
+            mcap_decimate: None,
+        };
+        for spec in &sweep.runs {
+            let (cfg, _) = sweep.config_of(spec)?;
+            crate::config::validate(&cfg)?;
+        }
+        Ok(sweep)
+    }
+
+    /// Run every spec in memory, `threads` at once (0 = all cores), writing no file:
+    /// every row in id order, identical whatever the thread count.
+    pub fn run_rows(&self, threads: usize) -> Result<Vec<Row>, LabError> {
+        let pool = rayon::ThreadPoolBuilder::new()
+            .num_threads(threads)
+            .build()
+            .map_err(LabError::internal)?;
+        Ok(pool.install(|| {
+            self.runs
+                .par_iter()
+                .map(|spec| self.run_one(spec, None))
+                .collect()
+        }))
+    }
+
     /// The configuration and record scale of one run.
     pub fn config_of(&self, spec: &RunSpec) -> Result<(LabConfig, f64), LabError> {
         let mut table = toml::Table::try_from(&self.base).map_err(LabError::internal)?;
@@ -436,13 +464,30 @@ pub const METRIC_COLUMNS: [&str; 14] = [
 
 /// The metric values of a summary in [`METRIC_COLUMNS`] order (worst over actuators).
 pub fn metric_values(s: &RunSummary) -> Vec<String> {
+    let mut v: Vec<String> = metric_numbers(s)
+        .iter()
+        // `{:?}` prints the shortest text that parses back to the same f64.
+        .map(|x| format!("{x:?}"))
+        .collect();
+    v.push(
+        s.interlock
+            .as_ref()
+            .map(|t| format!("{}@{:?}", t.limit, t.time_s))
+            .unwrap_or_default(),
+    );
+    v
+}
+
+/// The numeric metrics of a summary: the first 13 of [`METRIC_COLUMNS`] (all but
+/// `interlock`), worst over actuators (the smallest `fourier_ratio_near_fn`).
+pub fn metric_numbers(s: &RunSummary) -> [f64; 13] {
     let worst = |f: &dyn Fn(&crate::run::ActuatorSummary) -> f64| {
         s.actuators.iter().map(f).fold(f64::NEG_INFINITY, f64::max)
     };
     let min = |f: &dyn Fn(&crate::run::ActuatorSummary) -> f64| {
         s.actuators.iter().map(f).fold(f64::INFINITY, f64::min)
     };
-    let mut v: Vec<String> = [
+    [
         worst(&|a| a.force.delay_ms),
         worst(&|a| a.force.normalised_error_pct),
         worst(&|a| a.force.peak_error_pct),
@@ -457,17 +502,6 @@ pub fn metric_values(s: &RunSummary) -> Vec<String> {
         worst(&|a| a.peak_displacement_m),
         worst(&|a| a.peak_expected_displacement_m),
     ]
-    .iter()
-    // `{:?}` prints the shortest text that parses back to the same f64.
-    .map(|x| format!("{x:?}"))
-    .collect();
-    v.push(
-        s.interlock
-            .as_ref()
-            .map(|t| format!("{}@{:?}", t.limit, t.time_s))
-            .unwrap_or_default(),
-    );
-    v
 }
 
 fn csv_field(s: &str) -> String {

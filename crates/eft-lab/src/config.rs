@@ -824,6 +824,23 @@ impl LabConfig {
     }
 }
 
+/// The core configuration for exactly `N` masses and the masses the command is built with
+/// (the controller's assumption, `assumed_mass_scale` applied), for front ends that drive
+/// [`eft_core::Simulation`] themselves (the Python stepping object). Errors as [`validate`]
+/// for bad values; `specimen.masses_kg` when the config does not have `N` masses.
+pub fn core_config<const N: usize>(
+    cfg: &LabConfig,
+) -> Result<(eft_core::Config<N>, [f64; N]), LabError> {
+    if cfg.masses() != N {
+        return Err(LabError::field(
+            "specimen.masses_kg",
+            format!("{} masses; this front end supports {N}", cfg.masses()),
+        ));
+    }
+    let parts = cfg.to_core::<N>()?;
+    Ok((parts.config, parts.command_masses))
+}
+
 /// Names and one-line descriptions of the built-in presets.
 pub fn presets() -> Vec<(&'static str, &'static str, String)> {
     let act = ActuatorConfig::paper().to_core();

@@ -289,6 +289,58 @@ impl Record {
         }
     }
 
+    /// Builds a record from samples already in memory (e.g. a numpy array from Python):
+    /// `accel` in `units`, converted to m/s², sample `k` at `t = k * dt`. `label` stands
+    /// for the file name in the provenance and in errors.
+    ///
+    /// Errors: [`RecordError::InvalidDt`] unless `dt` is positive and finite,
+    /// [`RecordError::NoData`] for no samples, [`RecordError::NonFinite`] for a NaN or
+    /// infinite sample (column 1, `line` the 1-based sample index).
+    pub fn from_samples(
+        dt: f64,
+        accel: Vec<f64>,
+        label: &str,
+        units: Units,
+    ) -> Result<Record, RecordError> {
+        if !(dt.is_finite() && dt > 0.0) {
+            return Err(RecordError::InvalidDt {
+                path: label.to_string(),
+                line: None,
+                dt,
+            });
+        }
+        if accel.is_empty() {
+            return Err(RecordError::NoData {
+                path: label.to_string(),
+                line: 0,
+            });
+        }
+        let factor = units.to_si();
+        let mut accel = accel;
+        for (k, a) in accel.iter_mut().enumerate() {
+            *a *= factor;
+            if !a.is_finite() {
+                return Err(RecordError::NonFinite {
+                    path: label.to_string(),
+                    line: k + 1,
+                    column: 1,
+                    token: a.to_string(),
+                });
+            }
+        }
+        Ok(Record::from_parts(
+            dt,
+            accel,
+            Source {
+                path: label,
+                format: Format::SingleColumn,
+                description: None,
+                units,
+                processing: Vec::new(),
+            },
+        ))
+    }
+
     /// Time step in s.
     pub fn dt(&self) -> f64 {
         self.dt

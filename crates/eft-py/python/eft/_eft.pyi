@@ -1,0 +1,409 @@
+"""Type stubs of the compiled module ``eft._eft`` (re-exported by ``eft``)."""
+
+import os
+from typing import Any, Iterable, Optional, Sequence, Union
+
+import numpy as np
+import numpy.typing as npt
+from typing_extensions import Self, final
+
+_Path = Union[str, "os.PathLike[str]"]
+_F64 = npt.NDArray[np.float64]
+
+__all__ = [
+    "Config",
+    "ConfigError",
+    "Controller",
+    "ControllerOutput",
+    "EftError",
+    "EftFileNotFoundError",
+    "EftIOError",
+    "InterlockError",
+    "InternalError",
+    "NumericalError",
+    "OutputExistsError",
+    "Record",
+    "RecordError",
+    "RunResult",
+    "STEP_FIELDS",
+    "SUPPORTED_MASSES",
+    "StepResult",
+    "Stepper",
+    "__version__",
+    "batch",
+    "compare",
+    "comparison_set",
+    "config_docs",
+    "default_config_toml",
+    "envelope",
+    "presets",
+    "run",
+    "run_all",
+    "summary",
+    "table",
+    "write_mcap",
+]
+
+__version__: str
+SUPPORTED_MASSES: tuple[int, ...]
+STEP_FIELDS: tuple[str, ...]
+
+class EftError(Exception):
+    """Base class of every error eft raises."""
+
+class RecordError(EftError, ValueError):
+    """A ground-motion record could not be read or processed."""
+
+class ConfigError(EftError, ValueError):
+    """A configuration does not parse, has an unknown key, or a value out of range."""
+
+class NumericalError(EftError):
+    """The run stopped: divergence, or a substep RK4 cannot integrate."""
+
+class InterlockError(EftError):
+    """An interlock tripped and the caller asked for trips to be errors."""
+
+class EftIOError(EftError, OSError):
+    """Reading or writing a file failed."""
+
+class EftFileNotFoundError(EftIOError, FileNotFoundError):
+    """A file to read does not exist."""
+
+class OutputExistsError(EftIOError, FileExistsError):
+    """An output file exists and overwrite was not asked for."""
+
+class InternalError(EftError):
+    """A bug in eft (including a Rust panic)."""
+
+@final
+class Record:
+    """A uniformly sampled ground-acceleration record in SI units (m/s^2, s)."""
+
+    @staticmethod
+    def read(
+        path: _Path,
+        *,
+        format: Optional[str] = None,
+        units: Optional[str] = None,
+        dt: Optional[float] = None,
+        from_s: Optional[float] = None,
+        to_s: Optional[float] = None,
+        scale: Optional[float] = None,
+        pga_g: Optional[float] = None,
+        resample_dt: Optional[float] = None,
+    ) -> Record:
+        """Read a record file and prepare it as ``eft run`` does with the same flags."""
+    @staticmethod
+    def from_array(
+        accel: npt.ArrayLike, dt: float, *, units: str = "m/s2", name: str = "<array>"
+    ) -> Record:
+        """A record from samples in memory."""
+    @property
+    def dt(self) -> float:
+        """Sample interval (s)."""
+    @property
+    def accel(self) -> _F64:
+        """The acceleration samples (m/s^2), a new read-only array."""
+    @property
+    def time(self) -> _F64:
+        """Time of each sample (s)."""
+    @property
+    def npts(self) -> int:
+        """Number of samples."""
+    @property
+    def duration(self) -> float:
+        """Duration (npts - 1) * dt (s)."""
+    @property
+    def provenance(self) -> dict[str, Any]:
+        """Where the record came from and what was done to it."""
+    def segment(self, from_s: float, to_s: float) -> Record:
+        """The samples with from_s <= t <= to_s, times re-based to 0."""
+    def scale(self, factor: float) -> Record:
+        """Every sample times ``factor``."""
+    def scale_to_pga(self, pga_g: float) -> Record:
+        """Scaled to a peak ground acceleration of ``pga_g`` (in g)."""
+    def resample(self, dt: float) -> Record:
+        """Resampled linearly to interval ``dt`` (s)."""
+    def __len__(self) -> int: ...
+    def __eq__(self, other: object) -> bool: ...
+
+@final
+class Config:
+    """The configuration of a run, the same schema as the ``eft`` command's TOML."""
+
+    def __new__(cls) -> Self:
+        """The built-in default configuration."""
+    @staticmethod
+    def from_toml(text: str, path: str = "<string>") -> Config:
+        """Parse TOML text as ``eft run --config`` parses a file."""
+    @staticmethod
+    def load(path: _Path) -> Config:
+        """Read a TOML configuration file."""
+    @staticmethod
+    def from_dict(d: dict[str, Any]) -> Config:
+        """A configuration from a dict of sections."""
+    def to_toml(self) -> str:
+        """The resolved configuration as TOML."""
+    def to_dict(self) -> dict[str, Any]:
+        """The configuration as a dict of sections."""
+    def validate(self) -> None:
+        """Check every value and that RK4 can integrate the loop."""
+    def keys(self) -> list[str]:
+        """Every key, as "section.key"."""
+    @property
+    def masses(self) -> int:
+        """Number of masses of the specimen."""
+    def copy(self) -> Config:
+        """A copy."""
+    def __getitem__(self, key: str) -> Any: ...
+    def __setitem__(self, key: str, value: Any) -> None: ...
+    def __eq__(self, other: object) -> bool: ...
+
+@final
+class RunResult:
+    """One finished run: every signal as a read-only numpy array, summary and metrics."""
+
+    @property
+    def variant(self) -> str:
+        """Variant name."""
+    @property
+    def summary(self) -> dict[str, Any]:
+        """The run's summary as in ``eft run --summary`` JSON."""
+    @property
+    def metrics(self) -> dict[str, Any]:
+        """The metrics by name, worst over actuators."""
+    @property
+    def config(self) -> Config:
+        """The configuration of the run."""
+    @property
+    def record(self) -> Record:
+        """The record of the run."""
+    @property
+    def dt(self) -> float:
+        """Sample interval of the signals (s)."""
+    @property
+    def time(self) -> _F64:
+        """Time of each sample (s)."""
+    @property
+    def ground_accel(self) -> _F64:
+        """Ground acceleration at each sample (m/s^2)."""
+    @property
+    def tripped(self) -> npt.NDArray[np.bool_]:
+        """Whether the interlock had tripped at each sample."""
+    @property
+    def actuators(self) -> list[dict[str, _F64]]:
+        """Per actuator, a dict of its signals."""
+    @property
+    def masses(self) -> list[dict[str, _F64]]:
+        """Per mass, a dict of its signals."""
+    def to_mcap(
+        self, path: _Path, *, decimate: int = 1, overwrite: bool = False
+    ) -> dict[str, Any]:
+        """Write this run to an MCAP file."""
+    def __getitem__(self, name: str) -> npt.NDArray[Any]: ...
+
+@final
+class StepResult:
+    """What one controller period observed and applied, at its start."""
+
+    @property
+    def time(self) -> float:
+        """Time of the sample (s)."""
+    @property
+    def force_cmd(self) -> float:
+        """Command force (N)."""
+    @property
+    def command_volts(self) -> float:
+        """Command volts (V)."""
+    @property
+    def correction_volts(self) -> float:
+        """Correction volts (V)."""
+    @property
+    def feedback_volts(self) -> float:
+        """Feedback volts (V)."""
+    @property
+    def drive_volts(self) -> float:
+        """Error volts applied to the valve (V)."""
+    @property
+    def spool(self) -> float:
+        """Spool opening."""
+    @property
+    def flow(self) -> float:
+        """Flow into the actuator (m^3/s)."""
+    @property
+    def pressure(self) -> float:
+        """Load pressure (Pa)."""
+    @property
+    def force(self) -> float:
+        """Actuator force (N)."""
+    @property
+    def x(self) -> float:
+        """Displacement (m)."""
+    @property
+    def v(self) -> float:
+        """Velocity (m/s)."""
+    @property
+    def a(self) -> float:
+        """Acceleration (m/s^2)."""
+    @property
+    def tripped(self) -> bool:
+        """Whether an interlock has tripped."""
+    def as_dict(self) -> dict[str, Any]:
+        """The values as a dict keyed by STEP_FIELDS."""
+
+@final
+class ControllerOutput:
+    """The controller's volts for one evaluation."""
+
+    @property
+    def command_volts(self) -> float:
+        """Command volts Vc."""
+    @property
+    def correction_volts(self) -> float:
+        """Correction volts Vvfc."""
+    @property
+    def feedback_volts(self) -> float:
+        """Feedback volts Vf."""
+    @property
+    def drive_volts(self) -> float:
+        """Servovalve command Ve = Vc + Vvfc - Vf."""
+
+@final
+class Controller:
+    """The force controller with the velocity feedback correction alone."""
+
+    def __new__(cls, config: Config) -> Self:
+        """The controller of ``config`` (one mass)."""
+    def update(
+        self,
+        force_cmd: float,
+        force: float,
+        velocity: float,
+        *,
+        force_cmd_rate: float = 0.0,
+        expected_velocity: float = 0.0,
+        expected_acceleration: float = 0.0,
+        displacement: float = 0.0,
+        acceleration: float = 0.0,
+    ) -> ControllerOutput:
+        """The whole controller: command, correction and force loop."""
+    def reference(
+        self,
+        force_cmd: float,
+        force: float,
+        velocity: float,
+        *,
+        force_cmd_rate: float = 0.0,
+        expected_velocity: float = 0.0,
+        expected_acceleration: float = 0.0,
+        displacement: float = 0.0,
+        acceleration: float = 0.0,
+    ) -> tuple[float, float]:
+        """Command and correction volts (Vc, Vvfc)."""
+    def force_loop(self, reference: float, force: float) -> float:
+        """Ve = reference - CF force."""
+    @property
+    def loop_pole(self) -> float:
+        """The assumed force-loop pole a (1/s)."""
+    @property
+    def params(self) -> dict[str, Any]:
+        """The controller's parameters."""
+
+@final
+class Stepper:
+    """The closed loop advanced one controller period per ``step``."""
+
+    def __new__(cls, config: Config) -> Self:
+        """A stepping loop at rest at t = 0 for ``config`` (one mass)."""
+    def step(self, ag: float, next_ag: Optional[float] = None) -> StepResult:
+        """One controller period."""
+    def step_many(
+        self,
+        ag: npt.ArrayLike,
+        out: Optional[dict[str, npt.NDArray[Any]]] = None,
+        next_ag: Optional[float] = None,
+    ) -> dict[str, npt.NDArray[Any]]:
+        """``len(ag)`` steps with the GIL released, filling preallocated arrays."""
+    @property
+    def period(self) -> float:
+        """The controller period (s)."""
+    @property
+    def time(self) -> float:
+        """The current time (s)."""
+    @property
+    def steps(self) -> int:
+        """Controller periods taken so far."""
+    @property
+    def uses_propagator(self) -> bool:
+        """Whether the precomputed propagator advances the plant."""
+    @property
+    def fastest_eigenvalue(self) -> float:
+        """The fastest eigenvalue magnitude (1/s) of the stability check."""
+    @property
+    def trip(self) -> Optional[dict[str, Any]]:
+        """The interlock trip, or None."""
+    def controller(self) -> Controller:
+        """The controller of the loop alone."""
+
+def presets() -> list[tuple[str, str, str]]:
+    """The built-in presets as (section, name, description)."""
+
+def default_config_toml() -> str:
+    """The full default configuration as documented TOML."""
+
+def config_docs() -> dict[str, str]:
+    """One line of documentation per configuration key."""
+
+def comparison_set(config: Optional[Config] = None) -> list[tuple[str, Config]]:
+    """The comparison set of ``config`` as (name, Config)."""
+
+def run(
+    record: Record,
+    config: Optional[Config] = None,
+    *,
+    variant: str = "run",
+    raise_on_trip: bool = False,
+) -> RunResult:
+    """Run ``config`` on ``record`` with the GIL released."""
+
+def run_all(
+    record: Record, variants: Optional[Iterable[tuple[str, Config]]] = None
+) -> list[RunResult]:
+    """Run several named configurations on ``record`` in parallel."""
+
+def compare(record: Record, config: Optional[Config] = None) -> list[RunResult]:
+    """The comparison set of ``config`` on ``record``, as ``eft run``."""
+
+def summary(record: Record, results: Sequence[RunResult]) -> dict[str, Any]:
+    """The ``eft run --summary`` JSON of ``results`` as a dict."""
+
+def table(record: Record, results: Sequence[RunResult]) -> str:
+    """The table ``eft run`` prints."""
+
+def write_mcap(
+    path: _Path,
+    results: Sequence[RunResult],
+    *,
+    decimate: int = 1,
+    overwrite: bool = False,
+) -> dict[str, Any]:
+    """Write several runs of one record to one MCAP file."""
+
+def envelope(
+    record: Record,
+    config: Optional[Config] = None,
+    *,
+    valves: Optional[Iterable[Union[str, Config]]] = None,
+    alpha: float = 0.8,
+    configured: bool = False,
+) -> dict[str, Any]:
+    """The servovalve sizing of the paper's Fig. 5, as ``eft envelope``."""
+
+def batch(
+    records: Union[Record, Iterable[Record]],
+    sweep: dict[str, list[Any]],
+    config: Optional[Config] = None,
+    *,
+    threads: int = 0,
+) -> dict[str, npt.NDArray[Any]]:
+    """A sweep run in parallel in Rust; a dict of numpy columns."""

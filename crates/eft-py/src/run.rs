@@ -1,0 +1,724 @@
+//! Runs, the comparison set, MCAP output, the envelope and sweeps.
+
+use std::collections::BTreeMap;
+use std::path::PathBuf;
+
+use numpy::{PyArray1, PyArrayMethods};
+use pyo3::prelude::*;
+use pyo3::types::{PyDict, PyList};
+
+use eft_lab::config::LabConfig;
+use eft_lab::error::LabError;
+use eft_lab::mcap_out::{McapOptions, McapRun, McapStats};
+use eft_lab::run::{ActuatorSignals, MassSignals, RunOutput, RunSummary, Signals, Variant};
+
+use crate::config::PyConfig;
+use crate::record::{PyRecord, frozen_array};
+use crate::{guard, lab_err};
+
+/// Names of the per-actuator signals, in `RunResult.actuators[i]`.
+const ACTUATOR_SIGNALS: [&str; 8] = [
+    "force_cmd",
+    "command_volts",
+    "correction_volts",
+    "error_volts",
+    "spool",
+    "flow",
+    "pressure",
+    "force",
+];
+
+/// Names of the per-mass signals, in `RunResult.masses[i]`.
+const MASS_SIGNALS: [&str; 5] = ["x", "v", "a", "x_expected", "v_expected"];
+
+/// One finished run: every signal as a read-only numpy array (handed over from Rust
+/// without a copy), its summary and metrics, and `to_mcap(path)`.
+///
+/// Signals are sampled at the controller rate: `time`, `ground_accel`, `tripped`, and per
+/// actuator (`actuators[i]`: force_cmd, command_volts, correction_volts, error_volts,
+/// spool, flow, pressure, force) and per mass (`masses[i]`: x, v, a, x_expected,
+/// v_expected). `result["force"]` is `actuators[0]["force"]` (likewise every name of
+/// actuator 0 and mass 0), handy for the SDOF.
+#[pyclass(module = "eft._eft", frozen, name = "RunResult")]
+pub(crate) struct PyRunResult {
+    summary: RunSummary,
+    config: LabConfig,
+    record: eft_lab::Record,
+    dt: f64,
+    time: Py<PyArray1<f64>>,
+    ground_accel: Py<PyArray1<f64>>,
+    tripped: Py<PyArray1<bool>>,
+    actuators: Vec<Vec<Py<PyArray1<f64>>>>,
+    masses: Vec<Vec<Py<PyArray1<f64>>>>,
+}
+
+impl PyRunResult {
+    /// Move the signals of `out` into numpy arrays (no copy).
+    fn new(
+        py: Python<'_>,
+        out: RunOutput,
+        config: LabConfig,
+        record: eft_lab::Record,
+    ) -> PyResult<Self> {
+        let RunOutput { summary, signals } = out;
+        let Signals {
+            dt,
+            time,
+            ground_accel,
+            actuators,
+            masses,
+            tripped,
+        } = signals;
+        let arr = |v: Vec<f64>| frozen_array(py, v).map(Bound::unbind);
+        let actuators = actuators
+            .into_iter()
+            .map(|a| {
+                [
+                    a.force_cmd,
+                    a.command_volts,
+                    a.correction_volts,
+                    a.error_volts,
+                    a.spool,
+                    a.flow,
+                    a.pressure,
+                    a.force,
+                ]
+                .into_iter()
+                .map(arr)
+                .collect::<PyResult<Vec<_>>>()
+            })
+            .collect::<PyResult<Vec<_>>>()?;
+        let masses = masses
+            .into_iter()
+            .map(|m| {
+                [m.x, m.v, m.a, m.x_expected, m.v_expected]
+                    .into_iter()
+                    .map(arr)
+                    .collect::<PyResult<Vec<_>>>()
+            })
+            .collect::<PyResult<Vec<_>>>()?;
+        Ok(PyRunResult {
+            summary,
+            config,
+            record,
+            dt,
+            time: arr(time)?,
+            ground_accel: arr(ground_accel)?,
+            tripped: frozen_array(py, tripped)?.unbind(),
+            actuators,
+            masses,
+        })
+    }
+
+    /// The signals back as eft-lab's `RunOutput` (a copy), for the MCAP writer.
+    fn output(&self, py: Python<'_>) -> PyResult<RunOutput> {
+        let v = |a: &Py<PyArray1<f64>>| -> PyResult<Vec<f64>> {
+            Ok(a.bind(py).readonly().as_slice()?.to_vec())
+        };
+        let actuators = self
+            .actuators
+            .iter()
+            .map(|a| {
+                Ok(ActuatorSignals {
+                    force_cmd: v(&a[0])?,
+                    command_volts: v(&a[1])?,
+                    correction_volts: v(&a[2])?,
+                    error_volts: v(&a[3])?,
+                    spool: v(&a[4])?,
+                    flow: v(&a[5])?,
+                    pressure: v(&a[6])?,
+                    force: v(&a[7])?,
+                })
+            })
+            .collect::<PyResult<Vec<_>>>()?;
+        let masses = self
+            .masses
+            .iter()
+            .map(|m| {
+                Ok(MassSignals {
+                    x: v(&m[0])?,
+                    v: v(&m[1])?,
+                    a: v(&m[2])?,
+                    x_expected: v(&m[3])?,
+                    v_expected: v(&m[4])?,
+                })
+            })
+            .collect::<PyResult<Vec<_>>>()?;
+        Ok(RunOutput {
+            summary: self.summary.clone(),
+            signals: Signals {
+                dt: self.dt,
+                time: v(&self.time)?,
+                ground_accel: v(&self.ground_accel)?,
+                actuators,
+                masses,
+                tripped: self.tripped.bind(py).readonly().as_slice()?.to_vec(),
+            },
+        })
+    }
+}
+
+/// The metrics of a summary by batch column name (worst over actuators).
+fn metrics_dict<'py>(py: Python<'py>, s: &RunSummary) -> PyResult<Bound<'py, PyDict>> {
+    let d = PyDict::new(py);
+    let numbers = eft_lab::batch::metric_numbers(s);
+    for (name, value) in eft_lab::batch::METRIC_COLUMNS.iter().zip(numbers) {
+        d.set_item(*name, value)?;
+    }
+    d.set_item("interlock", s.interlock.as_ref().map(|t| t.limit.clone()))?;
+    d.set_item("interlock_time_s", s.interlock.as_ref().map(|t| t.time_s))?;
+    Ok(d)
+}
+
+#[pymethods]
+impl PyRunResult {
+    /// Variant name (the MCAP topic prefix).
+    #[getter]
+    fn variant(&self) -> &str {
+        &self.summary.variant
+    }
+
+    /// The run's summary exactly as one entry of `runs` in `eft run --summary` JSON.
+    #[getter]
+    fn summary<'py>(&self, py: Python<'py>) -> PyResult<Bound<'py, PyAny>> {
+        Ok(pythonize::pythonize(py, &self.summary)?)
+    }
+
+    /// The metrics by name, as the columns of a sweep: force/displacement delay_ms,
+    /// normalised_error_pct, peak_error_pct, fourier_ratio_near_fn, peaks (worst over
+    /// actuators), `interlock` (the tripped limit or None) and `interlock_time_s`.
+    #[getter]
+    fn metrics<'py>(&self, py: Python<'py>) -> PyResult<Bound<'py, PyDict>> {
+        metrics_dict(py, &self.summary)
+    }
+
+    /// The configuration of the run.
+    #[getter]
+    fn config(&self) -> PyConfig {
+        PyConfig {
+            inner: self.config.clone(),
+        }
+    }
+
+    /// The record of the run.
+    #[getter]
+    fn record(&self) -> PyRecord {
+        PyRecord {
+            inner: self.record.clone(),
+        }
+    }
+
+    /// Sample interval of the signals: the controller period (s).
+    #[getter]
+    fn dt(&self) -> f64 {
+        self.dt
+    }
+
+    /// Time of each sample (s).
+    #[getter]
+    fn time<'py>(&self, py: Python<'py>) -> Bound<'py, PyArray1<f64>> {
+        self.time.bind(py).clone()
+    }
+
+    /// Ground acceleration at each sample (m/s^2).
+    #[getter]
+    fn ground_accel<'py>(&self, py: Python<'py>) -> Bound<'py, PyArray1<f64>> {
+        self.ground_accel.bind(py).clone()
+    }
+
+    /// Whether the interlock had tripped at each sample.
+    #[getter]
+    fn tripped<'py>(&self, py: Python<'py>) -> Bound<'py, PyArray1<bool>> {
+        self.tripped.bind(py).clone()
+    }
+
+    /// Per actuator, a dict of its signals (force_cmd N, command_volts V,
+    /// correction_volts V, error_volts V, spool, flow m^3/s, pressure Pa, force N).
+    #[getter]
+    fn actuators<'py>(&self, py: Python<'py>) -> PyResult<Vec<Bound<'py, PyDict>>> {
+        self.actuators
+            .iter()
+            .map(|a| {
+                let d = PyDict::new(py);
+                for (name, arr) in ACTUATOR_SIGNALS.iter().zip(a) {
+                    d.set_item(*name, arr.bind(py))?;
+                }
+                Ok(d)
+            })
+            .collect()
+    }
+
+    /// Per mass, a dict of its signals (x m, v m/s, a m/s^2, x_expected m, v_expected m/s).
+    #[getter]
+    fn masses<'py>(&self, py: Python<'py>) -> PyResult<Vec<Bound<'py, PyDict>>> {
+        self.masses
+            .iter()
+            .map(|m| {
+                let d = PyDict::new(py);
+                for (name, arr) in MASS_SIGNALS.iter().zip(m) {
+                    d.set_item(*name, arr.bind(py))?;
+                }
+                Ok(d)
+            })
+            .collect()
+    }
+
+    /// Write this run to an MCAP file (the same topics, schemas and metadata as `eft run
+    /// --single --out`); keep every `decimate`-th sample. Returns the writer's statistics.
+    /// Raises `OutputExistsError` if `path` exists and not `overwrite`.
+    #[pyo3(signature = (path, *, decimate=1, overwrite=false))]
+    fn to_mcap<'py>(
+        &self,
+        py: Python<'py>,
+        path: PathBuf,
+        decimate: usize,
+        overwrite: bool,
+    ) -> PyResult<Bound<'py, PyDict>> {
+        guard(|| {
+            let out = self.output(py)?;
+            let options = McapOptions {
+                decimate,
+                compression: false,
+                overwrite,
+            };
+            let stats = py
+                .detach(|| {
+                    eft_lab::mcap_out::write_run(&path, &self.record, &self.config, &out, &options)
+                })
+                .map_err(lab_err)?;
+            stats_dict(py, &stats)
+        })
+    }
+
+    fn __getitem__<'py>(&self, py: Python<'py>, name: &str) -> PyResult<Bound<'py, PyAny>> {
+        match name {
+            "time" => return Ok(self.time.bind(py).clone().into_any()),
+            "ground_accel" => return Ok(self.ground_accel.bind(py).clone().into_any()),
+            "tripped" => return Ok(self.tripped.bind(py).clone().into_any()),
+            _ => {}
+        }
+        if let Some(i) = ACTUATOR_SIGNALS.iter().position(|n| *n == name) {
+            if let Some(a) = self.actuators.first() {
+                return Ok(a[i].bind(py).clone().into_any());
+            }
+        }
+        if let Some(i) = MASS_SIGNALS.iter().position(|n| *n == name) {
+            if let Some(m) = self.masses.first() {
+                return Ok(m[i].bind(py).clone().into_any());
+            }
+        }
+        Err(pyo3::exceptions::PyKeyError::new_err(name.to_string()))
+    }
+
+    fn __repr__(&self) -> String {
+        format!(
+            "RunResult(variant={:?}, steps={}, rate_hz={}, masses={})",
+            self.summary.variant,
+            self.summary.steps,
+            self.summary.rate_hz,
+            self.masses.len()
+        )
+    }
+}
+
+fn stats_dict<'py>(py: Python<'py>, s: &McapStats) -> PyResult<Bound<'py, PyDict>> {
+    let d = PyDict::new(py);
+    d.set_item("path", &s.path)?;
+    d.set_item("bytes", s.bytes)?;
+    d.set_item("messages", s.messages.clone())?;
+    d.set_item("total_messages", s.total_messages)?;
+    d.set_item("bytes_per_message", s.bytes_per_message)?;
+    d.set_item("chunks", s.chunks)?;
+    Ok(d)
+}
+
+/// Run `config` (default: the built-in default) on `record` for the record's duration,
+/// with the GIL released; `variant` names the run. Returns a `RunResult`.
+///
+/// With `raise_on_trip`, an interlock trip raises `InterlockError` instead of returning a
+/// result whose `metrics["interlock"]` names the limit. Raises `ConfigError`,
+/// `NumericalError` (an unstable substep, divergence).
+#[pyfunction]
+#[pyo3(signature = (record, config=None, *, variant="run", raise_on_trip=false))]
+fn run(
+    py: Python<'_>,
+    record: PyRef<'_, PyRecord>,
+    config: Option<PyRef<'_, PyConfig>>,
+    variant: &str,
+    raise_on_trip: bool,
+) -> PyResult<PyRunResult> {
+    guard(|| {
+        let cfg = config.map(|c| c.inner.clone()).unwrap_or_default();
+        let rec = record.inner.clone();
+        let out = py
+            .detach(|| eft_lab::run::run(&rec, &cfg, variant))
+            .map_err(lab_err)?;
+        if raise_on_trip {
+            check_trip(&out.summary)?;
+        }
+        PyRunResult::new(py, out, cfg, rec)
+    })
+}
+
+/// An interlock trip of `s` as `InterlockError`.
+fn check_trip(s: &RunSummary) -> PyResult<()> {
+    let Some(t) = &s.interlock else {
+        return Ok(());
+    };
+    let limit = [
+        eft_core::Limit::Force,
+        eft_core::Limit::Stroke,
+        eft_core::Limit::Velocity,
+        eft_core::Limit::Spool,
+        eft_core::Limit::Pressure,
+    ]
+    .into_iter()
+    .find(|l| l.name() == t.limit)
+    .ok_or_else(|| lab_err(LabError::Internal(format!("unknown limit {}", t.limit))))?;
+    Err(lab_err(LabError::Interlock(eft_core::Trip {
+        limit,
+        actuator: t.actuator,
+        time: t.time_s,
+        value: t.value,
+        threshold: t.threshold,
+    })))
+}
+
+/// `[(name, Config)]` as eft-lab variants.
+fn variants_of(variants: &Bound<'_, PyAny>) -> PyResult<Vec<Variant>> {
+    let mut out = Vec::new();
+    for item in variants.try_iter()? {
+        let (name, cfg): (String, PyRef<'_, PyConfig>) = item?.extract()?;
+        out.push(Variant {
+            name,
+            config: cfg.inner.clone(),
+        });
+    }
+    Ok(out)
+}
+
+/// Run several named configurations on `record` in parallel in Rust (GIL released):
+/// `variants` is a list of (name, Config), e.g. `comparison_set(config)`; by default the
+/// comparison set of the built-in default, as `eft run` runs it. Returns one `RunResult`
+/// per variant, in order.
+#[pyfunction]
+#[pyo3(signature = (record, variants=None))]
+fn run_all(
+    py: Python<'_>,
+    record: PyRef<'_, PyRecord>,
+    variants: Option<&Bound<'_, PyAny>>,
+) -> PyResult<Vec<PyRunResult>> {
+    guard(|| {
+        let variants = match variants {
+            Some(v) => variants_of(v)?,
+            None => eft_lab::run::comparison_set(&LabConfig::default()),
+        };
+        let rec = record.inner.clone();
+        let outs = py
+            .detach(|| eft_lab::run::run_all(&rec, &variants))
+            .map_err(lab_err)?;
+        outs.into_iter()
+            .zip(variants)
+            .map(|(o, v)| PyRunResult::new(py, o, v.config, rec.clone()))
+            .collect()
+    })
+}
+
+/// The comparison set of `config` (no correction, linear correction, best) on `record`,
+/// run in parallel, as `eft run` does without --single. Checks the configuration first.
+#[pyfunction]
+#[pyo3(signature = (record, config=None))]
+fn compare(
+    py: Python<'_>,
+    record: PyRef<'_, PyRecord>,
+    config: Option<PyRef<'_, PyConfig>>,
+) -> PyResult<Vec<PyRunResult>> {
+    guard(|| {
+        let cfg = config.map(|c| c.inner.clone()).unwrap_or_default();
+        let rec = record.inner.clone();
+        let variants = eft_lab::run::comparison_set(&cfg);
+        let outs = py
+            .detach(|| {
+                eft_lab::config::validate(&cfg)?;
+                eft_lab::run::run_all(&rec, &variants)
+            })
+            .map_err(lab_err)?;
+        outs.into_iter()
+            .zip(variants)
+            .map(|(o, v)| PyRunResult::new(py, o, v.config, rec.clone()))
+            .collect()
+    })
+}
+
+fn results_of<'a>(results: &'a [PyRef<'a, PyRunResult>]) -> Vec<RunSummary> {
+    results.iter().map(|r| r.summary.clone()).collect()
+}
+
+/// The `eft run --summary` JSON of `results` on `record`, as a dict: eft_version,
+/// record (provenance), runs (one summary per result).
+#[pyfunction]
+fn summary<'py>(
+    py: Python<'py>,
+    record: PyRef<'_, PyRecord>,
+    results: Vec<PyRef<'py, PyRunResult>>,
+) -> PyResult<Bound<'py, PyAny>> {
+    guard(|| {
+        let s = eft_lab::report::Summary::new(&record.inner, results_of(&results));
+        Ok(pythonize::pythonize(py, &s)?)
+    })
+}
+
+/// The at-a-glance table `eft run` prints for `results` on `record`.
+#[pyfunction]
+fn table(record: PyRef<'_, PyRecord>, results: Vec<PyRef<'_, PyRunResult>>) -> PyResult<String> {
+    guard(|| Ok(eft_lab::report::Summary::new(&record.inner, results_of(&results)).table()))
+}
+
+/// Write several runs of one record (e.g. a comparison set) to one MCAP file, one topic
+/// prefix per variant, as `eft run --out` does. Returns the writer's statistics.
+#[pyfunction]
+#[pyo3(signature = (path, results, *, decimate=1, overwrite=false))]
+fn write_mcap<'py>(
+    py: Python<'py>,
+    path: PathBuf,
+    results: Vec<PyRef<'py, PyRunResult>>,
+    decimate: usize,
+    overwrite: bool,
+) -> PyResult<Bound<'py, PyDict>> {
+    guard(|| {
+        let first = results.first().ok_or_else(|| {
+            pyo3::exceptions::PyValueError::new_err("write_mcap needs at least one result")
+        })?;
+        let record = first.record.clone();
+        let outputs = results
+            .iter()
+            .map(|r| r.output(py))
+            .collect::<PyResult<Vec<_>>>()?;
+        let configs: Vec<LabConfig> = results.iter().map(|r| r.config.clone()).collect();
+        let options = McapOptions {
+            decimate,
+            compression: false,
+            overwrite,
+        };
+        let stats = py
+            .detach(|| {
+                let runs: Vec<McapRun<'_>> = configs
+                    .iter()
+                    .zip(&outputs)
+                    .map(|(config, output)| McapRun { config, output })
+                    .collect();
+                eft_lab::mcap_out::write(&path, &record, &runs, &options)
+            })
+            .map_err(lab_err)?;
+        stats_dict(py, &stats)
+    })
+}
+
+/// The servovalve sizing of the paper's Fig. 5, as `eft envelope`: the demand of `record`
+/// on the specimen and actuator of `config` against each valve of `valves` (preset names
+/// or Configs whose valve section is used; default: the catalogue 15gpm, 30gpm, 90gpm, or
+/// with `configured` only the configured valve), with largest spool opening `alpha`.
+/// Returns the report (as `eft envelope --summary` writes it) as a dict.
+#[pyfunction]
+#[pyo3(signature = (record, config=None, *, valves=None, alpha=0.8, configured=false))]
+fn envelope<'py>(
+    py: Python<'py>,
+    record: PyRef<'_, PyRecord>,
+    config: Option<PyRef<'_, PyConfig>>,
+    valves: Option<&Bound<'py, PyAny>>,
+    alpha: f64,
+    configured: bool,
+) -> PyResult<Bound<'py, PyAny>> {
+    guard(|| {
+        let cfg = config.map(|c| c.inner.clone()).unwrap_or_default();
+        let valves = match valves {
+            Some(list) => {
+                let mut out = Vec::new();
+                for item in list.try_iter()? {
+                    let item = item?;
+                    if let Ok(name) = item.extract::<String>() {
+                        out.push(eft_lab::config::ValveConfig::preset(&name).ok_or_else(|| {
+                            lab_err(LabError::field(
+                                "valve.preset",
+                                format!("\"{name}\" is unknown; see `eft presets`"),
+                            ))
+                        })?);
+                    } else {
+                        let c: PyRef<'_, PyConfig> = item.extract()?;
+                        out.push(c.inner.valve.clone());
+                    }
+                }
+                out
+            }
+            None if configured => vec![cfg.valve.clone()],
+            None => eft_lab::envelope::catalogue(),
+        };
+        let rec = record.inner.clone();
+        let report = py
+            .detach(|| eft_lab::envelope::analyse(&rec, &cfg, &valves, alpha))
+            .map_err(lab_err)?;
+        Ok(pythonize::pythonize(py, &report)?)
+    })
+}
+
+/// A column of values as a numpy array: int64, float64 or bool when every value is one,
+/// else an object array of str.
+fn param_column<'py>(py: Python<'py>, values: &[&toml::Value]) -> PyResult<Bound<'py, PyAny>> {
+    if values.iter().all(|v| v.is_integer()) {
+        let v: Vec<i64> = values.iter().filter_map(|v| v.as_integer()).collect();
+        return Ok(PyArray1::from_vec(py, v).into_any());
+    }
+    if values.iter().all(|v| v.is_integer() || v.is_float()) {
+        let v: Vec<f64> = values
+            .iter()
+            .filter_map(|v| v.as_float().or_else(|| v.as_integer().map(|i| i as f64)))
+            .collect();
+        return Ok(PyArray1::from_vec(py, v).into_any());
+    }
+    if values.iter().all(|v| v.is_bool()) {
+        let v: Vec<bool> = values.iter().filter_map(|v| v.as_bool()).collect();
+        return Ok(PyArray1::from_vec(py, v).into_any());
+    }
+    let v: Vec<String> = values
+        .iter()
+        .map(|v| match v {
+            toml::Value::String(s) => s.clone(),
+            other => other.to_string(),
+        })
+        .collect();
+    object_array(py, PyList::new(py, v)?.into_any())
+}
+
+fn object_array<'py>(py: Python<'py>, list: Bound<'py, PyAny>) -> PyResult<Bound<'py, PyAny>> {
+    let np = py.import("numpy")?;
+    let kwargs = PyDict::new(py);
+    kwargs.set_item("dtype", "object")?;
+    np.call_method("array", (list,), Some(&kwargs))
+}
+
+/// A sweep, as `eft batch` runs one, in parallel in Rust (GIL released), writing no file:
+/// every record of `records` (a Record or a list) times the cartesian product of `sweep`
+/// (config key "section.key" or "record.scale" -> list of values) on `config` (default:
+/// the built-in default), `threads` at once (0 = every core; the numbers do not depend on
+/// it). Returns a dict of numpy columns in run-id order: id, record, each swept key, the
+/// metrics (as `RunResult.metrics`, NaN for a failed run), interlock and error (None when
+/// the run succeeded). Every combination is checked before anything runs (`ConfigError`).
+#[pyfunction]
+#[pyo3(signature = (records, sweep, config=None, *, threads=0))]
+fn batch<'py>(
+    py: Python<'py>,
+    records: &Bound<'py, PyAny>,
+    sweep: &Bound<'py, PyDict>,
+    config: Option<PyRef<'_, PyConfig>>,
+    threads: usize,
+) -> PyResult<Bound<'py, PyDict>> {
+    guard(|| {
+        let recs: Vec<eft_lab::Record> = match records.cast::<PyRecord>() {
+            Ok(r) => vec![r.get().inner.clone()],
+            Err(_) => {
+                let mut v = Vec::new();
+                for item in records.try_iter()? {
+                    v.push(item?.cast::<PyRecord>()?.get().inner.clone());
+                }
+                v
+            }
+        };
+        let mut keys: BTreeMap<String, Vec<toml::Value>> = BTreeMap::new();
+        for (k, values) in sweep.iter() {
+            let k: String = k.extract()?;
+            let mut vals = Vec::new();
+            for v in values.try_iter()? {
+                vals.push(
+                    pythonize::depythonize::<toml::Value>(&v?)
+                        .map_err(|e| pyo3::exceptions::PyTypeError::new_err(e.to_string()))?,
+                );
+            }
+            keys.insert(k, vals);
+        }
+        let base = config.map(|c| c.inner.clone()).unwrap_or_default();
+        let (sweep, rows) = py
+            .detach(|| {
+                let sweep = eft_lab::batch::Sweep::from_parts(recs, base, &keys)?;
+                let rows = sweep.run_rows(threads)?;
+                Ok::<_, LabError>((sweep, rows))
+            })
+            .map_err(lab_err)?;
+        let out = PyDict::new(py);
+        out.set_item(
+            "id",
+            PyArray1::from_vec(py, rows.iter().map(|r| r.id as i64).collect()),
+        )?;
+        out.set_item(
+            "record",
+            object_array(
+                py,
+                PyList::new(py, rows.iter().map(|r| r.record.clone()))?.into_any(),
+            )?,
+        )?;
+        for (j, key) in sweep.keys.iter().enumerate() {
+            let values: Vec<&toml::Value> =
+                rows.iter().map(|r| &sweep.runs[r.id].params[j].1).collect();
+            out.set_item(key, param_column(py, &values)?)?;
+        }
+        let numbers: Vec<[f64; 13]> = rows
+            .iter()
+            .map(|r| {
+                r.summary
+                    .as_ref()
+                    .map(eft_lab::batch::metric_numbers)
+                    .unwrap_or([f64::NAN; 13])
+            })
+            .collect();
+        for (c, name) in eft_lab::batch::METRIC_COLUMNS.iter().take(13).enumerate() {
+            out.set_item(
+                *name,
+                PyArray1::from_vec(py, numbers.iter().map(|n| n[c]).collect()),
+            )?;
+        }
+        let interlock: Vec<Option<String>> = rows
+            .iter()
+            .map(|r| {
+                r.summary
+                    .as_ref()
+                    .and_then(|s| s.interlock.as_ref().map(|t| t.limit.clone()))
+            })
+            .collect();
+        out.set_item(
+            "interlock",
+            object_array(py, PyList::new(py, interlock)?.into_any())?,
+        )?;
+        out.set_item(
+            "interlock_time_s",
+            PyArray1::from_vec(
+                py,
+                rows.iter()
+                    .map(|r| {
+                        r.summary
+                            .as_ref()
+                            .and_then(|s| s.interlock.as_ref().map(|t| t.time_s))
+                            .unwrap_or(f64::NAN)
+                    })
+                    .collect(),
+            ),
+        )?;
+        let errors: Vec<Option<String>> = rows.iter().map(|r| r.error.clone()).collect();
+        out.set_item(
+            "error",
+            object_array(py, PyList::new(py, errors)?.into_any())?,
+        )?;
+        Ok(out)
+    })
+}
+
+pub(crate) fn register(m: &Bound<'_, PyModule>) -> PyResult<()> {
+    m.add_class::<PyRunResult>()?;
+    m.add_function(wrap_pyfunction!(run, m)?)?;
+    m.add_function(wrap_pyfunction!(run_all, m)?)?;
+    m.add_function(wrap_pyfunction!(compare, m)?)?;
+    m.add_function(wrap_pyfunction!(summary, m)?)?;
+    m.add_function(wrap_pyfunction!(table, m)?)?;
+    m.add_function(wrap_pyfunction!(write_mcap, m)?)?;
+    m.add_function(wrap_pyfunction!(envelope, m)?)?;
+    m.add_function(wrap_pyfunction!(batch, m)?)?;
+    Ok(())
+}
