@@ -1,8 +1,8 @@
 //! PEER NGA `.AT2` reader.
 
 use super::text::{
-    capacity_hint, check_dt, decode, ensure_not_empty, numbered_lines, parse_count, parse_number,
-    parse_si, split_glued,
+    capacity_hint, check_count, check_dt, decode, ensure_not_empty, numbered_lines, parse_count,
+    parse_number, parse_si, split_glued,
 };
 use super::{Format, ReadOptions, Record, RecordError, Source, Units, check_given_dt};
 
@@ -62,28 +62,7 @@ pub fn parse_at2(bytes: &[u8], path: &str, options: &ReadOptions) -> Result<Reco
             }
         }
     }
-    if found == 0 {
-        return Err(RecordError::NoData {
-            path: path.to_string(),
-            line: last,
-        });
-    }
-    if let Some(line) = first_extra_line {
-        return Err(RecordError::TooManyValues {
-            path: path.to_string(),
-            line,
-            npts,
-            found,
-        });
-    }
-    if found < npts {
-        return Err(RecordError::TooFewValues {
-            path: path.to_string(),
-            line: last,
-            npts,
-            found,
-        });
-    }
+    check_count(path, npts, found, first_extra_line, last)?;
     let description = Some(description.trim().to_string()).filter(|d| !d.is_empty());
     Ok(Record::from_parts(
         dt,

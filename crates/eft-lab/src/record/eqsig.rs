@@ -1,8 +1,8 @@
 //! eqsig text reader: `npts dt` header line, then the values.
 
 use super::text::{
-    capacity_hint, check_dt, decode, ensure_not_empty, last_line, numbered_lines, parse_count,
-    parse_number, parse_si,
+    capacity_hint, check_count, check_dt, decode, ensure_not_empty, last_line, numbered_lines,
+    parse_count, parse_number, parse_si,
 };
 use super::{Format, ReadOptions, Record, RecordError, Source, check_given_dt};
 
@@ -95,28 +95,7 @@ pub fn parse_eqsig(bytes: &[u8], path: &str, options: &ReadOptions) -> Result<Re
         }
     }
     let last = last_line(&text);
-    if found == 0 {
-        return Err(RecordError::NoData {
-            path: path.to_string(),
-            line: last,
-        });
-    }
-    if let Some(line) = first_extra_line {
-        return Err(RecordError::TooManyValues {
-            path: path.to_string(),
-            line,
-            npts,
-            found,
-        });
-    }
-    if found < npts {
-        return Err(RecordError::TooFewValues {
-            path: path.to_string(),
-            line: last,
-            npts,
-            found,
-        });
-    }
+    check_count(path, npts, found, first_extra_line, last)?;
     let description = header
         .label
         .map(|l| l.trim().to_string())

@@ -146,6 +146,40 @@ pub(crate) fn check_dt(dt: f64, path: &str, line: Option<usize>) -> Result<f64, 
     }
 }
 
+/// Check that a header's NPTS matched the values read: some data, none beyond NPTS (the
+/// first extra value's line), none missing (reported at the last line).
+pub(crate) fn check_count(
+    path: &str,
+    npts: usize,
+    found: usize,
+    first_extra_line: Option<usize>,
+    last: usize,
+) -> Result<(), RecordError> {
+    if found == 0 {
+        return Err(RecordError::NoData {
+            path: path.to_string(),
+            line: last,
+        });
+    }
+    if let Some(line) = first_extra_line {
+        return Err(RecordError::TooManyValues {
+            path: path.to_string(),
+            line,
+            npts,
+            found,
+        });
+    }
+    if found < npts {
+        return Err(RecordError::TooFewValues {
+            path: path.to_string(),
+            line: last,
+            npts,
+            found,
+        });
+    }
+    Ok(())
+}
+
 #[cfg(test)]
 mod tests {
     use super::*;
