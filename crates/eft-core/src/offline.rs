@@ -61,13 +61,14 @@ pub fn expected_response<const N: usize>(
     same_length("a_out", x_out.len(), a_out.len())?;
     let h = dt / substeps as f64;
     // State (x, v, z) as arrays; the base-excited structure has no actuator.
+    let forces = crate::structure::StoryForces::new(structure);
     let deriv =
         |x: &[f64; N], v: &[f64; N], z: &[f64; N], ag: f64, a: &mut [f64; N], dz: &mut [f64; N]| {
             let mut f = [0.0; N];
             for (fi, m) in f.iter_mut().zip(structure.mass.iter()) {
                 *fi = -m * ag;
             }
-            structure.accelerations(x, v, z, &f, a, dz);
+            forces.accelerations::<false>(structure, x, v, z, &f, a, dz);
         };
     let (mut x, mut v, mut z) = ([0.0; N], [0.0; N], [0.0; N]);
     for (k, ((xo, vo), ao)) in x_out

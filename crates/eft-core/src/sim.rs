@@ -24,7 +24,7 @@ use crate::math::{sgn, sqrt};
 use crate::plant::Plant;
 use crate::sensors::{DELAY_CAPACITY, DelayLine, Sensor, SensorParams};
 use crate::state::PlantState;
-use crate::structure::Structure;
+use crate::structure::{StoryForces, Structure};
 
 /// Where the controller runs.
 #[derive(Clone, Copy, Debug, PartialEq, Eq)]
@@ -187,14 +187,8 @@ const ANALOG: u8 = 2;
 /// division and no drive-chain arithmetic (`ValveDrive::kc`).
 #[derive(Clone, Copy, Debug)]
 struct Derived<const N: usize> {
-    /// Story stiffness k (N/m).
-    stiffness: [f64; N],
-    /// Story damping plus the Rayleigh stiffness term, `c + a1 k` (N s/m).
-    damping: [f64; N],
-    /// Rayleigh mass term `a0 m` (N s/m).
-    mass_damping: [f64; N],
-    /// `1 / m` (1/kg).
-    inv_mass: [f64; N],
+    /// The structure's force constants.
+    story: StoryForces<N>,
     /// Piston area A (m^2).
     area: [f64; N],
     /// Valve drive gain Kc (1/V).
@@ -224,12 +218,8 @@ struct Derived<const N: usize> {
 impl<const N: usize> Derived<N> {
     fn new(plant: &Plant<N>) -> Self {
         let st = &plant.structure;
-        let (a0, a1) = (st.rayleigh.mass_coeff, st.rayleigh.stiffness_coeff);
         let mut d = Derived {
-            stiffness: [0.0; N],
-            damping: [0.0; N],
-            mass_damping: [0.0; N],
-            inv_mass: [0.0; N],
+            story: StoryForces::new(st),
             area: [0.0; N],
             kc: [0.0; N],
             flow_gain: [0.0; N],
@@ -245,12 +235,7 @@ impl<const N: usize> Derived<N> {
             linear_flow: plant.valves.iter().all(|v| v.law == FlowLaw::Linear),
         };
         for i in 0..N {
-            let (story, m) = (&st.stories[i], st.mass[i]);
             let (act, valve) = (&plant.actuators[i], &plant.valves[i]);
-            d.stiffness[i] = story.stiffness;
-            d.damping[i] = story.damping + a1 * story.stiffness;
-            d.mass_damping[i] = a0 * m;
-            d.inv_mass[i] = 1.0 / m;
             d.area[i] = act.area;
             d.kc[i] = valve.drive.kc();
             d.flow_gain[i] = valve.flow_gain;
@@ -327,40 +312,15 @@ impl<const N: usize> Model<N> {
             f[i] = k.area[i] * s.p[i];
         }
         out.x = s.v;
-        // Story shears: drift and drift rate of story i join mass i - 1 (the ground below
-        // mass 0) to mass i.
-        let mut shear = [0.0; N];
-        if LS {
-            for i in 0..N {
-                let (x_below, v_below) = if i == 0 {
-                    (0.0, 0.0)
-                } else {
-                    (s.x[i - 1], s.v[i - 1])
-                };
-                let u = s.x[i] - x_below;
-                let du = s.v[i] - v_below;
-                shear[i] = k.stiffness[i] * u + k.damping[i] * du;
-            }
-        } else {
-            let stories = &self.plant.structure.stories;
-            for i in 0..N {
-                let (x_below, v_below) = if i == 0 {
-                    (0.0, 0.0)
-                } else {
-                    (s.x[i - 1], s.v[i - 1])
-                };
-                let u = s.x[i] - x_below;
-                let du = s.v[i] - v_below;
-                let law = &stories[i].law;
-                shear[i] = law.force(k.stiffness[i], u, s.z[i]) + k.damping[i] * du;
-                out.z[i] = law.z_rate(du, s.z[i]);
-            }
-        }
-        // Mass i carries +s_i from below and -s_(i+1) from above.
-        for i in 0..N {
-            let above = if i + 1 < N { shear[i + 1] } else { 0.0 };
-            out.v[i] = (f[i] - shear[i] + above - k.mass_damping[i] * s.v[i]) * k.inv_mass[i];
-        }
+        k.story.accelerations::<LS>(
+            &self.plant.structure,
+            &s.x,
+            &s.v,
+            &s.z,
+            &f,
+            &mut out.v,
+            &mut out.z,
+        );
         f
     }
 

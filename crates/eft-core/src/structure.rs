@@ -127,38 +127,7 @@ impl<const N: usize> Structure<N> {
         a: &mut [f64; N],
         dz: &mut [f64; N],
     ) {
-        let a1 = self.rayleigh.stiffness_coeff;
-        let a0 = self.rayleigh.mass_coeff;
-        // Pass 1: story shear s_i (drift of story i), stored in `a`, and dz.
-        let (mut x_below, mut v_below) = (0.0, 0.0);
-        for ((((s, out), dzi), (xi, vi)), zi) in self
-            .stories
-            .iter()
-            .zip(a.iter_mut())
-            .zip(dz.iter_mut())
-            .zip(x.iter().zip(v.iter()))
-            .zip(z.iter())
-        {
-            let u = xi - x_below;
-            let du = vi - v_below;
-            *out = s.law.force(s.stiffness, u, *zi) + (s.damping + a1 * s.stiffness) * du;
-            *dzi = s.law.z_rate(du, *zi);
-            x_below = *xi;
-            v_below = *vi;
-        }
-        // Pass 2, top down: mass i carries +s_i from below and -s_{i+1} from above.
-        let mut shear_above = 0.0;
-        for (((ai, mi), fi), vi) in a
-            .iter_mut()
-            .zip(self.mass.iter())
-            .zip(f.iter())
-            .zip(v.iter())
-            .rev()
-        {
-            let shear = *ai;
-            *ai = (fi - shear + shear_above - a0 * mi * vi) / mi;
-            shear_above = shear;
-        }
+        StoryForces::new(self).accelerations::<false>(self, x, v, z, f, a, dz);
     }
 
     /// Undamped natural circular frequencies (rad/s) of the linear (initial-stiffness)
@@ -228,4 +197,79 @@ impl<const N: usize> Structure<N> {
 pub fn uniform_building_frequency(n: usize, i: usize, m: f64, k: f64) -> f64 {
     let arg = (2 * i).saturating_sub(1) as f64 * core::f64::consts::PI / (2.0 * (2 * n + 1) as f64);
     2.0 * sqrt(k / m) * sin(arg)
+}
+
+/// The structure's force constants derived once (no division on the step path): the one
+/// implementation of `M a = f - (story forces) - a0 M v` that every caller uses.
+#[derive(Clone, Copy, Debug, PartialEq)]
+pub struct StoryForces<const N: usize> {
+    /// Story stiffness k (N/m).
+    stiffness: [f64; N],
+    /// Story dashpot plus the Rayleigh stiffness term, `c + a1 k` (N s/m).
+    damping: [f64; N],
+    /// Rayleigh mass term `a0 m` (N s/m).
+    mass_damping: [f64; N],
+    /// `1 / m` (1/kg).
+    inv_mass: [f64; N],
+}
+
+impl<const N: usize> StoryForces<N> {
+    /// The constants of `s`.
+    pub fn new(s: &Structure<N>) -> Self {
+        let (a0, a1) = (s.rayleigh.mass_coeff, s.rayleigh.stiffness_coeff);
+        let mut c = StoryForces {
+            stiffness: [0.0; N],
+            damping: [0.0; N],
+            mass_damping: [0.0; N],
+            inv_mass: [0.0; N],
+        };
+        for i in 0..N {
+            let (story, m) = (&s.stories[i], s.mass[i]);
+            c.stiffness[i] = story.stiffness;
+            c.damping[i] = story.damping + a1 * story.stiffness;
+            c.mass_damping[i] = a0 * m;
+            c.inv_mass[i] = 1.0 / m;
+        }
+        c
+    }
+
+    /// Accelerations `a` under forces `f` and, unless `LINEAR` (every story linear, `dz`
+    /// left untouched), the hysteretic rates `dz` of `structure`'s stories.
+    #[inline(always)]
+    #[allow(clippy::too_many_arguments)]
+    pub fn accelerations<const LINEAR: bool>(
+        &self,
+        structure: &Structure<N>,
+        x: &[f64; N],
+        v: &[f64; N],
+        z: &[f64; N],
+        f: &[f64; N],
+        a: &mut [f64; N],
+        dz: &mut [f64; N],
+    ) {
+        // Story shears: drift and drift rate of story i join mass i - 1 (the ground below
+        // mass 0) to mass i.
+        let mut shear = [0.0; N];
+        for i in 0..N {
+            let (x_below, v_below) = if i == 0 {
+                (0.0, 0.0)
+            } else {
+                (x[i - 1], v[i - 1])
+            };
+            let u = x[i] - x_below;
+            let du = v[i] - v_below;
+            if LINEAR {
+                shear[i] = self.stiffness[i] * u + self.damping[i] * du;
+            } else {
+                let law = &structure.stories[i].law;
+                shear[i] = law.force(self.stiffness[i], u, z[i]) + self.damping[i] * du;
+                dz[i] = law.z_rate(du, z[i]);
+            }
+        }
+        // Mass i carries +s_i from below and -s_(i+1) from above.
+        for i in 0..N {
+            let above = if i + 1 < N { shear[i + 1] } else { 0.0 };
+            a[i] = (f[i] - shear[i] + above - self.mass_damping[i] * v[i]) * self.inv_mass[i];
+        }
+    }
 }
