@@ -133,7 +133,9 @@ def test_exception_classes_from_real_bad_inputs(tmp_path):
     assert isinstance(exists.value, FileExistsError)
     with pytest.raises(eft.EftIOError):
         res.to_mcap(tmp_path / "no" / "such" / "dir.mcap")
-    with pytest.raises(eft.ConfigError):
-        eft.Stepper(eft.Config.from_toml("[specimen]\nmasses_kg = [1.0, 2.0]\nstory_stiffness_n_per_m = [1e6, 1e6]\nstory_damping_n_s_per_m = [1e3, 1e3]\n"))
+    precorrected = eft.Config()
+    precorrected["controller.velocity_source"] = "precorrected"
+    with pytest.raises(eft.ConfigError, match="expected response"):
+        eft.Stepper(precorrected)  # the look-ahead needs the record: Stepper(cfg, record=rec)
     with pytest.raises(eft.ConfigError):
         eft.batch(rec, {"controller.nope": [1]})

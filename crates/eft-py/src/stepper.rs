@@ -1,22 +1,26 @@
 //! `eft.Stepper` (the closed loop one controller period at a time) and `eft.Controller`
-//! (the controller alone), for the SDOF (N = 1).
+//! (the controller alone), for every supported mass count.
+//!
+//! The core's `Simulation<N, C>` is generic over a compile-time N; Python sees one class.
+//! `Loop` is the object-safe face of a simulation of any N: one step writes a flat row
+//! (time, then each per-actuator field for actuators 0..N) so the Python side never needs
+//! to know N at compile time.
 
 use std::cell::Cell;
 use std::sync::Mutex;
 
-use numpy::{PyArray1, PyArrayMethods, PyReadwriteArray1, PyUntypedArrayMethods};
+use numpy::{PyArray1, PyArray2, PyArrayDyn, PyArrayMethods, PyUntypedArrayMethods};
+use pyo3::exceptions::PyValueError;
 use pyo3::prelude::*;
-use pyo3::types::PyDict;
+use pyo3::types::{PyDict, PyTuple};
 
-use eft_core::{Command, CommandSample, ControllerInput, Sample, Simulation};
+use eft_core::{Command, CommandSample, ControllerInput, Sample, Signal, Simulation};
+use eft_lab::config::LabConfig;
 use eft_lab::error::LabError;
 
 use crate::config::PyConfig;
-use crate::record::f64_vec;
+use crate::record::PyRecord;
 use crate::{guard, internal_err, lab_err};
-
-/// Masses the stepping object and the controller alone support.
-const N: usize = 1;
 
 /// Names of the values of one step, in order (`StepResult` attributes, `step_many` keys).
 pub(crate) const STEP_FIELDS: [&str; 14] = [
@@ -36,26 +40,33 @@ pub(crate) const STEP_FIELDS: [&str; 14] = [
     "tripped",
 ];
 
+/// The per-actuator (per-mass) fields: `STEP_FIELDS[1..=PER_ACTUATOR]`.
+const PER_ACTUATOR: usize = 12;
+
 /// The ground acceleration handed over by Python, one controller period at a time:
 /// linear over the period from `start` (at `t0`) to `end` (at `t0 + period`), like a
-/// record between two samples; `f_cmd = -m ag` on the controller's assumed masses.
+/// record between two samples; `f_cmd_i = -m_i ag_i` on the controller's assumed masses
+/// (every `ag_i` equal when Python passes one ground acceleration).
 #[derive(Debug)]
-struct StreamCommand {
+struct StreamCommand<const N: usize> {
     mass: [f64; N],
     period: f64,
     t0: Cell<f64>,
-    start: Cell<f64>,
-    end: Cell<f64>,
+    start: Cell<[f64; N]>,
+    end: Cell<[f64; N]>,
+    /// Set only for `Controller`, whose caller hands the expected response to `update`
+    /// itself, so the precorrected velocity source is allowed there.
+    caller_supplies_expected: bool,
 }
 
-impl Command<N> for StreamCommand {
+impl<const N: usize> Command<N> for StreamCommand<N> {
     fn sample(&self, t: f64) -> CommandSample<N> {
         let (a0, a1) = (self.start.get(), self.end.get());
         let theta = (t - self.t0.get()) / self.period;
-        let ag = a0 + theta * (a1 - a0);
-        let dag = (a1 - a0) / self.period;
         let mut s = CommandSample::ZERO;
         for i in 0..N {
+            let ag = a0[i] + theta * (a1[i] - a0[i]);
+            let dag = (a1[i] - a0[i]) / self.period;
             s.force[i] = -self.mass[i] * ag;
             s.force_rate[i] = -self.mass[i] * dag;
         }
@@ -63,262 +74,731 @@ impl Command<N> for StreamCommand {
     }
 
     fn has_expected_response(&self) -> bool {
-        false
+        self.caller_supplies_expected
     }
 }
 
-fn build(config: &PyConfig) -> PyResult<Simulation<N, StreamCommand>> {
-    let (cfg, mass) = eft_lab::config::core_config::<N>(&config.inner).map_err(lab_err)?;
-    let command = StreamCommand {
-        mass,
-        period: 1.0 / cfg.clock.rate,
-        t0: Cell::new(0.0),
-        start: Cell::new(0.0),
-        end: Cell::new(0.0),
-    };
-    Simulation::new(&cfg, command).map_err(|e| lab_err(LabError::core(e)))
+/// A whole record known at construction, with the expected (base-excited) response
+/// computed before the test exactly as `eft_lab::run::run` does: the look-ahead the
+/// precorrected velocity source needs. Samples like `eft_core::GroundMotion`, which
+/// cannot be stored here because it borrows its arrays (the parity test checks the two
+/// agree bit for bit).
+#[derive(Debug)]
+struct RecordCommand<const N: usize> {
+    mass: [f64; N],
+    accel: Vec<f64>,
+    dt: f64,
+    expected_dt: f64,
+    velocity: Vec<[f64; N]>,
+    acceleration: Vec<[f64; N]>,
+    /// The periods `run` simulates on this record.
+    periods: u64,
 }
 
-/// What one controller period observed and applied, at its start (SI units, volts).
-#[pyclass(module = "eft._eft", frozen, get_all, name = "StepResult")]
-#[derive(Clone, Copy)]
-pub(crate) struct StepResult {
-    /// Time of the sample (s).
-    time: f64,
-    /// Command force f_cmd = -m ag (N).
-    force_cmd: f64,
-    /// Command volts Vc (V).
-    command_volts: f64,
-    /// Correction volts Vvfc (V).
-    correction_volts: f64,
-    /// Feedback volts Vf = CF F (V).
-    feedback_volts: f64,
-    /// Error volts Ve applied to the valve (after hold, delay and interlock) (V).
-    drive_volts: f64,
-    /// Spool opening alpha (1 = fully open).
-    spool: f64,
-    /// Flow into the actuator (m^3/s).
-    flow: f64,
-    /// Load pressure (Pa).
-    pressure: f64,
-    /// Actuator force A p (N).
-    force: f64,
-    /// Displacement of the mass relative to the ground (m).
-    x: f64,
-    /// Velocity (m/s).
-    v: f64,
-    /// Acceleration (m/s^2).
-    a: f64,
-    /// Whether an interlock has tripped (the valve is closed).
-    tripped: bool,
+impl<const N: usize> Command<N> for RecordCommand<N> {
+    fn sample(&self, t: f64) -> CommandSample<N> {
+        let record = eft_core::Record {
+            dt: self.dt,
+            samples: &self.accel,
+        };
+        let (ag, dag) = (record.at(t), record.slope(t));
+        let mut s = CommandSample::ZERO;
+        for i in 0..N {
+            s.force[i] = -self.mass[i] * ag;
+            s.force_rate[i] = -self.mass[i] * dag;
+        }
+        let signal = |samples| Signal {
+            dt: self.expected_dt,
+            samples,
+        };
+        s.velocity = signal(&self.velocity).at(t);
+        s.acceleration = signal(&self.acceleration).at(t);
+        s
+    }
+
+    fn has_expected_response(&self) -> bool {
+        true
+    }
 }
 
-impl StepResult {
-    fn of(s: &Sample<N>) -> Self {
-        StepResult {
-            time: s.time,
-            force_cmd: s.force_cmd[0],
-            command_volts: s.command_volts[0],
-            correction_volts: s.correction_volts[0],
-            feedback_volts: s.feedback_volts[0],
-            drive_volts: s.drive_volts[0],
-            spool: s.spool[0],
-            flow: s.flow[0],
-            pressure: s.pressure[0],
-            force: s.force[0],
-            x: s.x[0],
-            v: s.v[0],
-            a: s.a[0],
-            tripped: s.tripped,
+/// Where a stepping loop's command comes from.
+#[derive(Debug)]
+enum LoopCommand<const N: usize> {
+    Stream(StreamCommand<N>),
+    Record(RecordCommand<N>),
+}
+
+impl<const N: usize> Command<N> for LoopCommand<N> {
+    #[inline]
+    fn sample(&self, t: f64) -> CommandSample<N> {
+        match self {
+            LoopCommand::Stream(c) => c.sample(t),
+            LoopCommand::Record(c) => c.sample(t),
         }
     }
 
-    fn values(&self) -> [f64; 13] {
-        [
-            self.time,
-            self.force_cmd,
-            self.command_volts,
-            self.correction_volts,
-            self.feedback_volts,
-            self.drive_volts,
-            self.spool,
-            self.flow,
-            self.pressure,
-            self.force,
-            self.x,
-            self.v,
-            self.a,
-        ]
+    fn has_expected_response(&self) -> bool {
+        match self {
+            LoopCommand::Stream(c) => c.has_expected_response(),
+            LoopCommand::Record(c) => c.has_expected_response(),
+        }
+    }
+}
+
+/// Length of the flat row one step writes: time, then 12 fields of N values.
+fn row_len(masses: usize) -> usize {
+    1 + PER_ACTUATOR * masses
+}
+
+/// The object-safe face of `Simulation<N, LoopCommand<N>>` for any N.
+trait Loop: Send {
+    /// One step. `ground` is the ground acceleration per actuator at the start and end of
+    /// the period (each of length N) for a streamed command, `None` for a record. Writes
+    /// `row` (length `row_len(N)`) and returns whether an interlock has tripped.
+    fn step_row(
+        &mut self,
+        ground: Option<(&[f64], &[f64])>,
+        row: &mut [f64],
+    ) -> Result<bool, LabError>;
+    fn period(&self) -> f64;
+    fn time(&self) -> f64;
+    fn steps(&self) -> u64;
+    fn uses_propagator(&self) -> bool;
+    fn fastest_eigenvalue(&self) -> f64;
+    fn trip(&self) -> Option<eft_core::Trip>;
+    fn controller(&self, i: usize) -> Option<eft_core::Controller>;
+    /// With a record: the periods `run` simulates on it.
+    fn record_periods(&self) -> Option<u64>;
+}
+
+impl<const N: usize> Loop for Simulation<N, LoopCommand<N>> {
+    fn step_row(
+        &mut self,
+        ground: Option<(&[f64], &[f64])>,
+        row: &mut [f64],
+    ) -> Result<bool, LabError> {
+        if let (LoopCommand::Stream(c), Some((a0, a1))) = (self.command(), ground) {
+            let mut start = [0.0; N];
+            let mut end = [0.0; N];
+            start.copy_from_slice(a0);
+            end.copy_from_slice(a1);
+            c.t0.set(self.time());
+            c.start.set(start);
+            c.end.set(end);
+        }
+        let s: Sample<N> = self.step().map_err(LabError::core)?;
+        row[0] = s.time;
+        let fields = [
+            &s.force_cmd,
+            &s.command_volts,
+            &s.correction_volts,
+            &s.feedback_volts,
+            &s.drive_volts,
+            &s.spool,
+            &s.flow,
+            &s.pressure,
+            &s.force,
+            &s.x,
+            &s.v,
+            &s.a,
+        ];
+        for (chunk, values) in row[1..].chunks_exact_mut(N).zip(fields) {
+            chunk.copy_from_slice(values);
+        }
+        Ok(s.tripped)
+    }
+    fn period(&self) -> f64 {
+        Simulation::period(self)
+    }
+    fn time(&self) -> f64 {
+        Simulation::time(self)
+    }
+    fn steps(&self) -> u64 {
+        Simulation::steps(self)
+    }
+    fn uses_propagator(&self) -> bool {
+        Simulation::uses_propagator(self)
+    }
+    fn fastest_eigenvalue(&self) -> f64 {
+        Simulation::fastest_eigenvalue(self)
+    }
+    fn trip(&self) -> Option<eft_core::Trip> {
+        Simulation::trip(self).copied()
+    }
+    fn controller(&self, i: usize) -> Option<eft_core::Controller> {
+        Simulation::controller(self, i).copied()
+    }
+    fn record_periods(&self) -> Option<u64> {
+        match self.command() {
+            LoopCommand::Stream(_) => None,
+            LoopCommand::Record(r) => Some(r.periods),
+        }
+    }
+}
+
+/// How to build a loop: streamed ground motion (optionally for the controller alone, whose
+/// caller supplies the expected response), or a whole record.
+#[derive(Clone, Copy)]
+enum Source<'a> {
+    Stream { controller_only: bool },
+    Record(&'a eft_lab::Record),
+}
+
+/// The loop of `config` for N masses.
+fn build<const N: usize>(
+    config: &LabConfig,
+    source: Source<'_>,
+) -> Result<Box<dyn Loop>, LabError> {
+    let (cfg, mass) = eft_lab::config::core_config::<N>(config)?;
+    let rate = cfg.clock.rate;
+    if !(rate.is_finite() && rate > 0.0) {
+        return Err(LabError::core(eft_core::Error::Invalid {
+            field: eft_core::Field::Rate,
+            index: 0,
+            value: rate,
+            expected: "a rate > 0 Hz",
+        }));
+    }
+    let period = 1.0 / rate;
+    let command = match source {
+        Source::Stream { controller_only } => LoopCommand::Stream(StreamCommand {
+            mass,
+            period,
+            t0: Cell::new(0.0),
+            start: Cell::new([0.0; N]),
+            end: Cell::new([0.0; N]),
+            caller_supplies_expected: controller_only,
+        }),
+        Source::Record(record) => {
+            // The same periods and expected response as `eft_lab::run::run`.
+            let steps = (record.duration() * rate).floor() as usize + 1;
+            let core_record = eft_core::Record {
+                dt: record.dt(),
+                samples: record.accel(),
+            };
+            let mut x = vec![[0.0; N]; steps];
+            let mut velocity = vec![[0.0; N]; steps];
+            let mut acceleration = vec![[0.0; N]; steps];
+            eft_core::offline::expected_response(
+                &cfg.plant.structure,
+                &core_record,
+                period,
+                cfg.clock.substeps.max(1),
+                &mut x,
+                &mut velocity,
+                &mut acceleration,
+            )
+            .map_err(LabError::core)?;
+            // Built only to validate the record, masses and expected response as `run` does.
+            let expected = eft_core::ExpectedResponse {
+                velocity: Signal {
+                    dt: period,
+                    samples: &velocity,
+                },
+                acceleration: Signal {
+                    dt: period,
+                    samples: &acceleration,
+                },
+            };
+            eft_core::GroundMotion::new(core_record, mass)
+                .and_then(|c| c.with_expected(expected))
+                .map_err(LabError::core)?;
+            LoopCommand::Record(RecordCommand {
+                mass,
+                accel: record.accel().to_vec(),
+                dt: record.dt(),
+                expected_dt: period,
+                velocity,
+                acceleration,
+                periods: steps as u64,
+            })
+        }
+    };
+    let sim = Simulation::new(&cfg, command).map_err(LabError::core)?;
+    Ok(Box::new(sim))
+}
+
+/// `build::<N>` for the configuration's mass count. The list is that of
+/// `eft_lab::run::SUPPORTED_MASSES` (eft-lab's own dispatch macro is crate-private);
+/// `test_stepper_supports_every_mass_count` builds a stepper for each of them.
+fn build_any(config: &LabConfig, source: Source<'_>) -> Result<Box<dyn Loop>, LabError> {
+    macro_rules! dispatch {
+        ($($n:literal)*) => {
+            match config.masses() {
+                $($n => build::<$n>(config, source),)*
+                n => Err(LabError::field(
+                    "specimen.masses_kg",
+                    format!("{n} masses; supported: {:?}", eft_lab::run::SUPPORTED_MASSES),
+                )),
+            }
+        };
+    }
+    dispatch!(1 2 3 4 5 6 7 8 9 10 12 15 16 20 25 30 40 50)
+}
+
+/// A per-actuator value as Python sees it: a float for one mass, a tuple otherwise.
+fn per_actuator<'py>(py: Python<'py>, values: &[f64]) -> PyResult<Bound<'py, PyAny>> {
+    match values {
+        [one] => Ok(one.into_pyobject(py)?.into_any()),
+        many => Ok(PyTuple::new(py, many)?.into_any()),
+    }
+}
+
+/// What one controller period observed and applied, at its start (SI units, volts).
+/// With one mass every per-actuator value is a float; with N masses it is a tuple of N
+/// floats, actuator (mass) 0 first.
+#[pyclass(module = "eft._eft", frozen, name = "StepResult")]
+pub(crate) struct StepResult {
+    time: f64,
+    tripped: bool,
+    masses: usize,
+    /// Field-major: field f (0 = force_cmd) of actuator i at `f * masses + i`.
+    values: Vec<f64>,
+}
+
+impl StepResult {
+    fn of_row(row: &[f64], tripped: bool, masses: usize) -> Self {
+        StepResult {
+            time: row[0],
+            tripped,
+            masses,
+            values: row[1..].to_vec(),
+        }
+    }
+
+    fn field<'py>(&self, py: Python<'py>, f: usize) -> PyResult<Bound<'py, PyAny>> {
+        per_actuator(py, &self.values[f * self.masses..(f + 1) * self.masses])
     }
 }
 
 #[pymethods]
 impl StepResult {
+    /// Time of the sample (s).
+    #[getter]
+    fn time(&self) -> f64 {
+        self.time
+    }
+    /// Command force f_cmd = -m ag (N).
+    #[getter]
+    fn force_cmd<'py>(&self, py: Python<'py>) -> PyResult<Bound<'py, PyAny>> {
+        self.field(py, 0)
+    }
+    /// Command volts Vc (V).
+    #[getter]
+    fn command_volts<'py>(&self, py: Python<'py>) -> PyResult<Bound<'py, PyAny>> {
+        self.field(py, 1)
+    }
+    /// Correction volts Vvfc (V).
+    #[getter]
+    fn correction_volts<'py>(&self, py: Python<'py>) -> PyResult<Bound<'py, PyAny>> {
+        self.field(py, 2)
+    }
+    /// Feedback volts Vf = CF F (V).
+    #[getter]
+    fn feedback_volts<'py>(&self, py: Python<'py>) -> PyResult<Bound<'py, PyAny>> {
+        self.field(py, 3)
+    }
+    /// Error volts Ve applied to the valve (after hold, delay and interlock) (V).
+    #[getter]
+    fn drive_volts<'py>(&self, py: Python<'py>) -> PyResult<Bound<'py, PyAny>> {
+        self.field(py, 4)
+    }
+    /// Spool opening alpha (1 = fully open).
+    #[getter]
+    fn spool<'py>(&self, py: Python<'py>) -> PyResult<Bound<'py, PyAny>> {
+        self.field(py, 5)
+    }
+    /// Flow into the actuator (m^3/s).
+    #[getter]
+    fn flow<'py>(&self, py: Python<'py>) -> PyResult<Bound<'py, PyAny>> {
+        self.field(py, 6)
+    }
+    /// Load pressure (Pa).
+    #[getter]
+    fn pressure<'py>(&self, py: Python<'py>) -> PyResult<Bound<'py, PyAny>> {
+        self.field(py, 7)
+    }
+    /// Actuator force A p (N).
+    #[getter]
+    fn force<'py>(&self, py: Python<'py>) -> PyResult<Bound<'py, PyAny>> {
+        self.field(py, 8)
+    }
+    /// Displacement of the mass relative to the ground (m).
+    #[getter]
+    fn x<'py>(&self, py: Python<'py>) -> PyResult<Bound<'py, PyAny>> {
+        self.field(py, 9)
+    }
+    /// Velocity (m/s).
+    #[getter]
+    fn v<'py>(&self, py: Python<'py>) -> PyResult<Bound<'py, PyAny>> {
+        self.field(py, 10)
+    }
+    /// Acceleration (m/s^2).
+    #[getter]
+    fn a<'py>(&self, py: Python<'py>) -> PyResult<Bound<'py, PyAny>> {
+        self.field(py, 11)
+    }
+    /// Whether an interlock has tripped (the valves are closed).
+    #[getter]
+    fn tripped(&self) -> bool {
+        self.tripped
+    }
+
     /// The values as a dict keyed by `STEP_FIELDS`.
     fn as_dict<'py>(&self, py: Python<'py>) -> PyResult<Bound<'py, PyDict>> {
         let d = PyDict::new(py);
-        for (name, v) in STEP_FIELDS.iter().zip(self.values()) {
-            d.set_item(*name, v)?;
+        d.set_item("time", self.time)?;
+        for (f, name) in STEP_FIELDS[1..=PER_ACTUATOR].iter().enumerate() {
+            d.set_item(*name, self.field(py, f)?)?;
         }
         d.set_item("tripped", self.tripped)?;
         Ok(d)
     }
 
-    fn __repr__(&self) -> String {
-        format!(
+    fn __repr__(&self, py: Python<'_>) -> PyResult<String> {
+        let show = |f: usize| -> PyResult<String> { Ok(self.field(py, f)?.repr()?.to_string()) };
+        Ok(format!(
             "StepResult(time={}, force_cmd={}, force={}, x={}, drive_volts={}, tripped={})",
-            self.time, self.force_cmd, self.force, self.x, self.drive_volts, self.tripped
-        )
+            self.time,
+            show(0)?,
+            show(8)?,
+            show(9)?,
+            show(4)?,
+            self.tripped
+        ))
     }
 }
 
-/// The closed loop (specimen, valve, actuator, controller, sensors, interlocks, timing)
-/// advanced one controller period per `step`, for soft real-time loops and teaching.
+/// The closed loop (specimen, valves, actuators, controllers, sensors, interlocks,
+/// timing) advanced one controller period per `step`, for soft real-time loops and
+/// teaching.
 ///
-/// Built from a `Config` with one mass (N = 1). The ground acceleration is handed over a
-/// period at a time: `step(ag)` samples the loop at the current time with ground
-/// acceleration `ag` (m/s^2) and advances it one period, the ground acceleration going
-/// linearly to `next_ag` over the period (default: held at `ag`). There is no expected
-/// response ahead of time, so the "precorrected" velocity source is refused. The loop is
-/// the one `run` integrates, from the same Rust code.
+/// Built from a `Config` with any supported number of masses N. Without `record`, the
+/// ground acceleration is handed over a period at a time: `step(ag)` samples the loop at
+/// the current time with ground acceleration `ag` (m/s^2; one float for every mass, or N
+/// floats, one per actuator) and advances it one period, the ground acceleration going
+/// linearly to `next_ag` over the period (default: held at `ag`). With `record`, the whole
+/// command is known at construction, with the expected response computed ahead as `run`
+/// does: `step()` takes no ground acceleration, the precorrected velocity source works,
+/// and the first `record_periods` steps are `run`'s signals bit for bit. Either way the
+/// loop is the one `run` integrates, from the same Rust code.
 #[pyclass(module = "eft._eft", name = "Stepper")]
 pub(crate) struct Stepper {
-    sim: Mutex<Simulation<N, StreamCommand>>,
+    sim: Mutex<Box<dyn Loop>>,
+    masses: usize,
+    record_periods: Option<u64>,
+}
+
+/// The ground acceleration of one period for each of `n` actuators, from a float or a
+/// sequence of `n` floats.
+fn ground_of(obj: &Bound<'_, PyAny>, n: usize, what: &str) -> PyResult<Vec<f64>> {
+    if let Ok(v) = obj.extract::<f64>() {
+        return Ok(vec![v; n]);
+    }
+    let v: Vec<f64> = obj.extract().map_err(|_| {
+        PyValueError::new_err(format!(
+            "{what}: expected a float or a sequence of {n} floats"
+        ))
+    })?;
+    if v.len() != n {
+        return Err(PyValueError::new_err(format!(
+            "{what}: {} values for {n} actuators",
+            v.len()
+        )));
+    }
+    Ok(v)
+}
+
+/// `step_many`'s ground acceleration: (periods,) for one value per period, or
+/// (periods, N) for one per actuator. Returns the rows, each of N values.
+fn ground_rows(obj: &Bound<'_, PyAny>, n: usize) -> PyResult<Vec<f64>> {
+    let np = obj.py().import("numpy")?;
+    let arr = np.call_method1("ascontiguousarray", (obj, "float64"))?;
+    let arr = arr
+        .cast::<PyArrayDyn<f64>>()
+        .map_err(|_| PyValueError::new_err("ag: expected a float64 array"))?;
+    let ro = arr.try_readonly()?;
+    let data = ro.as_slice()?;
+    match *arr.shape() {
+        [_] => Ok(data
+            .iter()
+            .flat_map(|a| std::iter::repeat_n(*a, n))
+            .collect()),
+        [_, cols] if cols == n => Ok(data.to_vec()),
+        ref shape => Err(PyValueError::new_err(format!(
+            "ag: shape {shape:?}; expected (periods,) or (periods, {n})"
+        ))),
+    }
+}
+
+/// One preallocated output array of `step_many`, checked and borrowed for writing.
+enum Sink<'py> {
+    Time(numpy::PyReadwriteArrayDyn<'py, f64>),
+    Field(usize, numpy::PyReadwriteArrayDyn<'py, f64>),
+    Tripped(numpy::PyReadwriteArrayDyn<'py, bool>),
+}
+
+fn sink<'py>(name: &str, v: &Bound<'py, PyAny>, n: usize, masses: usize) -> PyResult<Sink<'py>> {
+    let bad = |msg: String| PyValueError::new_err(format!("out[{name:?}]: {msg}"));
+    let Some(idx) = STEP_FIELDS.iter().position(|f| *f == name) else {
+        return Err(bad(format!("not one of {STEP_FIELDS:?}")));
+    };
+    let check = |shape: &[usize], per_actuator: bool| -> PyResult<()> {
+        let ok = match shape {
+            [rows] => *rows == n && (!per_actuator || masses == 1),
+            [rows, cols] => per_actuator && *rows == n && *cols == masses,
+            _ => false,
+        };
+        if ok {
+            return Ok(());
+        }
+        let want = if !per_actuator {
+            format!("({n},)")
+        } else if masses == 1 {
+            format!("({n},) or ({n}, 1)")
+        } else {
+            format!("({n}, {masses})")
+        };
+        Err(bad(format!(
+            "shape {shape:?} for {n} steps; expected {want}"
+        )))
+    };
+    let contiguous = |e: PyErr| bad(format!("must be C-contiguous and writeable ({e})"));
+    if name == "tripped" {
+        let a = v
+            .cast::<PyArrayDyn<bool>>()
+            .map_err(|_| bad("must be a bool array".into()))?;
+        check(a.shape(), false)?;
+        if !a.is_c_contiguous() {
+            return Err(bad("must be C-contiguous".into()));
+        }
+        return Ok(Sink::Tripped(
+            a.try_readwrite().map_err(|e| contiguous(e.into()))?,
+        ));
+    }
+    let a = v
+        .cast::<PyArrayDyn<f64>>()
+        .map_err(|_| bad("must be a float64 array".into()))?;
+    check(a.shape(), idx != 0)?;
+    if !a.is_c_contiguous() {
+        return Err(bad("must be C-contiguous".into()));
+    }
+    let w = a.try_readwrite().map_err(|e| contiguous(e.into()))?;
+    Ok(if idx == 0 {
+        Sink::Time(w)
+    } else {
+        Sink::Field(idx - 1, w)
+    })
 }
 
 impl Stepper {
-    fn lock(&self) -> PyResult<std::sync::MutexGuard<'_, Simulation<N, StreamCommand>>> {
+    fn lock(&self) -> PyResult<std::sync::MutexGuard<'_, Box<dyn Loop>>> {
         self.sim
             .lock()
             .map_err(|_| internal_err("stepper lock poisoned".into()))
     }
-}
 
-/// One step of `sim` with the ground going from `ag` to `next` over the period.
-fn advance(
-    sim: &mut Simulation<N, StreamCommand>,
-    ag: f64,
-    next: f64,
-) -> Result<Sample<N>, LabError> {
-    let c = sim.command();
-    c.t0.set(sim.time());
-    c.start.set(ag);
-    c.end.set(next);
-    sim.step().map_err(LabError::core)
+    fn streamed(&self) -> bool {
+        self.record_periods.is_none()
+    }
 }
 
 #[pymethods]
 impl Stepper {
-    /// A stepping loop at rest at t = 0 for `config` (one mass). Raises `ConfigError`
-    /// (including for more than one mass or the precorrected velocity source) or
-    /// `NumericalError` (a substep RK4 cannot integrate).
+    /// A stepping loop at rest at t = 0 for `config` (any supported number of masses),
+    /// driven by `record` if given (else by the ground acceleration handed to `step`).
+    /// Raises `ConfigError` (including for the precorrected velocity source without a
+    /// record), `RecordError`, or `NumericalError` (a substep RK4 cannot integrate).
     #[new]
-    fn new(config: PyRef<'_, PyConfig>) -> PyResult<Self> {
+    #[pyo3(signature = (config, record=None))]
+    fn new(config: PyRef<'_, PyConfig>, record: Option<PyRef<'_, PyRecord>>) -> PyResult<Self> {
         guard(|| {
+            let lab = &config.inner;
+            let rec = record.as_ref().map(|r| &r.inner);
+            let source = match rec {
+                Some(r) => Source::Record(r),
+                None => Source::Stream {
+                    controller_only: false,
+                },
+            };
+            let sim = build_any(lab, source).map_err(lab_err)?;
             Ok(Stepper {
-                sim: Mutex::new(build(&config)?),
+                record_periods: sim.record_periods(),
+                masses: lab.masses(),
+                sim: Mutex::new(sim),
             })
         })
     }
 
-    /// Sample the loop at the current time with ground acceleration `ag` (m/s^2), then
-    /// advance it one controller period with the ground acceleration going linearly to
-    /// `next_ag` (default `ag`). Returns what was observed and applied at the start of the
-    /// period. Raises `NumericalError` if the state diverges.
-    #[pyo3(signature = (ag, next_ag=None))]
-    fn step(&self, ag: f64, next_ag: Option<f64>) -> PyResult<StepResult> {
+    /// Sample the loop at the current time, then advance it one controller period.
+    /// Without a record: ground acceleration `ag` (m/s^2, a float or N floats) at the
+    /// start, going linearly to `next_ag` (default `ag`) over the period. With a record:
+    /// no arguments. Returns what was observed and applied at the start of the period.
+    /// Raises `NumericalError` if the state diverges.
+    #[pyo3(signature = (ag=None, next_ag=None))]
+    fn step(
+        &self,
+        ag: Option<&Bound<'_, PyAny>>,
+        next_ag: Option<&Bound<'_, PyAny>>,
+    ) -> PyResult<StepResult> {
         guard(|| {
+            let n = self.masses;
+            let ground = match (self.streamed(), ag) {
+                (true, Some(ag)) => {
+                    let start = ground_of(ag, n, "ag")?;
+                    let end = match next_ag {
+                        Some(e) => ground_of(e, n, "next_ag")?,
+                        None => start.clone(),
+                    };
+                    Some((start, end))
+                }
+                (true, None) => {
+                    return Err(PyValueError::new_err(
+                        "ag is required: this stepper has no record",
+                    ));
+                }
+                (false, None) if next_ag.is_none() => None,
+                (false, _) => {
+                    return Err(PyValueError::new_err(
+                        "this stepper is driven by its record: step() takes no ag",
+                    ));
+                }
+            };
+            let mut row = vec![0.0; row_len(n)];
             let mut sim = self.lock()?;
-            let s = advance(&mut sim, ag, next_ag.unwrap_or(ag)).map_err(lab_err)?;
-            Ok(StepResult::of(&s))
+            let g = ground.as_ref().map(|(a, b)| (a.as_slice(), b.as_slice()));
+            let tripped = sim.step_row(g, &mut row).map_err(lab_err)?;
+            Ok(StepResult::of_row(&row, tripped, n))
         })
     }
 
-    /// `len(ag)` steps with the GIL released: step k samples at ag[k] and goes linearly to
-    /// ag[k + 1] (the last to `next_ag`, default held). Fills the preallocated arrays of
-    /// `out` (a dict from any of `STEP_FIELDS` to 1-D float64 arrays, bool for "tripped",
-    /// of length len(ag)) and returns it; without `out`, new arrays for every field.
-    #[pyo3(signature = (ag, out=None, next_ag=None))]
+    /// Many steps with the GIL released. Without a record: `ag` of shape (periods,) (one
+    /// ground acceleration per period) or (periods, N) (one per actuator); step k samples
+    /// at ag[k] and goes linearly to ag[k + 1] (the last to `next_ag`, default held).
+    /// With a record: no `ag`; `periods` steps (default: the rest of the record, or the
+    /// rows of `out`). Fills the preallocated C-contiguous arrays of `out` (a dict from any
+    /// of `STEP_FIELDS` to arrays: float64 (periods, N) per actuator ((periods,) also for
+    /// N = 1), float64 (periods,) "time", bool (periods,) "tripped") and returns it;
+    /// without `out`, new arrays for every field ((periods,) when N = 1).
+    #[pyo3(signature = (ag=None, out=None, next_ag=None, *, periods=None))]
     fn step_many<'py>(
         &self,
         py: Python<'py>,
-        ag: &Bound<'py, PyAny>,
+        ag: Option<&Bound<'py, PyAny>>,
         out: Option<Bound<'py, PyDict>>,
-        next_ag: Option<f64>,
+        next_ag: Option<&Bound<'py, PyAny>>,
+        periods: Option<usize>,
     ) -> PyResult<Bound<'py, PyDict>> {
         guard(|| {
-            let ag = f64_vec(ag)?;
-            let n = ag.len();
+            let masses = self.masses;
+            let (ground, n) = match (self.record_periods, ag) {
+                (None, Some(ag)) => {
+                    let rows = ground_rows(ag, masses)?;
+                    let n = rows.len() / masses;
+                    if periods.is_some_and(|p| p != n) {
+                        return Err(PyValueError::new_err(format!(
+                            "periods = {periods:?} but ag has {n} rows"
+                        )));
+                    }
+                    let last = match next_ag {
+                        Some(e) => ground_of(e, masses, "next_ag")?,
+                        None => rows[rows.len().saturating_sub(masses)..].to_vec(),
+                    };
+                    (Some((rows, last)), n)
+                }
+                (None, None) => {
+                    return Err(PyValueError::new_err(
+                        "ag is required: this stepper has no record",
+                    ));
+                }
+                (Some(total), None) if next_ag.is_none() => {
+                    let rows_of_out = match out.as_ref().and_then(|d| d.values().iter().next()) {
+                        Some(a) => Some(a.getattr("shape")?.get_item(0)?.extract::<usize>()?),
+                        None => None,
+                    };
+                    let rest = total.saturating_sub(self.lock()?.steps()) as usize;
+                    (None, periods.or(rows_of_out).unwrap_or(rest))
+                }
+                (Some(_), _) => {
+                    return Err(PyValueError::new_err(
+                        "this stepper is driven by its record: step_many() takes no ag",
+                    ));
+                }
+            };
             let out = match out {
                 Some(d) => d,
                 None => {
                     let d = PyDict::new(py);
-                    for name in &STEP_FIELDS[..13] {
-                        d.set_item(*name, PyArray1::<f64>::zeros(py, n, false))?;
+                    d.set_item("time", PyArray1::<f64>::zeros(py, n, false))?;
+                    for name in &STEP_FIELDS[1..=PER_ACTUATOR] {
+                        if masses == 1 {
+                            d.set_item(*name, PyArray1::<f64>::zeros(py, n, false))?;
+                        } else {
+                            d.set_item(*name, PyArray2::<f64>::zeros(py, [n, masses], false))?;
+                        }
                     }
                     d.set_item("tripped", PyArray1::<bool>::zeros(py, n, false))?;
                     d
                 }
             };
-            let mut floats: Vec<(usize, PyReadwriteArray1<'py, f64>)> = Vec::new();
-            let mut tripped: Option<PyReadwriteArray1<'py, bool>> = None;
+            let mut sinks = Vec::new();
             for (k, v) in out.iter() {
                 let k: String = k.extract()?;
-                let bad = |msg: String| pyo3::exceptions::PyValueError::new_err(msg);
-                let Some(idx) = STEP_FIELDS.iter().position(|f| *f == k) else {
-                    return Err(bad(format!("out[{k:?}]: not one of {STEP_FIELDS:?}")));
-                };
-                if k == "tripped" {
-                    let a = v
-                        .cast::<PyArray1<bool>>()
-                        .map_err(|_| bad("out[\"tripped\"] must be a 1-D bool array".into()))?;
-                    let len = PyUntypedArrayMethods::len(a);
-                    if len != n {
-                        return Err(bad(format!(
-                            "out[\"tripped\"] has length {len} for {n} steps"
-                        )));
-                    }
-                    tripped = Some(a.try_readwrite()?);
-                } else {
-                    let a = v
-                        .cast::<PyArray1<f64>>()
-                        .map_err(|_| bad(format!("out[{k:?}] must be a 1-D float64 array")))?;
-                    let len = PyUntypedArrayMethods::len(a);
-                    if len != n {
-                        return Err(bad(format!("out[{k:?}] has length {len} for {n} steps")));
-                    }
-                    floats.push((idx, a.try_readwrite()?));
+                sinks.push(sink(&k, &v, n, masses)?);
+            }
+            let mut times: Vec<&mut [f64]> = Vec::new();
+            let mut fields: Vec<(usize, &mut [f64])> = Vec::new();
+            let mut trips: Vec<&mut [bool]> = Vec::new();
+            for s in sinks.iter_mut() {
+                match s {
+                    Sink::Time(a) => times.push(a.as_slice_mut()?),
+                    Sink::Field(f, a) => fields.push((*f, a.as_slice_mut()?)),
+                    Sink::Tripped(a) => trips.push(a.as_slice_mut()?),
                 }
             }
-            let mut slices: Vec<(usize, &mut [f64])> = Vec::with_capacity(floats.len());
-            for (idx, a) in floats.iter_mut() {
-                slices.push((*idx, a.as_slice_mut()?));
-            }
-            let mut trip_slice = match tripped.as_mut() {
-                Some(t) => Some(t.as_slice_mut()?),
-                None => None,
-            };
             let mut guard = self.lock()?;
-            let sim: &mut Simulation<N, StreamCommand> = &mut guard;
-            let hold = next_ag;
+            let sim: &mut Box<dyn Loop> = &mut guard;
             py.detach(|| {
+                let mut row = vec![0.0; row_len(masses)];
                 for k in 0..n {
-                    let next = ag.get(k + 1).copied().or(hold).unwrap_or(ag[k]);
-                    let s = StepResult::of(&advance(sim, ag[k], next)?);
-                    let values = s.values();
-                    for (idx, slice) in slices.iter_mut() {
-                        slice[k] = values[*idx];
+                    let g = ground.as_ref().map(|(rows, last)| {
+                        let start = &rows[k * masses..(k + 1) * masses];
+                        let end = rows.get((k + 1) * masses..(k + 2) * masses).unwrap_or(last);
+                        (start, end)
+                    });
+                    let tripped = sim.step_row(g, &mut row)?;
+                    for t in times.iter_mut() {
+                        t[k] = row[0];
                     }
-                    if let Some(t) = trip_slice.as_mut() {
-                        t[k] = s.tripped;
+                    for (f, slice) in fields.iter_mut() {
+                        let from = 1 + *f * masses;
+                        slice[k * masses..(k + 1) * masses]
+                            .copy_from_slice(&row[from..from + masses]);
+                    }
+                    for t in trips.iter_mut() {
+                        t[k] = tripped;
                     }
                 }
                 Ok::<(), LabError>(())
             })
             .map_err(lab_err)?;
             drop(guard);
+            drop(sinks);
             Ok(out)
         })
+    }
+
+    /// Number of masses (and actuators) N.
+    #[getter]
+    fn masses(&self) -> usize {
+        self.masses
+    }
+
+    /// With a record: the periods `run` simulates on it (stepping further continues with
+    /// zero ground acceleration and zero expected response). Without: None.
+    #[getter]
+    fn record_periods(&self) -> Option<u64> {
+        self.record_periods
     }
 
     /// The controller period (s).
@@ -354,8 +834,7 @@ impl Stepper {
     /// The interlock trip as a dict (limit, actuator, time_s, value, threshold), or None.
     #[getter]
     fn trip<'py>(&self, py: Python<'py>) -> PyResult<Option<Bound<'py, PyDict>>> {
-        let sim = self.lock()?;
-        let Some(t) = sim.trip() else {
+        let Some(t) = self.lock()?.trip() else {
             return Ok(None);
         };
         let d = PyDict::new(py);
@@ -367,19 +846,24 @@ impl Stepper {
         Ok(Some(d))
     }
 
-    /// The controller of the loop alone (with the leads the timing sets).
-    fn controller(&self) -> PyResult<Controller> {
-        let sim = self.lock()?;
-        let inner = *sim
-            .controller(0)
-            .ok_or_else(|| internal_err("no controller 0".into()))?;
+    /// The controller of actuator `actuator` of the loop alone (with the leads the timing
+    /// sets). Raises `IndexError` for an actuator the loop does not have.
+    #[pyo3(signature = (actuator=0))]
+    fn controller(&self, actuator: usize) -> PyResult<Controller> {
+        let inner = self.lock()?.controller(actuator).ok_or_else(|| {
+            pyo3::exceptions::PyIndexError::new_err(format!(
+                "actuator {actuator} of {}",
+                self.masses
+            ))
+        })?;
         Ok(Controller { inner })
     }
 
     fn __repr__(&self) -> PyResult<String> {
         let sim = self.lock()?;
         Ok(format!(
-            "Stepper(period={}, time={}, steps={}, tripped={})",
+            "Stepper(masses={}, period={}, time={}, steps={}, tripped={})",
+            self.masses,
             sim.period(),
             sim.time(),
             sim.steps(),
@@ -416,8 +900,10 @@ impl PyControllerOutput {
 /// measurements in, servovalve volts out, so a lab script can drive real hardware
 /// through its own I/O (the hold and delay are then the script's own).
 ///
-/// Built from a `Config` with one mass; it is exactly the controller `run` and `Stepper`
-/// use for that config (correction, prediction and feedforward leads set by the timing).
+/// Built from a `Config` (any supported number of masses) for one of its actuators; it is
+/// exactly the controller `run` and `Stepper` use for that actuator (correction,
+/// prediction and feedforward leads set by the timing). The precorrected velocity source
+/// is allowed: the caller hands the expected velocity to `update`.
 #[pyclass(module = "eft._eft", frozen, name = "Controller")]
 pub(crate) struct Controller {
     inner: eft_core::Controller,
@@ -448,14 +934,22 @@ fn input(
 
 #[pymethods]
 impl Controller {
-    /// The controller of `config` (one mass). Raises `ConfigError` or `NumericalError`.
+    /// The controller of actuator `actuator` of `config`. Raises `ConfigError`,
+    /// `NumericalError`, or `IndexError` for an actuator the config does not have.
     #[new]
-    fn new(config: PyRef<'_, PyConfig>) -> PyResult<Self> {
+    #[pyo3(signature = (config, actuator=0))]
+    fn new(config: PyRef<'_, PyConfig>, actuator: usize) -> PyResult<Self> {
         guard(|| {
-            let sim = build(&config)?;
-            let inner = *sim
-                .controller(0)
-                .ok_or_else(|| internal_err("no controller 0".into()))?;
+            let source = Source::Stream {
+                controller_only: true,
+            };
+            let sim = build_any(&config.inner, source).map_err(lab_err)?;
+            let inner = sim.controller(actuator).ok_or_else(|| {
+                pyo3::exceptions::PyIndexError::new_err(format!(
+                    "actuator {actuator} of {}",
+                    config.inner.masses()
+                ))
+            })?;
             Ok(Controller { inner })
         })
     }

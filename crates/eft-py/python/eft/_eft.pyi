@@ -9,6 +9,9 @@ from typing_extensions import Self, final
 
 _Path = Union[str, "os.PathLike[str]"]
 _F64 = npt.NDArray[np.float64]
+# A float for one mass, a tuple of N floats for N masses.
+_PerActuator = Any
+_Ground = Union[float, Sequence[float]]
 
 __all__ = [
     "Config",
@@ -204,46 +207,47 @@ class RunResult:
 
 @final
 class StepResult:
-    """What one controller period observed and applied, at its start."""
+    """What one controller period observed and applied, at its start. Per-actuator values
+    are a float for one mass and a tuple of N floats (actuator 0 first) for N masses."""
 
     @property
     def time(self) -> float:
         """Time of the sample (s)."""
     @property
-    def force_cmd(self) -> float:
+    def force_cmd(self) -> _PerActuator:
         """Command force (N)."""
     @property
-    def command_volts(self) -> float:
+    def command_volts(self) -> _PerActuator:
         """Command volts (V)."""
     @property
-    def correction_volts(self) -> float:
+    def correction_volts(self) -> _PerActuator:
         """Correction volts (V)."""
     @property
-    def feedback_volts(self) -> float:
+    def feedback_volts(self) -> _PerActuator:
         """Feedback volts (V)."""
     @property
-    def drive_volts(self) -> float:
+    def drive_volts(self) -> _PerActuator:
         """Error volts applied to the valve (V)."""
     @property
-    def spool(self) -> float:
+    def spool(self) -> _PerActuator:
         """Spool opening."""
     @property
-    def flow(self) -> float:
+    def flow(self) -> _PerActuator:
         """Flow into the actuator (m^3/s)."""
     @property
-    def pressure(self) -> float:
+    def pressure(self) -> _PerActuator:
         """Load pressure (Pa)."""
     @property
-    def force(self) -> float:
+    def force(self) -> _PerActuator:
         """Actuator force (N)."""
     @property
-    def x(self) -> float:
+    def x(self) -> _PerActuator:
         """Displacement (m)."""
     @property
-    def v(self) -> float:
+    def v(self) -> _PerActuator:
         """Velocity (m/s)."""
     @property
-    def a(self) -> float:
+    def a(self) -> _PerActuator:
         """Acceleration (m/s^2)."""
     @property
     def tripped(self) -> bool:
@@ -272,8 +276,8 @@ class ControllerOutput:
 class Controller:
     """The force controller with the velocity feedback correction alone."""
 
-    def __new__(cls, config: Config) -> Self:
-        """The controller of ``config`` (one mass)."""
+    def __new__(cls, config: Config, actuator: int = 0) -> Self:
+        """The controller of actuator ``actuator`` of ``config``."""
     def update(
         self,
         force_cmd: float,
@@ -313,17 +317,25 @@ class Controller:
 class Stepper:
     """The closed loop advanced one controller period per ``step``."""
 
-    def __new__(cls, config: Config) -> Self:
-        """A stepping loop at rest at t = 0 for ``config`` (one mass)."""
-    def step(self, ag: float, next_ag: Optional[float] = None) -> StepResult:
-        """One controller period."""
+    def __new__(cls, config: Config, record: Optional[Record] = None) -> Self:
+        """A stepping loop at rest at t = 0 for ``config``, driven by ``record`` if given."""
+    def step(self, ag: Optional[_Ground] = None, next_ag: Optional[_Ground] = None) -> StepResult:
+        """One controller period (``ag`` only without a record)."""
     def step_many(
         self,
-        ag: npt.ArrayLike,
+        ag: Optional[npt.ArrayLike] = None,
         out: Optional[dict[str, npt.NDArray[Any]]] = None,
-        next_ag: Optional[float] = None,
+        next_ag: Optional[_Ground] = None,
+        *,
+        periods: Optional[int] = None,
     ) -> dict[str, npt.NDArray[Any]]:
-        """``len(ag)`` steps with the GIL released, filling preallocated arrays."""
+        """Many steps with the GIL released, filling preallocated arrays."""
+    @property
+    def masses(self) -> int:
+        """Number of masses (and actuators) N."""
+    @property
+    def record_periods(self) -> Optional[int]:
+        """With a record, the periods ``run`` simulates on it; else None."""
     @property
     def period(self) -> float:
         """The controller period (s)."""
@@ -342,8 +354,8 @@ class Stepper:
     @property
     def trip(self) -> Optional[dict[str, Any]]:
         """The interlock trip, or None."""
-    def controller(self) -> Controller:
-        """The controller of the loop alone."""
+    def controller(self, actuator: int = 0) -> Controller:
+        """The controller of one actuator of the loop alone."""
 
 def presets() -> list[tuple[str, str, str]]:
     """The built-in presets as (section, name, description)."""
