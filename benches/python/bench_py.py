@@ -117,11 +117,12 @@ def main() -> int:
         )
         calls = periods
         # The same command as step_many: linear from ag[k] to ag[k + 1] over period k.
-        pairs = list(zip(ag.tolist(), [*ag[1:].tolist(), float(ag[-1])]))
+        starts = [float(a) for a in ag]
+        ramps = list(zip(starts, [*starts[1:], starts[-1]]))
 
         def loop() -> None:
             step = eft.Stepper(c).step
-            for a, b in pairs:
+            for a, b in ramps:
                 step(a, b)
 
         per_call = describe(f"Stepper.step, {n} mass(es), per call", sample(loop, args.repeat, per=calls), "us", 1e6)

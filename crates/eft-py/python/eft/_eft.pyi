@@ -324,7 +324,7 @@ class Stepper:
     def step_many(
         self,
         ag: Optional[npt.ArrayLike] = None,
-        out: Optional[dict[str, npt.NDArray[Any]]] = None,
+        out: Optional[dict[str, Any]] = None,
         next_ag: Optional[_Ground] = None,
         *,
         periods: Optional[int] = None,
