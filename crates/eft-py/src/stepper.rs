@@ -160,6 +160,7 @@ trait Loop: Send {
         ground: Option<(&[f64], &[f64])>,
         row: &mut [f64],
     ) -> Result<bool, LabError>;
+    // The rest forward to the `Simulation` methods of the same names.
     fn period(&self) -> f64;
     fn time(&self) -> f64;
     fn steps(&self) -> u64;
@@ -538,6 +539,8 @@ enum Sink<'py> {
     Tripped(numpy::PyReadwriteArrayDyn<'py, bool>),
 }
 
+/// Check `out[name]` (shape for `n` steps of `masses` actuators, dtype, C order) and
+/// borrow it for writing.
 fn sink<'py>(name: &str, v: &Bound<'py, PyAny>, n: usize, masses: usize) -> PyResult<Sink<'py>> {
     let bad = |msg: String| PyValueError::new_err(format!("out[{name:?}]: {msg}"));
     let Some(idx) = STEP_FIELDS.iter().position(|f| *f == name) else {
