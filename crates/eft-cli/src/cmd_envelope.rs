@@ -39,11 +39,7 @@ pub(crate) fn run(args: &EnvelopeArgs) -> Result<(), LabError> {
         catalogue()
     };
     if let Some(path) = &args.summary {
-        if path.exists() && !args.force {
-            return Err(LabError::OutputExists {
-                path: path.display().to_string(),
-            });
-        }
+        eft_lab::output::check_target(path, args.force)?;
     }
     let report = analyse(&rec, &cfg, &valves, args.alpha)?;
     println!(

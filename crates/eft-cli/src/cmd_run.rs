@@ -54,16 +54,12 @@ pub(crate) fn run(args: &RunArgs) -> Result<(), LabError> {
     } else {
         comparison_set(&cfg)
     };
-    // Refuse existing outputs before the work, not after it.
+    // Refuse bad outputs (existing, a directory, unwritable) before the work, not after it.
     for path in [args.summary.as_ref(), (!args.no_mcap).then_some(&args.out)]
         .into_iter()
         .flatten()
     {
-        if path.exists() && !args.force {
-            return Err(LabError::OutputExists {
-                path: path.display().to_string(),
-            });
-        }
+        eft_lab::output::check_target(path, args.force)?;
     }
     let outputs = eft_lab::run::run_all(&rec, &variants)?;
     let summary = Summary::new(&rec, outputs.iter().map(|o| o.summary.clone()).collect());

@@ -95,15 +95,26 @@ impl LabError {
         }
     }
 
-    /// The process exit code the CLI uses for this error: 2 for bad input, 3 for a run
-    /// that stopped (numerical or interlock), 4 for I/O, 70 for internal errors.
+    /// The process exit code the CLI uses for this error: 2 for bad input (including a
+    /// missing path or a directory where a file belongs), 3 for a run that stopped
+    /// (numerical or interlock), 4 for other I/O, 70 for internal errors.
     pub fn exit_code(&self) -> i32 {
         match self {
             LabError::Record(_)
             | LabError::Config { .. }
             | LabError::Field { .. }
             | LabError::OutputExists { .. } => 2,
-            LabError::Io { source, .. } if source.kind() == std::io::ErrorKind::NotFound => 2,
+            // A path that names nothing, or a directory where a file belongs, is bad input.
+            LabError::Io { source, .. }
+                if matches!(
+                    source.kind(),
+                    std::io::ErrorKind::NotFound
+                        | std::io::ErrorKind::IsADirectory
+                        | std::io::ErrorKind::NotADirectory
+                ) =>
+            {
+                2
+            }
             LabError::Numerical(_) | LabError::Interlock(_) => 3,
             LabError::Io { .. } => 4,
             LabError::Internal(_) => 70,

@@ -134,6 +134,15 @@ fn create_temp(dest: &Path) -> io::Result<(PathBuf, File)> {
     }
 }
 
+/// Check, before any work, that [`AtomicFile::create`] will accept `path`: the same
+/// refusals (a directory; an existing file without `overwrite`), and a probe temporary file
+/// in the target's directory, so that a missing or unwritable directory fails before a
+/// long run rather than after it.
+pub fn check_target(path: &Path, overwrite: bool) -> Result<(), LabError> {
+    // Creating and dropping the writer does both checks and removes its temporary file.
+    AtomicFile::create(path, overwrite).map(drop)
+}
+
 /// Write `bytes` to `path` atomically.
 pub fn write_atomic(path: &Path, bytes: &[u8], overwrite: bool) -> Result<(), LabError> {
     let out = AtomicFile::create(path, overwrite)?;

@@ -1,0 +1,733 @@
+//! The bad-input catalogue (docs/bad-input.md), one test per row, through the real `eft`
+//! binary: each checks the exit code, that the message names the file, line or field, and
+//! that no output (nor a temporary file) is left behind. Row ids match the doc's table.
+
+use std::path::{Path, PathBuf};
+use std::process::{Command, Output};
+
+/// A scratch directory holding one row's inputs; outputs go to `out.mcap` / `out.json`.
+struct Row {
+    dir: tempfile::TempDir,
+}
+
+impl Row {
+    fn new() -> Self {
+        Row {
+            dir: tempfile::tempdir().unwrap(),
+        }
+    }
+
+    fn path(&self) -> &Path {
+        self.dir.path()
+    }
+
+    /// Write an input file and return its name.
+    fn write(&self, name: &str, bytes: impl AsRef<[u8]>) -> String {
+        std::fs::write(self.path().join(name), bytes).unwrap();
+        name.to_string()
+    }
+
+    /// Run `eft` in the row's directory.
+    fn eft(&self, args: &[&str]) -> Output {
+        Command::new(env!("CARGO_BIN_EXE_eft"))
+            .args(args)
+            .current_dir(self.path())
+            .output()
+            .unwrap()
+    }
+
+    /// `eft run --record REC EXTRA.. --out out.mcap --summary out.json`.
+    fn run(&self, rec: &str, extra: &[&str]) -> Output {
+        let mut args = vec!["run", "--record", rec];
+        args.extend(extra);
+        args.extend(["--out", "out.mcap", "--summary", "out.json"]);
+        self.eft(&args)
+    }
+
+    /// Every file in the directory but `inputs`.
+    fn outputs(&self, inputs: &[&str]) -> Vec<String> {
+        let mut names: Vec<String> = std::fs::read_dir(self.path())
+            .unwrap()
+            .map(|e| e.unwrap().file_name().to_string_lossy().into_owned())
+            .filter(|n| !inputs.contains(&n.as_str()))
+            .collect();
+        names.sort();
+        names
+    }
+}
+
+fn stderr(out: &Output) -> String {
+    String::from_utf8_lossy(&out.stderr).into_owned()
+}
+
+/// The run failed with `code`, its message holds every word, and nothing but `inputs` is left.
+fn fails(row: &Row, out: &Output, code: i32, words: &[&str], inputs: &[&str]) {
+    let err = stderr(out);
+    assert_eq!(out.status.code(), Some(code), "stderr: {err}");
+    for w in words {
+        assert!(err.contains(w), "stderr lacks {w:?}: {err}");
+    }
+    // One line with the `eft: error:` prefix, never a panic or a backtrace.
+    assert!(
+        err.starts_with("eft: error: ") || err.starts_with("error: "),
+        "{err}"
+    );
+    assert!(!err.contains("panicked"), "{err}");
+    assert_eq!(
+        row.outputs(inputs),
+        Vec::<String>::new(),
+        "output left behind"
+    );
+}
+
+/// The run succeeded and wrote both outputs (and no temporary file).
+fn succeeds(row: &Row, out: &Output, inputs: &[&str]) -> String {
+    assert!(out.status.success(), "{}", stderr(out));
+    assert_eq!(row.outputs(inputs), ["out.json", "out.mcap"]);
+    String::from_utf8_lossy(&out.stdout).into_owned()
+}
+
+/// A PEER .AT2 file with the given units line, NPTS/DT line and data lines.
+fn at2(units: &str, npts_dt: &str, data: &[&str]) -> String {
+    let mut s =
+        format!("PEER NGA STRONG MOTION DATABASE RECORD\nTEST, STATION, 000\n{units}\n{npts_dt}\n");
+    for line in data {
+        s.push_str(line);
+        s.push('\n');
+    }
+    s
+}
+
+const G_UNITS: &str = "ACCELERATION TIME SERIES IN UNITS OF G";
+
+fn elcentro() -> String {
+    let p: PathBuf = [
+        env!("CARGO_MANIFEST_DIR"),
+        "..",
+        "..",
+        "records",
+        "elcentro.csv",
+    ]
+    .iter()
+    .collect();
+    p.display().to_string()
+}
+
+/// `eft run` on El Centro's first 0.2 s with config file `cfg` (TOML text).
+fn run_config(cfg: &str, words: &[&str]) {
+    let row = Row::new();
+    let c = row.write("c.toml", cfg);
+    let out = row.run(&elcentro(), &["--to", "0.2", "--config", &c]);
+    fails(&row, &out, 2, words, &["c.toml"]);
+}
+
+// ---- records ----------------------------------------------------------------------
+
+#[test]
+fn r01_empty_record() {
+    let row = Row::new();
+    let rec = row.write("empty.csv", "");
+    let out = row.run(&rec, &[]);
+    fails(&row, &out, 2, &["empty.csv", "file is empty"], &[&rec]);
+}
+
+#[test]
+fn r02_csv_header_only() {
+    let row = Row::new();
+    let rec = row.write("hdr.csv", "time_s,accel_g\n");
+    let out = row.run(&rec, &[]);
+    fails(&row, &out, 2, &["hdr.csv:1:", "no data values"], &[&rec]);
+}
+
+#[test]
+fn r03_at2_header_only() {
+    let row = Row::new();
+    let rec = row.write("hdr.AT2", at2(G_UNITS, "NPTS=    3, DT=   .0100 SEC,", &[]));
+    let out = row.run(&rec, &[]);
+    fails(&row, &out, 2, &["hdr.AT2:4:", "no data values"], &[&rec]);
+}
+
+#[test]
+fn r04_binary_garbage() {
+    let row = Row::new();
+    // A fixed pseudo-random byte string (xorshift), so the row is reproducible.
+    let mut x: u64 = 0x9E37_79B9_7F4A_7C15;
+    let bytes: Vec<u8> = (0..4096)
+        .map(|_| {
+            x ^= x << 13;
+            x ^= x >> 7;
+            x ^= x << 17;
+            (x >> 56) as u8
+        })
+        .collect();
+    let rec = row.write("garbage.AT2", bytes);
+    let out = row.run(&rec, &[]);
+    fails(&row, &out, 2, &["garbage.AT2:"], &[&rec]);
+}
+
+#[test]
+fn r05_utf8_bom_is_accepted() {
+    let row = Row::new();
+    let rec = row.write(
+        "bom.csv",
+        "\u{feff}time_s,accel_g\n0.0,0.0\n0.01,0.1\n0.02,-0.2\n0.03,0.0\n",
+    );
+    let stdout = succeeds(&row, &row.run(&rec, &[]), &[&rec]);
+    // The reader saw 4 samples and the peak -0.2 g at 0.02 s.
+    assert!(
+        stdout.contains("4 samples, dt 0.01 s, PGA -0.2000 g at 0.020 s"),
+        "{stdout}"
+    );
+}
+
+#[test]
+fn r06_crlf_line_ends_are_accepted() {
+    let row = Row::new();
+    let text = at2(
+        G_UNITS,
+        "NPTS=    4, DT=   .0100 SEC,",
+        &[" .0 .1E+00 -.2E+00 .0"],
+    );
+    let rec = row.write("crlf.AT2", text.replace('\n', "\r\n"));
+    let stdout = succeeds(&row, &row.run(&rec, &[]), &[&rec]);
+    assert!(
+        stdout.contains("4 samples, dt 0.01 s, PGA -0.2000 g at 0.020 s"),
+        "{stdout}"
+    );
+}
+
+#[test]
+fn r07_non_numeric_token_names_line_and_column() {
+    let row = Row::new();
+    let text = at2(
+        G_UNITS,
+        "NPTS=    6, DT=   .0100 SEC,",
+        &[" .1E-01 .2E-01 .3E-01", " .4E-01 .5E-0x .6E-01"],
+    );
+    let rec = row.write("token.AT2", text);
+    let out = row.run(&rec, &[]);
+    fails(
+        &row,
+        &out,
+        2,
+        &["token.AT2:6:", "column 2", "\".5E-0x\" is not a number"],
+        &[&rec],
+    );
+}
+
+#[test]
+fn r08_nan_value() {
+    let row = Row::new();
+    let rec = row.write("nan.csv", "time_s,accel_g\n0.0,0.1\n0.02,nan\n0.04,0.2\n");
+    let out = row.run(&rec, &[]);
+    fails(&row, &out, 2, &["nan.csv:3:", "nan"], &[&rec]);
+}
+
+#[test]
+fn r09_infinite_value() {
+    let row = Row::new();
+    let text = at2(
+        G_UNITS,
+        "NPTS=    3, DT=   .0100 SEC,",
+        &[" .1E-01 1E+999 .3E-01"],
+    );
+    let rec = row.write("inf.AT2", text);
+    let out = row.run(&rec, &[]);
+    fails(
+        &row,
+        &out,
+        2,
+        &["inf.AT2:5:", "column 2", "1E+999"],
+        &[&rec],
+    );
+}
+
+#[test]
+fn r10_fewer_values_than_npts() {
+    let row = Row::new();
+    let text = at2(
+        G_UNITS,
+        "NPTS=    5, DT=   .0100 SEC,",
+        &[" .1E-01 .2E-01 .3E-01"],
+    );
+    let rec = row.write("short.AT2", text);
+    let out = row.run(&rec, &[]);
+    fails(&row, &out, 2, &["short.AT2:", "5", "3"], &[&rec]);
+}
+
+#[test]
+fn r11_more_values_than_npts() {
+    let row = Row::new();
+    let text = at2(
+        G_UNITS,
+        "NPTS=    2, DT=   .0100 SEC,",
+        &[" .1E-01 .2E-01", " .3E-01"],
+    );
+    let rec = row.write("long.AT2", text);
+    let out = row.run(&rec, &[]);
+    fails(&row, &out, 2, &["long.AT2:6:", "2"], &[&rec]);
+}
+
+#[test]
+fn r12_npts_of_10_to_the_12_allocates_nothing_big() {
+    let row = Row::new();
+    let text = at2(
+        G_UNITS,
+        "NPTS= 1000000000000, DT=   .0100 SEC,",
+        &[" .1E-01 .2E-01 .3E-01"],
+    );
+    let rec = row.write("huge.AT2", text);
+    // Under a 1 GB address-space limit: preallocating from NPTS (8 TB) would abort, not exit 2.
+    let out = Command::new("sh")
+        .arg("-c")
+        .arg(format!(
+            "ulimit -v 1000000 && exec '{}' run --record {rec} --out out.mcap --summary out.json",
+            env!("CARGO_BIN_EXE_eft")
+        ))
+        .current_dir(row.path())
+        .output()
+        .unwrap();
+    fails(&row, &out, 2, &["huge.AT2:", "1000000000000"], &[&rec]);
+}
+
+#[test]
+fn r13_zero_dt() {
+    let row = Row::new();
+    let text = at2(
+        G_UNITS,
+        "NPTS=    3, DT=   .0000 SEC,",
+        &[" .1E-01 .2E-01 .3E-01"],
+    );
+    let rec = row.write("dt0.AT2", text);
+    let out = row.run(&rec, &[]);
+    fails(&row, &out, 2, &["dt0.AT2:4:", "dt"], &[&rec]);
+}
+
+#[test]
+fn r14_negative_dt() {
+    let row = Row::new();
+    let rec = row.write("neg.txt", "3 -0.01\n0.1 0.2 0.3\n");
+    let out = row.run(&rec, &["--units", "g"]);
+    fails(&row, &out, 2, &["neg.txt:1:", "-0.01"], &[&rec]);
+}
+
+#[test]
+fn r15_missing_dt() {
+    let row = Row::new();
+    let rec = row.write("single.txt", "0.1\n0.2\n0.3\n");
+    let out = row.run(&rec, &["--units", "g"]);
+    fails(&row, &out, 2, &["single.txt:", "dt"], &[&rec]);
+}
+
+#[test]
+fn r16_non_uniform_time_column() {
+    let row = Row::new();
+    let rec = row.write(
+        "uneven.csv",
+        "time_s,accel_g\n0.0,0.1\n0.02,0.2\n0.05,0.3\n0.06,0.2\n",
+    );
+    let out = row.run(&rec, &[]);
+    fails(&row, &out, 2, &["uneven.csv:4:"], &[&rec]);
+}
+
+#[test]
+fn r17_unknown_units_in_the_file() {
+    let row = Row::new();
+    let text = at2(
+        "ACCELERATION TIME SERIES IN UNITS OF FURLONGS",
+        "NPTS=    3, DT=   .0100 SEC,",
+        &[" .1E-01 .2E-01 .3E-01"],
+    );
+    let rec = row.write("units.AT2", text);
+    let out = row.run(&rec, &[]);
+    fails(&row, &out, 2, &["units.AT2:3:", "FURLONGS"], &[&rec]);
+}
+
+#[test]
+fn r18_unknown_units_flag() {
+    let row = Row::new();
+    let out = row.run(&elcentro(), &["--units", "furlongs"]);
+    fails(&row, &out, 2, &["--units", "furlongs"], &[]);
+}
+
+#[test]
+fn r19_single_column_without_units() {
+    let row = Row::new();
+    let rec = row.write("single.txt", "0.1\n0.2\n0.3\n");
+    let out = row.run(&rec, &["--dt", "0.01"]);
+    fails(&row, &out, 2, &["single.txt:", "units"], &[&rec]);
+}
+
+#[test]
+fn r20_csv_with_one_column() {
+    let row = Row::new();
+    let rec = row.write("one.csv", "time_s,accel_g\n0.0,0.1\n0.02\n0.04,0.2\n");
+    let out = row.run(&rec, &[]);
+    fails(&row, &out, 2, &["one.csv:3:"], &[&rec]);
+}
+
+// ---- configurations ---------------------------------------------------------------
+
+#[test]
+fn r21_unknown_config_key() {
+    run_config(
+        "[controller]\nrate_hz = 2048.0\nwarp_drive = true\n",
+        &["c.toml", "line 3", "warp_drive"],
+    );
+}
+
+#[test]
+fn r22_config_syntax_error() {
+    run_config("[controller]\nrate_hz = = 2048.0\n", &["c.toml", "line 2"]);
+}
+
+#[test]
+fn r23_config_wrong_type() {
+    run_config(
+        "[controller]\nrate_hz = \"fast\"\n",
+        &["c.toml", "line 2", "rate_hz"],
+    );
+}
+
+#[test]
+fn r24_missing_required_field() {
+    run_config(
+        "[[specimen.hysteresis]]\nstory = 0\nlaw = \"bilinear\"\nyield_drift_m = 0.01\n",
+        &["c.toml", "line 1", "missing field `post_yield_ratio`"],
+    );
+}
+
+#[test]
+fn r25_zero_mass() {
+    run_config(
+        "[specimen]\nmasses_kg = [0.0]\n",
+        &["specimen.masses_kg", "0 at index 0"],
+    );
+}
+
+#[test]
+fn r26_negative_stiffness() {
+    run_config(
+        "[specimen]\nstory_stiffness_n_per_m = [-11.8e6]\n",
+        &["specimen.story_stiffness_n_per_m", "-11800000"],
+    );
+}
+
+#[test]
+fn r27_zero_piston_area() {
+    run_config("[actuator]\narea_m2 = 0.0\n", &["actuator.area_m2"]);
+}
+
+#[test]
+fn r28_negative_oil_volume() {
+    run_config(
+        "[actuator]\ncompressibility_m5_per_n = -1.93e-12\n",
+        &["actuator.compressibility_m5_per_n"],
+    );
+}
+
+#[test]
+fn r29_zero_supply_pressure() {
+    run_config(
+        "[actuator]\nsupply_pressure_pa = 0.0\n",
+        &["actuator.supply_pressure_pa"],
+    );
+}
+
+#[test]
+fn r30_negative_valve_gain() {
+    run_config("[valve]\ngain1 = -1.0\n", &["valve", "gain1", "-1"]);
+}
+
+#[test]
+fn r31_negative_force_calibration() {
+    run_config(
+        "[controller]\ncf_v_per_n = -2.8e-5\n",
+        &["controller.cf_v_per_n"],
+    );
+}
+
+#[test]
+fn r32_rk4_unstable_substep() {
+    let row = Row::new();
+    let c = row.write(
+        "c.toml",
+        "[controller]\nintegrator = \"rk4\"\nrate_hz = 32.0\nsubsteps = 1\n",
+    );
+    let out = row.run(&elcentro(), &["--to", "0.2", "--config", &c]);
+    // A loop RK4 cannot integrate is refused before the run (exit 3: numerical).
+    fails(
+        &row,
+        &out,
+        3,
+        &["RK4 substep 3.125e-2 s is unstable", "substeps"],
+        &["c.toml"],
+    );
+}
+
+#[test]
+fn r33_zero_controller_rate() {
+    let row = Row::new();
+    let out = row.run(&elcentro(), &["--to", "0.2", "--rate", "0"]);
+    fails(&row, &out, 2, &["controller.rate_hz"], &[]);
+}
+
+#[test]
+fn r34_zero_substeps() {
+    let row = Row::new();
+    let out = row.run(&elcentro(), &["--to", "0.2", "--substeps", "0"]);
+    fails(
+        &row,
+        &out,
+        2,
+        &["controller.substeps", "at least one substep"],
+        &[],
+    );
+}
+
+#[test]
+fn r35_delay_longer_than_the_buffer() {
+    let row = Row::new();
+    let out = row.run(&elcentro(), &["--to", "0.2", "--delay", "65"]);
+    fails(
+        &row,
+        &out,
+        2,
+        &["controller.delay_periods", "65", "64-period buffer"],
+        &[],
+    );
+}
+
+#[test]
+fn r36_sensor_delay_longer_than_the_buffer() {
+    run_config("[sensors.lvdt]\ndelay_periods = 65\n", &["sensors", "65"]);
+}
+
+#[test]
+fn r37_nan_interlock_limit() {
+    run_config("[interlocks]\nforce_n = nan\n", &["interlocks", "NaN"]);
+}
+
+#[test]
+fn r38_story_count_does_not_match_the_masses() {
+    run_config(
+        "[specimen]\nmasses_kg = [7940.0, 7940.0]\nstory_stiffness_n_per_m = [11.8e6]\n",
+        &["specimen.story_stiffness_n_per_m", "1 entries for 2 masses"],
+    );
+}
+
+#[test]
+fn r39_unknown_preset() {
+    run_config(
+        "[valve]\npreset = \"45gpm\"\n",
+        &["c.toml", "45gpm", "eft presets"],
+    );
+}
+
+#[test]
+fn r40_rayleigh_ratio_out_of_range() {
+    run_config(
+        "[specimen]\nrayleigh_zeta = 1.5\n",
+        &["specimen.rayleigh_zeta", "[0, 1)"],
+    );
+}
+
+// ---- command line and files ---------------------------------------------------------
+
+#[test]
+fn r41_missing_record_file() {
+    let row = Row::new();
+    let out = row.run("missing.csv", &[]);
+    fails(&row, &out, 2, &["missing.csv", "No such file"], &[]);
+}
+
+#[test]
+fn r42_record_is_a_directory() {
+    let row = Row::new();
+    std::fs::create_dir(row.path().join("rec.csv")).unwrap();
+    let out = row.run("rec.csv", &[]);
+    fails(&row, &out, 2, &["rec.csv", "directory"], &["rec.csv"]);
+}
+
+#[test]
+fn r43_missing_config_file() {
+    let row = Row::new();
+    let out = row.run(&elcentro(), &["--config", "nope.toml"]);
+    fails(&row, &out, 2, &["nope.toml", "No such file"], &[]);
+}
+
+#[test]
+fn r44_config_is_a_directory() {
+    let row = Row::new();
+    std::fs::create_dir(row.path().join("cfg.toml")).unwrap();
+    let out = row.run(&elcentro(), &["--config", "cfg.toml"]);
+    fails(&row, &out, 2, &["cfg.toml", "directory"], &["cfg.toml"]);
+}
+
+#[test]
+fn r45_unwritable_output_directory() {
+    // sysfs refuses new files even to root; the check runs before the simulation.
+    let row = Row::new();
+    let out = row.eft(&[
+        "run",
+        "--record",
+        &elcentro(),
+        "--out",
+        "/sys/eft-bad-input-r45.mcap",
+    ]);
+    fails(
+        &row,
+        &out,
+        4,
+        &["/sys/eft-bad-input-r45.mcap", "Permission denied"],
+        &[],
+    );
+    assert!(out.stdout.is_empty(), "the run started");
+}
+
+#[test]
+fn r46_missing_output_directory() {
+    let row = Row::new();
+    let out = row.eft(&["run", "--record", &elcentro(), "--out", "nodir/out.mcap"]);
+    fails(&row, &out, 2, &["nodir/out.mcap", "No such file"], &[]);
+    assert!(out.stdout.is_empty(), "the run started");
+}
+
+#[test]
+fn r47_output_exists_is_refused_without_force() {
+    let row = Row::new();
+    row.write("out.mcap", "keep me");
+    let out = row.run(&elcentro(), &["--to", "0.2"]);
+    fails(
+        &row,
+        &out,
+        2,
+        &["out.mcap", "already exists", "--force"],
+        &["out.mcap"],
+    );
+    assert_eq!(
+        std::fs::read_to_string(row.path().join("out.mcap")).unwrap(),
+        "keep me"
+    );
+}
+
+#[test]
+fn r48_output_exists_with_force_is_replaced() {
+    let row = Row::new();
+    row.write("out.mcap", "old");
+    row.write("out.json", "old");
+    let out = row.run(&elcentro(), &["--to", "0.2", "--force"]);
+    succeeds(&row, &out, &[]);
+    let mcap = std::fs::read(row.path().join("out.mcap")).unwrap();
+    assert_eq!(&mcap[..8], b"\x89MCAP0\r\n");
+    let json: serde_json::Value =
+        serde_json::from_slice(&std::fs::read(row.path().join("out.json")).unwrap()).unwrap();
+    assert_eq!(json["runs"].as_array().unwrap().len(), 3);
+}
+
+#[test]
+fn r49_output_is_a_directory() {
+    let row = Row::new();
+    std::fs::create_dir(row.path().join("out.mcap")).unwrap();
+    let out = row.run(&elcentro(), &["--to", "0.2"]);
+    fails(&row, &out, 2, &["out.mcap", "directory"], &["out.mcap"]);
+}
+
+#[test]
+fn r50_disk_full_mcap() {
+    let row = Row::new();
+    let out = row.eft(&[
+        "run",
+        "--record",
+        &elcentro(),
+        "--to",
+        "0.2",
+        "--out",
+        "/dev/full",
+        "--force",
+    ]);
+    fails(
+        &row,
+        &out,
+        4,
+        &["/dev/full", "No space left on device"],
+        &[],
+    );
+}
+
+#[test]
+fn r51_disk_full_summary() {
+    let row = Row::new();
+    let out = row.eft(&[
+        "run",
+        "--record",
+        &elcentro(),
+        "--to",
+        "0.2",
+        "--no-mcap",
+        "--summary",
+        "/dev/full",
+        "--force",
+    ]);
+    fails(
+        &row,
+        &out,
+        4,
+        &["/dev/full", "No space left on device"],
+        &[],
+    );
+}
+
+#[test]
+fn r52_device_output_without_force_is_still_written_in_place() {
+    // A device is not a file that --force protects: /dev/full fails as a full disk.
+    let row = Row::new();
+    let out = row.eft(&[
+        "run",
+        "--record",
+        &elcentro(),
+        "--to",
+        "0.2",
+        "--out",
+        "/dev/full",
+    ]);
+    fails(
+        &row,
+        &out,
+        4,
+        &["/dev/full", "No space left on device"],
+        &[],
+    );
+}
+
+#[test]
+fn r53_bad_flag_value() {
+    let row = Row::new();
+    let out = row.run(&elcentro(), &["--rate", "fast"]);
+    fails(&row, &out, 2, &["--rate", "fast"], &[]);
+}
+
+#[test]
+fn r54_sweep_with_an_unknown_key() {
+    let row = Row::new();
+    let sweep = row.write(
+        "sweep.toml",
+        format!(
+            "records = [\"{}\"]\nto_s = 0.2\n[sweep]\n\"controller.warp\" = [1, 2]\n",
+            elcentro()
+        ),
+    );
+    let out = row.eft(&["batch", &sweep, "--out", "res"]);
+    fails(&row, &out, 2, &["controller.warp"], &[&sweep]);
+}
+
+#[test]
+fn r55_sweep_with_a_missing_record() {
+    let row = Row::new();
+    let sweep = row.write(
+        "sweep.toml",
+        "records = [\"gone.AT2\"]\n[sweep]\n\"controller.rate_hz\" = [1024]\n",
+    );
+    let out = row.eft(&["batch", &sweep, "--out", "res"]);
+    fails(&row, &out, 2, &["gone.AT2", "No such file"], &[&sweep]);
+}
