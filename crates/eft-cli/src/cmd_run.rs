@@ -3,8 +3,10 @@
 use std::path::PathBuf;
 
 use clap::Args;
+use eft_lab::config::LabConfig;
 use eft_lab::error::LabError;
 use eft_lab::mcap_out::{McapOptions, McapRun};
+use eft_lab::record::Record;
 use eft_lab::report::Summary;
 use eft_lab::run::{Variant, comparison_set};
 
@@ -39,6 +41,10 @@ pub(crate) struct RunArgs {
     /// Overwrite existing output files.
     #[arg(long)]
     force: bool,
+    /// Stream the run to the MCAP file while it is simulated, in memory that does not grow
+    /// with the run (for hour-long runs; with --single; the summary keeps peaks and the trip).
+    #[arg(long, requires = "single", conflicts_with = "no_mcap")]
+    stream: bool,
 }
 
 /// Run, print the table, write the outputs.
@@ -60,6 +66,9 @@ pub(crate) fn run(args: &RunArgs) -> Result<(), LabError> {
         .flatten()
     {
         eft_lab::output::check_target(path, args.force)?;
+    }
+    if args.stream {
+        return stream(args, &rec, &variants[0].config);
     }
     let outputs = eft_lab::run::run_all(&rec, &variants)?;
     let summary = Summary::new(&rec, outputs.iter().map(|o| o.summary.clone()).collect());
@@ -91,5 +100,44 @@ pub(crate) fn run(args: &RunArgs) -> Result<(), LabError> {
             stats.bytes_per_message
         );
     }
+    Ok(())
+}
+
+/// `--stream`: simulate and write the MCAP file sample by sample.
+fn stream(args: &RunArgs, rec: &Record, cfg: &LabConfig) -> Result<(), LabError> {
+    let options = McapOptions {
+        decimate: args.decimate,
+        compression: args.zstd,
+        overwrite: args.force,
+    };
+    let (summary, bytes) = eft_lab::stream::run_to_mcap(rec, cfg, &args.out, &options)?;
+    println!(
+        "streamed {} steps ({:.1} s at {} Hz): peak force {:.1} N, peak |F - f_cmd| {:.1} N, interlock {}",
+        summary.steps,
+        summary.duration_s,
+        summary.rate_hz,
+        summary.peak_force_n.iter().copied().fold(0.0, f64::max),
+        summary
+            .peak_force_error_n
+            .iter()
+            .copied()
+            .fold(0.0, f64::max),
+        summary
+            .interlock
+            .as_ref()
+            .map_or("ok", |t| t.limit.as_str())
+    );
+    if let Some(path) = &args.summary {
+        let json = serde_json::to_string_pretty(&summary)
+            .map_err(|e| LabError::Internal(e.to_string()))?;
+        eft_lab::output::write_atomic(path, json.as_bytes(), args.force)?;
+        println!("summary {}", path.display());
+    }
+    println!(
+        "mcap    {} ({} bytes, {} messages)",
+        args.out.display(),
+        bytes,
+        summary.messages
+    );
     Ok(())
 }

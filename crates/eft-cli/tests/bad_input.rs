@@ -731,3 +731,41 @@ fn r55_sweep_with_a_missing_record() {
     let out = row.eft(&["batch", &sweep, "--out", "res"]);
     fails(&row, &out, 2, &["gone.AT2", "No such file"], &[&sweep]);
 }
+
+// ---- runs that stop or trip ---------------------------------------------------------
+
+#[test]
+fn r56_diverging_loop_names_the_time_and_the_state() {
+    // Twenty times the matched correction with the interlocks off: the loop grows until
+    // the state overflows.
+    let row = Row::new();
+    let c = row.write(
+        "c.toml",
+        "[controller]\ncorrection_gain = 20.0\n[interlocks]\nenabled = false\n",
+    );
+    let out = row.run(&elcentro(), &["--to", "10", "--single", "--config", &c]);
+    fails(
+        &row,
+        &out,
+        3,
+        &[
+            "the simulation diverged at t = ",
+            "of index 0 is not finite",
+        ],
+        &["c.toml"],
+    );
+}
+
+#[test]
+fn r57_interlock_trip_is_reported_in_the_summary() {
+    let row = Row::new();
+    let c = row.write("c.toml", "[interlocks]\nforce_n = 20000.0\n");
+    let out = row.run(&elcentro(), &["--to", "4", "--single", "--config", &c]);
+    succeeds(&row, &out, &["c.toml"]);
+    let json: serde_json::Value =
+        serde_json::from_slice(&std::fs::read(row.path().join("out.json")).unwrap()).unwrap();
+    let trip = &json["runs"][0]["interlock"];
+    assert_eq!(trip["limit"], "force", "{json}");
+    assert_eq!(trip["threshold"].as_f64(), Some(20000.0));
+    assert!(trip["value"].as_f64().unwrap().abs() > 20000.0);
+}

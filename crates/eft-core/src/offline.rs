@@ -46,72 +46,122 @@ pub fn expected_response<const N: usize>(
     v_out: &mut [[f64; N]],
     a_out: &mut [[f64; N]],
 ) -> Result<(), Error> {
-    structure.validate()?;
-    record.validate()?;
-    crate::error::positive(crate::error::Field::Record, 0, dt)?;
-    if substeps == 0 {
-        return Err(Error::Invalid {
-            field: crate::error::Field::Substeps,
-            index: 0,
-            value: 0.0,
-            expected: "at least one substep",
-        });
-    }
+    let mut stepper = ExpectedStepper::new(structure, *record, dt, substeps)?;
     same_length("v_out", x_out.len(), v_out.len())?;
     same_length("a_out", x_out.len(), a_out.len())?;
-    let h = dt / substeps as f64;
+    for ((xo, vo), ao) in x_out.iter_mut().zip(v_out.iter_mut()).zip(a_out.iter_mut()) {
+        (*xo, *vo, *ao) = stepper.next_sample();
+    }
+    Ok(())
+}
+
+/// The expected response one output sample at a time, in constant memory, for runs too
+/// long to hold it whole; [`expected_response`] is this stepper into buffers.
+#[derive(Clone, Debug)]
+pub struct ExpectedStepper<'a, const N: usize> {
+    structure: &'a Structure<N>,
+    forces: crate::structure::StoryForces<N>,
+    record: Record<'a>,
+    dt: f64,
+    substeps: usize,
     // State (x, v, z) as arrays; the base-excited structure has no actuator.
-    let forces = crate::structure::StoryForces::new(structure);
-    let deriv =
-        |x: &[f64; N], v: &[f64; N], z: &[f64; N], ag: f64, a: &mut [f64; N], dz: &mut [f64; N]| {
-            let mut f = [0.0; N];
-            for (fi, m) in f.iter_mut().zip(structure.mass.iter()) {
-                *fi = -m * ag;
-            }
-            forces.accelerations::<false>(structure, x, v, z, &f, a, dz);
-        };
-    let (mut x, mut v, mut z) = ([0.0; N], [0.0; N], [0.0; N]);
-    for (k, ((xo, vo), ao)) in x_out
-        .iter_mut()
-        .zip(v_out.iter_mut())
-        .zip(a_out.iter_mut())
-        .enumerate()
-    {
-        let t = k as f64 * dt;
-        *xo = x;
-        *vo = v;
+    x: [f64; N],
+    v: [f64; N],
+    z: [f64; N],
+    k: usize,
+}
+
+impl<'a, const N: usize> ExpectedStepper<'a, N> {
+    /// Start at rest at t = 0; checks the structure, the record, `dt` and `substeps`.
+    pub fn new(
+        structure: &'a Structure<N>,
+        record: Record<'a>,
+        dt: f64,
+        substeps: usize,
+    ) -> Result<Self, Error> {
+        structure.validate()?;
+        record.validate()?;
+        crate::error::positive(crate::error::Field::Record, 0, dt)?;
+        if substeps == 0 {
+            return Err(Error::Invalid {
+                field: crate::error::Field::Substeps,
+                index: 0,
+                value: 0.0,
+                expected: "at least one substep",
+            });
+        }
+        Ok(ExpectedStepper {
+            structure,
+            forces: crate::structure::StoryForces::new(structure),
+            record,
+            dt,
+            substeps,
+            x: [0.0; N],
+            v: [0.0; N],
+            z: [0.0; N],
+            k: 0,
+        })
+    }
+
+    fn deriv(
+        &self,
+        x: &[f64; N],
+        v: &[f64; N],
+        z: &[f64; N],
+        ag: f64,
+        a: &mut [f64; N],
+        dz: &mut [f64; N],
+    ) {
+        let mut f = [0.0; N];
+        for (fi, m) in f.iter_mut().zip(self.structure.mass.iter()) {
+            *fi = -m * ag;
+        }
+        self.forces
+            .accelerations::<false>(self.structure, x, v, z, &f, a, dz);
+    }
+
+    /// (x, v, relative acceleration) at t = k dt for the next k, then advance to k + 1.
+    pub fn next_sample(&mut self) -> ([f64; N], [f64; N], [f64; N]) {
+        let (record, dt, substeps) = (self.record, self.dt, self.substeps);
+        let h = dt / substeps as f64;
+        let t = self.k as f64 * dt;
+        let (mut x, mut v, mut z) = (self.x, self.v, self.z);
+        let (xo, vo) = (x, v);
+        let mut ao = [0.0; N];
         let mut dz = [0.0; N];
-        deriv(&x, &v, &z, record.at(t), ao, &mut dz);
+        self.deriv(&x, &v, &z, record.at(t), &mut ao, &mut dz);
         for j in 0..substeps {
             let t0 = t + j as f64 * h;
             let (g0, g1) = (record.at(t0), record.at(t0 + h));
             let gm = 0.5 * (g0 + g1);
             let (mut a1, mut a2, mut a3, mut a4) = ([0.0; N], [0.0; N], [0.0; N], [0.0; N]);
             let (mut z1, mut z2, mut z3, mut z4) = ([0.0; N], [0.0; N], [0.0; N], [0.0; N]);
-            deriv(&x, &v, &z, g0, &mut a1, &mut z1);
+            self.deriv(&x, &v, &z, g0, &mut a1, &mut z1);
             let (x2, v2, zz2) = (
                 lin(&x, 0.5 * h, &v),
                 lin(&v, 0.5 * h, &a1),
                 lin(&z, 0.5 * h, &z1),
             );
-            deriv(&x2, &v2, &zz2, gm, &mut a2, &mut z2);
+            self.deriv(&x2, &v2, &zz2, gm, &mut a2, &mut z2);
             let (x3, v3, zz3) = (
                 lin(&x, 0.5 * h, &v2),
                 lin(&v, 0.5 * h, &a2),
                 lin(&z, 0.5 * h, &z2),
             );
-            deriv(&x3, &v3, &zz3, gm, &mut a3, &mut z3);
+            self.deriv(&x3, &v3, &zz3, gm, &mut a3, &mut z3);
             let (x4, v4, zz4) = (lin(&x, h, &v3), lin(&v, h, &a3), lin(&z, h, &z3));
-            deriv(&x4, &v4, &zz4, g1, &mut a4, &mut z4);
+            self.deriv(&x4, &v4, &zz4, g1, &mut a4, &mut z4);
             for i in 0..N {
                 x[i] += h / 6.0 * (v[i] + 2.0 * v2[i] + 2.0 * v3[i] + v4[i]);
                 v[i] += h / 6.0 * (a1[i] + 2.0 * a2[i] + 2.0 * a3[i] + a4[i]);
                 z[i] += h / 6.0 * (z1[i] + 2.0 * z2[i] + 2.0 * z3[i] + z4[i]);
-                z[i] = structure.stories[i].law.project(z[i]);
+                z[i] = self.structure.stories[i].law.project(z[i]);
             }
         }
+        (self.x, self.v, self.z) = (x, v, z);
+        self.k += 1;
+        (xo, vo, ao)
     }
-    Ok(())
 }
 
 /// `y + h d`, elementwise.

@@ -551,7 +551,7 @@ fn compression(_options: &McapOptions) -> Option<mcap::Compression> {
 }
 
 /// The `eft.record` metadata record.
-fn record_metadata(p: &Provenance) -> Metadata {
+pub(crate) fn record_metadata(p: &Provenance) -> Metadata {
     let fields = [
         ("path", p.path.clone()),
         ("format", p.format.to_string()),

@@ -1,0 +1,292 @@
+//! A long run streamed to MCAP while it is simulated, in memory that does not grow with
+//! its length: the soak path (`eft run --single --stream`, `scripts/soak`).
+//!
+//! [`crate::run::run`] keeps every signal (about 150 bytes per controller period for one
+//! mass) and computes the tracking metrics over the whole run, so an hour at 4096 Hz would
+//! need gigabytes. Here each controller period is written as soon as it is computed, the
+//! expected response is integrated alongside ([`eft_core::offline::ExpectedStepper`]), and
+//! the summary keeps only running peaks and the trip. The file has the same topics,
+//! schemas, messages and metadata as [`crate::mcap_out`] writes for one run named `run`
+//! (the messages are byte-identical; a test checks it), except that its `eft.summary` is
+//! a [`StreamSummary`]. The precorrected velocity source needs the whole expected response
+//! before the run and is refused.
+
+use std::collections::BTreeMap;
+use std::io::{BufWriter, Seek};
+use std::path::Path;
+
+use mcap::records::{MessageHeader, Metadata};
+use mcap::write::NoSeek;
+use serde::{Deserialize, Serialize};
+
+use crate::config::LabConfig;
+use crate::error::LabError;
+use crate::mcap_out::{
+    ACTUATOR, CDR_LE_HEADER, CHUNK_SIZE, GROUND_MOTION, GROUND_MOTION_TOPIC, MASS,
+    MESSAGE_ENCODING, McapOptions, MessageType, SCHEMA_ENCODING, actuator_topic, mass_topic,
+};
+use crate::record::Record;
+use crate::run::TripSummary;
+
+/// The variant name (topic prefix) of a streamed run.
+pub const VARIANT: &str = "run";
+
+/// What a streamed run keeps: running peaks per actuator and mass, and the trip.
+#[derive(Clone, Debug, PartialEq, Serialize, Deserialize)]
+pub struct StreamSummary {
+    /// Controller periods simulated.
+    pub steps: usize,
+    /// Controller rate (Hz).
+    pub rate_hz: f64,
+    /// Simulated duration (s).
+    pub duration_s: f64,
+    /// Peak |F| per actuator (N).
+    pub peak_force_n: Vec<f64>,
+    /// Peak |F - f_cmd| per actuator (N).
+    pub peak_force_error_n: Vec<f64>,
+    /// Peak |alpha| per actuator.
+    pub peak_spool: Vec<f64>,
+    /// Peak |x| per mass (m).
+    pub peak_displacement_m: Vec<f64>,
+    /// Peak |x - x_expected| per mass (m).
+    pub peak_displacement_error_m: Vec<f64>,
+    /// The interlock trip, if any.
+    pub interlock: Option<TripSummary>,
+    /// Messages written.
+    pub messages: u64,
+}
+
+/// Run `config` on `record` and stream every kept sample to the MCAP file `path`; returns
+/// the summary and the file size in bytes.
+pub fn run_to_mcap(
+    record: &Record,
+    config: &LabConfig,
+    path: &Path,
+    options: &McapOptions,
+) -> Result<(StreamSummary, u64), LabError> {
+    crate::dispatch::with_masses!(config.masses(), run_n(record, config, path, options))
+}
+
+/// The MCAP writer over the temporary output file.
+type Writer<'a> = mcap::Writer<NoSeek<BufWriter<&'a std::fs::File>>>;
+
+fn mcap_error(path: &Path, e: mcap::McapError) -> LabError {
+    match e {
+        mcap::McapError::Io(source) => LabError::io(path, source),
+        other => LabError::internal(format!("{}: MCAP writer: {other}", path.display())),
+    }
+}
+
+fn run_n<const N: usize>(
+    record: &Record,
+    config: &LabConfig,
+    path: &Path,
+    options: &McapOptions,
+) -> Result<(StreamSummary, u64), LabError> {
+    if options.decimate == 0 {
+        return Err(LabError::field(
+            "mcap.decimate",
+            "0; keeping every K-th sample needs K >= 1".into(),
+        ));
+    }
+    if options.compression {
+        return Err(LabError::field(
+            "mcap.compression",
+            "a streamed run is written uncompressed; use --decimate to shrink it".into(),
+        ));
+    }
+    let parts = config.to_core::<N>()?;
+    let cfg = parts.config;
+    let rate = cfg.clock.rate;
+    if !(rate.is_finite() && rate > 0.0) {
+        return Err(LabError::core(eft_core::Error::Invalid {
+            field: eft_core::Field::Rate,
+            index: 0,
+            value: rate,
+            expected: "a rate > 0 Hz",
+        }));
+    }
+    let dt = 1.0 / rate;
+    let steps = (record.duration() * rate).floor() as usize + 1;
+    let core_record = eft_core::Record {
+        dt: record.dt(),
+        samples: record.accel(),
+    };
+    let mut expected = eft_core::offline::ExpectedStepper::new(
+        &cfg.plant.structure,
+        core_record,
+        dt,
+        cfg.clock.substeps.max(1),
+    )
+    .map_err(LabError::core)?;
+    let command =
+        eft_core::GroundMotion::new(core_record, parts.command_masses).map_err(LabError::core)?;
+    let mut sim = eft_core::Simulation::new(&cfg, command).map_err(LabError::core)?;
+
+    let out = crate::output::AtomicFile::create(path, options.overwrite)?;
+    let err = |e| mcap_error(path, e);
+    let mut w = mcap::WriteOptions::new()
+        .compression(None)
+        .chunk_size(Some(CHUNK_SIZE))
+        .disable_seeking(true)
+        .library(format!("eft-lab {}", env!("CARGO_PKG_VERSION")))
+        .create(NoSeek::new(BufWriter::with_capacity(1 << 16, out.file())))
+        .map_err(err)?;
+    w.write_metadata(&crate::mcap_out::record_metadata(record.provenance()))
+        .map_err(err)?;
+    let meta = |name: &str, pairs: &[(&str, String)]| Metadata {
+        name: name.into(),
+        metadata: pairs
+            .iter()
+            .map(|(k, v)| (k.to_string(), v.clone()))
+            .collect(),
+    };
+    let toml = toml::to_string(config).map_err(LabError::internal)?;
+    w.write_metadata(&meta(
+        "eft.config",
+        &[("variant", VARIANT.into()), ("toml", toml)],
+    ))
+    .map_err(err)?;
+    w.write_metadata(&meta(
+        "eft.output",
+        &[
+            ("decimate", options.decimate.to_string()),
+            ("compression", "none".into()),
+            ("ground_motion_variant", VARIANT.into()),
+            ("writer", format!("eft-lab {}", env!("CARGO_PKG_VERSION"))),
+            ("streamed", "true".into()),
+        ],
+    ))
+    .map_err(err)?;
+    let mut schema =
+        |t: &MessageType| w.add_schema(t.name, SCHEMA_ENCODING, t.schema_text().as_bytes());
+    let ground_schema = schema(&GROUND_MOTION).map_err(err)?;
+    let actuator_schema = schema(&ACTUATOR).map_err(err)?;
+    let mass_schema = schema(&MASS).map_err(err)?;
+    let ground = w
+        .add_channel(
+            ground_schema,
+            GROUND_MOTION_TOPIC,
+            MESSAGE_ENCODING,
+            &BTreeMap::from([("units".to_string(), GROUND_MOTION.units())]),
+        )
+        .map_err(err)?;
+    let mut channels = [(0u16, 0u16); N];
+    for (i, ch) in channels.iter_mut().enumerate() {
+        let channel_meta = |t: &MessageType| {
+            BTreeMap::from([
+                ("units".to_string(), t.units()),
+                ("variant".to_string(), VARIANT.to_string()),
+                ("index".to_string(), i.to_string()),
+            ])
+        };
+        ch.0 = w
+            .add_channel(
+                actuator_schema,
+                &actuator_topic(VARIANT, i),
+                MESSAGE_ENCODING,
+                &channel_meta(&ACTUATOR),
+            )
+            .map_err(err)?;
+        ch.1 = w
+            .add_channel(
+                mass_schema,
+                &mass_topic(VARIANT, i),
+                MESSAGE_ENCODING,
+                &channel_meta(&MASS),
+            )
+            .map_err(err)?;
+    }
+
+    let mut summary = StreamSummary {
+        steps,
+        rate_hz: rate,
+        duration_s: steps as f64 * dt,
+        peak_force_n: vec![0.0; N],
+        peak_force_error_n: vec![0.0; N],
+        peak_spool: vec![0.0; N],
+        peak_displacement_m: vec![0.0; N],
+        peak_displacement_error_m: vec![0.0; N],
+        interlock: None,
+        messages: 0,
+    };
+    let mut buf = Vec::with_capacity(ACTUATOR.payload_len().max(MASS.payload_len()));
+    let mut write = |w: &mut Writer<'_>, channel: u16, k: usize, t: u64, fields: &[f64]| {
+        buf.clear();
+        buf.extend_from_slice(&CDR_LE_HEADER);
+        for f in fields {
+            buf.extend_from_slice(&f.to_le_bytes());
+        }
+        let header = MessageHeader {
+            channel_id: channel,
+            sequence: k as u32,
+            log_time: t,
+            publish_time: t,
+        };
+        w.write_to_known_channel(&header, &buf)
+    };
+    let keep = |peak: &mut f64, x: f64| *peak = peak.max(x.abs());
+    for k in 0..steps {
+        let s = sim.step().map_err(LabError::core)?;
+        let (x_exp, v_exp, _) = expected.next_sample();
+        for i in 0..N {
+            keep(&mut summary.peak_force_n[i], s.force[i]);
+            keep(
+                &mut summary.peak_force_error_n[i],
+                s.force[i] - s.force_cmd[i],
+            );
+            keep(&mut summary.peak_spool[i], s.spool[i]);
+            keep(&mut summary.peak_displacement_m[i], s.x[i]);
+            keep(&mut summary.peak_displacement_error_m[i], s.x[i] - x_exp[i]);
+        }
+        if k % options.decimate != 0 {
+            continue;
+        }
+        if !(s.time.is_finite() && s.time >= 0.0 && s.time * 1e9 < u64::MAX as f64) {
+            return Err(LabError::internal(format!(
+                "time {} s at sample {k} is not a valid MCAP time",
+                s.time
+            )));
+        }
+        let t = (s.time * 1e9).round() as u64;
+        write(&mut w, ground, k, t, &[core_record.at(s.time)]).map_err(err)?;
+        for (i, &(act, mass)) in channels.iter().enumerate() {
+            let a = [
+                s.force_cmd[i],
+                s.command_volts[i],
+                s.correction_volts[i],
+                s.drive_volts[i],
+                s.spool[i],
+                s.flow[i],
+                s.pressure[i],
+                s.force[i],
+            ];
+            write(&mut w, act, k, t, &a).map_err(err)?;
+            let m = [s.x[i], s.v[i], s.a[i], x_exp[i], v_exp[i]];
+            write(&mut w, mass, k, t, &m).map_err(err)?;
+        }
+        summary.messages += 1 + 2 * N as u64;
+    }
+    summary.interlock = sim.trip().map(|t| TripSummary {
+        limit: t.limit.name().into(),
+        actuator: t.actuator,
+        time_s: t.time,
+        value: t.value,
+        threshold: t.threshold,
+    });
+    let json = serde_json::to_string(&summary).map_err(LabError::internal)?;
+    w.write_metadata(&meta(
+        "eft.summary",
+        &[("variant", VARIANT.into()), ("json", json)],
+    ))
+    .map_err(err)?;
+    w.finish().map_err(err)?;
+    let mut inner = w.into_inner();
+    let bytes = inner.stream_position().map_err(|e| LabError::io(path, e))?;
+    inner
+        .into_inner()
+        .into_inner()
+        .map_err(|e| LabError::io(path, e.into_error()))?;
+    out.commit()?;
+    Ok((summary, bytes))
+}
