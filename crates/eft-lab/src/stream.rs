@@ -34,6 +34,8 @@ pub const VARIANT: &str = "run";
 /// What a streamed run keeps: running peaks per actuator and mass, and the trip.
 #[derive(Clone, Debug, PartialEq, Serialize, Deserialize)]
 pub struct StreamSummary {
+    /// Variant name, [`VARIANT`] (the topic prefix).
+    pub variant: String,
     /// Controller periods simulated.
     pub steps: usize,
     /// Controller rate (Hz).
@@ -199,6 +201,7 @@ fn run_n<const N: usize>(
     }
 
     let mut summary = StreamSummary {
+        variant: VARIANT.into(),
         steps,
         rate_hz: rate,
         duration_s: steps as f64 * dt,

@@ -260,7 +260,7 @@ fn an_unstable_loop_stops_naming_the_time_and_the_state() {
 
 #[test]
 fn an_interlock_trip_reaches_the_summary_and_the_mcap() {
-    // A 20 kN force limit; El Centro asks the paper's specimen for ~200 kN.
+    // A 20 kN force limit; El Centro asks the paper's specimen for m PGA = 24.8 kN.
     let mut cfg = LabConfig::default();
     cfg.interlocks.force_n = 20e3;
     let rec = elcentro().segment(0.0, 4.0).unwrap();
