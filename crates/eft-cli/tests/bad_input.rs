@@ -769,3 +769,31 @@ fn r57_interlock_trip_is_reported_in_the_summary() {
     assert_eq!(trip["threshold"].as_f64(), Some(20000.0));
     assert!(trip["value"].as_f64().unwrap().abs() > 20000.0);
 }
+
+#[test]
+fn r58_stream_needs_a_single_run() {
+    // The comparison set is three runs; a stream is one.
+    let row = Row::new();
+    let out = row.run(&elcentro(), &["--to", "0.2", "--stream"]);
+    fails(&row, &out, 2, &["--stream", "--single"], &[]);
+}
+
+#[test]
+fn r59_stream_that_diverges_leaves_no_file() {
+    let row = Row::new();
+    let c = row.write(
+        "c.toml",
+        "[controller]\ncorrection_gain = 20.0\n[interlocks]\nenabled = false\n",
+    );
+    let out = row.run(
+        &elcentro(),
+        &["--to", "10", "--single", "--stream", "--config", &c],
+    );
+    fails(
+        &row,
+        &out,
+        3,
+        &["the simulation diverged at t = "],
+        &["c.toml"],
+    );
+}
