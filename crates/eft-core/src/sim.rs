@@ -649,6 +649,46 @@ impl<const N: usize, C: Command<N>> Simulation<N, C> {
         self.model.controllers.get(i)
     }
 
+    /// The derivative RK4 integrates at `state` under held volts `held` and command `cmd`,
+    /// in the timing's own mode (not tripped). Off the step path: it lets eft-lab linearise
+    /// the very model the simulation runs.
+    pub fn derivative(
+        &self,
+        state: &PlantState<N>,
+        held: &[f64; N],
+        cmd: &CommandSample<N>,
+    ) -> PlantState<N> {
+        let mut out = PlantState::ZERO;
+        self.model.derivative_dyn(state, held, cmd, false, &mut out);
+        out
+    }
+
+    /// The volts the controller sends to its hold at a sample of `state` under `cmd`,
+    /// before the computation delay: the drive Ve (digital; analog: the drive applied
+    /// now), or the reference Vc + Vvfc (mixed). The sensors are taken as perfect apart
+    /// from their gains. Off the step path, for linearisation like [`Self::derivative`].
+    pub fn sampled_volts(&self, state: &PlantState<N>, cmd: &CommandSample<N>) -> [f64; N] {
+        let mut d = PlantState::ZERO;
+        let force = if self.model.k.linear_structure {
+            self.model.mechanics::<true>(state, &mut d)
+        } else {
+            self.model.mechanics::<false>(state, &mut d)
+        };
+        let mut volts = [0.0; N];
+        for (i, v) in volts.iter_mut().enumerate() {
+            let inp = self.model.analog_input(i, state, &d.v, &force, cmd);
+            let ctrl = &self.model.controllers[i];
+            *v = match self.model.timing {
+                Timing::Analog | Timing::Digital => ctrl.update(&inp).drive_volts,
+                Timing::Mixed => {
+                    let (vc, vvfc) = ctrl.reference(&inp);
+                    vc + vvfc
+                }
+            };
+        }
+        volts
+    }
+
     /// Sample the loop at the current time, then advance it by one controller period.
     /// Returns what was observed and applied at the start of the period.
     pub fn step(&mut self) -> Result<Sample<N>, Error> {

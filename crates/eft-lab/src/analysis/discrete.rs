@@ -1,0 +1,83 @@
+//! The exact sampled-data form of digital and mixed timing: the plant over one controller
+//! period under held volts, `x[k+1] = Phi x[k] + Gamma held[k]`, and the closed loop with
+//! the computation-delay line as extra states.
+
+use faer::Mat;
+
+use super::model::LinearModel;
+
+/// `e^(A t)` by scaling and squaring of a degree-18 Taylor series: with `|A t| / 2^s`
+/// below 1/2 the truncation is below 1e-20, so the result is exact to rounding.
+pub fn expm(a: &Mat<f64>, t: f64) -> Mat<f64> {
+    let n = a.nrows();
+    let norm = (0..n)
+        .map(|i| (0..n).map(|j| (a[(i, j)] * t).abs()).sum::<f64>())
+        .fold(0.0, f64::max);
+    let mut squarings = 0u32;
+    let mut scale = t;
+    while norm * (scale / t) > 0.5 && squarings < 60 {
+        squarings += 1;
+        scale = t / f64::from(2u32).powi(squarings as i32);
+    }
+    let x = a * faer::Scale(scale);
+    let mut term = Mat::<f64>::identity(n, n);
+    let mut sum = Mat::<f64>::identity(n, n);
+    for k in 1..=18 {
+        term = &term * &x * faer::Scale(1.0 / f64::from(k));
+        sum += &term;
+    }
+    for _ in 0..squarings {
+        sum = &sum * &sum;
+    }
+    sum
+}
+
+/// `Phi = e^(A T)` and `Gamma = int_0^T e^(A s) ds B_held` of the plant under held volts,
+/// from the exponential of the block matrix `[[A, B], [0, 0]]`.
+pub fn held_map(model: &LinearModel) -> (Mat<f64>, Mat<f64>) {
+    let (n, m) = (model.states(), model.masses);
+    let mut big = Mat::<f64>::zeros(n + m, n + m);
+    for i in 0..n {
+        for j in 0..n {
+            big[(i, j)] = model.a[(i, j)];
+        }
+        for j in 0..m {
+            big[(i, n + j)] = model.b_held[(i, j)];
+        }
+    }
+    let e = expm(&big, model.period);
+    let phi = Mat::from_fn(n, n, |i, j| e[(i, j)]);
+    let gamma = Mat::from_fn(n, m, |i, j| e[(i, n + j)]);
+    (phi, gamma)
+}
+
+/// The closed sampled loop with the delay line: state `[x; q_1 .. q_d]`, `q_j` the volts
+/// computed `j` periods ago, so `held[k] = q_d[k]` (or the fresh volts when `d = 0`).
+pub fn closed_loop(model: &LinearModel) -> Mat<f64> {
+    let (phi, gamma) = held_map(model);
+    let (n, m, d) = (model.states(), model.masses, model.delay);
+    if d == 0 {
+        return &phi + &gamma * &model.c_volts;
+    }
+    let size = n + d * m;
+    let mut cl = Mat::<f64>::zeros(size, size);
+    for i in 0..n {
+        for j in 0..n {
+            cl[(i, j)] = phi[(i, j)];
+        }
+        for j in 0..m {
+            cl[(i, n + (d - 1) * m + j)] = gamma[(i, j)];
+        }
+    }
+    for i in 0..m {
+        for j in 0..n {
+            cl[(n + i, j)] = model.c_volts[(i, j)];
+        }
+    }
+    for stage in 1..d {
+        for i in 0..m {
+            cl[(n + stage * m + i, n + (stage - 1) * m + i)] = 1.0;
+        }
+    }
+    cl
+}

@@ -1,0 +1,13 @@
+//! Linear analysis of the closed loop (faer): the linearised state-space model taken from
+//! the simulation itself, its eigenvalues and RK4 limits, and frequency responses with the
+//! digital hold and delay in exact form. docs/analysis.md explains the choices.
+
+pub mod discrete;
+pub mod model;
+pub mod modes;
+pub mod response;
+pub mod rk4;
+
+pub use model::LinearModel;
+pub use modes::{ModeKind, Modes, Pole, force_zeros, modes};
+pub use response::{Bode, BodeCurve, Method, Quantity, actuator_response, curves, log_grid};
