@@ -8,6 +8,8 @@ pub mod modes;
 pub mod response;
 pub mod rk4;
 
+/// The complex number type of every response (re-exported so callers need no faer).
+pub use faer::c64;
 pub use model::LinearModel;
 pub use modes::{ModeKind, Modes, Pole, force_zeros, modes};
 pub use response::{Bode, BodeCurve, Method, Quantity, actuator_response, curves, log_grid};

@@ -18,11 +18,13 @@ use crate::error::LabError;
 /// The command fields the derivative and the controller read, in this order.
 pub const COMMAND_KINDS: [&str; 4] = ["force", "force_rate", "velocity", "acceleration"];
 
-/// Probe sizes per state block (m, m/s, Pa) and per command field (N, N/s, m/s, m/s^2):
-/// comparable magnitudes, so the central differences of the nonlinear laws are accurate.
-const STATE_PROBE: [f64; 3] = [1e-3, 1e-2, 1e5];
-const COMMAND_PROBE: [f64; 4] = [1e3, 1e5, 1e-2, 1.0];
-const HELD_PROBE: f64 = 1e-2;
+/// Probe sizes per state block (m, m/s, Pa) and per command field (N, N/s, m/s, m/s^2),
+/// of comparable effect. Exact for linear laws at any size; small, because eq. 13 and the
+/// nonlinear correction have a kink at rest (`sqrt(1 - sgn(alpha) p / ps)` is even in p
+/// along the loop), so a probe of pressure `h` errs by `h / (2 ps)`: 3e-8 here.
+const STATE_PROBE: [f64; 3] = [1e-8, 1e-7, 1.0];
+const COMMAND_PROBE: [f64; 4] = [1e-2, 1.0, 1e-7, 1e-5];
+const HELD_PROBE: f64 = 1e-7;
 
 /// The linearised loop of one configuration. State order: x (N), v (N), p (N).
 #[derive(Clone, Debug)]

@@ -72,11 +72,53 @@ pub struct Modes {
     pub substep: f64,
 }
 
+/// `D^-1 m D` with D diagonal powers of two chosen so each row and column have similar
+/// norms (Parlett and Reinsch's balancing): the loop mixes metres and pascals, entries
+/// spanning 1e-6 to 1e10, and balancing keeps the eigenvalues accurate to rounding.
+fn balanced(m: &Mat<f64>) -> Mat<f64> {
+    let n = m.nrows();
+    let mut b = m.clone();
+    for _ in 0..100 {
+        let mut changed = false;
+        for i in 0..n {
+            let (mut r, mut c) = (0.0, 0.0);
+            for j in 0..n {
+                if j != i {
+                    r += b[(i, j)].abs();
+                    c += b[(j, i)].abs();
+                }
+            }
+            if r == 0.0 || c == 0.0 {
+                continue;
+            }
+            let mut f = 1.0;
+            while c * f < r / (f * 4.0) {
+                f *= 2.0;
+            }
+            while c * f > r * 4.0 / f {
+                f /= 2.0;
+            }
+            if f != 1.0 {
+                changed = true;
+                for j in 0..n {
+                    b[(i, j)] /= f;
+                    b[(j, i)] *= f;
+                }
+            }
+        }
+        if !changed {
+            break;
+        }
+    }
+    b
+}
+
 fn eigenvalues(m: &Mat<f64>) -> Result<Vec<c64>, LabError> {
     if m.nrows() == 0 {
         return Ok(Vec::new());
     }
-    m.eigenvalues()
+    balanced(m)
+        .eigenvalues()
         .map_err(|e| LabError::Internal(format!("eigenvalues did not converge: {e:?}")))
 }
 
@@ -149,10 +191,18 @@ pub fn modes(model: &LinearModel) -> Result<Modes, LabError> {
     let fastest = rk4_eigenvalues.iter().map(|l| l.norm()).fold(0.0, f64::max);
     let mut max_stable_substep = Some(f64::INFINITY);
     for l in &rk4_eigenvalues {
-        if l.norm() == 0.0 {
+        // A held plant without leakage integrates the flow: an eigenvalue at 0, found at
+        // rounding level, which constrains no step.
+        if l.norm() <= 1e-9 * fastest {
             continue;
         }
-        match ray_radius(l.im.atan2(l.re)) {
+        // Real parts at rounding level are on the imaginary axis.
+        let re = if l.re.abs() <= 1e-12 * l.norm() {
+            0.0
+        } else {
+            l.re
+        };
+        match ray_radius(l.im.atan2(re)) {
             Some(r) => {
                 if let Some(h) = max_stable_substep.as_mut() {
                     *h = h.min(r / l.norm());
