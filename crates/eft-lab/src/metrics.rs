@@ -25,6 +25,42 @@ pub fn tracking(measured: &[f64], target: &[f64], dt: f64, max_lag_s: f64) -> Tr
     }
 }
 
+/// The evaluation criteria J1-J3 of the real-time hybrid simulation benchmark (Silva et
+/// al., 2020) for one tracking pair, in the benchmark's own units.
+#[derive(Clone, Copy, Debug, PartialEq, Default, Serialize, Deserialize)]
+pub struct RthsCriteria {
+    /// J1: the lag of maximum cross-correlation in samples times dt (s; positive =
+    /// measured behind target).
+    pub j1_s: f64,
+    /// J2: `100 sigma(e) / sigma(target)` with `e = measured - target` (%).
+    pub j2_pct: f64,
+    /// J3: `100 max|e| / max|target|` (%).
+    pub j3_pct: f64,
+}
+
+/// J1-J3 of `measured` against `target` sampled at `dt`, J1 searched over lags up to
+/// `max_lag_s` either way (the same lags as [`tracking`]).
+pub fn rths_criteria(measured: &[f64], target: &[f64], dt: f64, max_lag_s: f64) -> RthsCriteria {
+    let max_lag = (max_lag_s / dt).round() as usize;
+    RthsCriteria {
+        j1_s: delay_samples(measured, target, max_lag) as f64 * dt,
+        j2_pct: normalised_error(measured, target),
+        j3_pct: peak_error(measured, target),
+    }
+}
+
+impl RthsCriteria {
+    /// The criteria of metrics already computed: the same definitions, J1 in seconds from
+    /// the delay in whole samples of `dt` (ms).
+    pub fn from_tracking(t: &Tracking, dt: f64) -> Self {
+        RthsCriteria {
+            j1_s: (t.delay_ms * 1e-3 / dt).round() * dt,
+            j2_pct: t.normalised_error_pct,
+            j3_pct: t.peak_error_pct,
+        }
+    }
+}
+
 fn std_dev(x: impl Iterator<Item = f64> + Clone) -> f64 {
     let n = x.clone().count() as f64;
     if n == 0.0 {

@@ -5,7 +5,7 @@ use serde::{Deserialize, Serialize};
 
 use crate::config::LabConfig;
 use crate::error::LabError;
-use crate::metrics::{Tracking, band_amplitude_ratio, tracking};
+use crate::metrics::{RthsCriteria, Tracking, band_amplitude_ratio, tracking};
 use crate::record::Record;
 use eft_core::{Command, ExpectedResponse, GroundMotion, Signal, Simulation};
 
@@ -89,6 +89,12 @@ pub struct ActuatorSummary {
     pub force: Tracking,
     /// Displacement x against the expected x.
     pub displacement: Tracking,
+    /// The real-time hybrid simulation benchmark's J1-J3 of F against f_cmd.
+    #[serde(default)]
+    pub rths_force: RthsCriteria,
+    /// The benchmark's J1-J3 of x against the expected x.
+    #[serde(default)]
+    pub rths_displacement: RthsCriteria,
     /// Fourier amplitude ratio F / f_cmd over fn +- 10 % (fn the first mode).
     pub fourier_ratio_near_fn: f64,
     /// Peak |F| (N).
@@ -323,9 +329,13 @@ fn run_n<const N: usize>(
             let m = &sig.masses[i];
             let act = &cfg.plant.actuators[i];
             let valve = &cfg.plant.valves[i];
+            let force = tracking(&a.force, &a.force_cmd, dt, 0.1);
+            let displacement = tracking(&m.x, &m.x_expected, dt, 0.1);
             ActuatorSummary {
-                force: tracking(&a.force, &a.force_cmd, dt, 0.1),
-                displacement: tracking(&m.x, &m.x_expected, dt, 0.1),
+                force,
+                displacement,
+                rths_force: RthsCriteria::from_tracking(&force, dt),
+                rths_displacement: RthsCriteria::from_tracking(&displacement, dt),
                 fourier_ratio_near_fn: band_amplitude_ratio(
                     &a.force,
                     &a.force_cmd,

@@ -315,12 +315,12 @@ fn analog_sine_steady_state_matches_the_frequency_response_within_1_percent() {
 
 #[test]
 fn digital_sine_samples_match_the_exact_sampled_response() {
-    // The paper config: digital at 4096 Hz, one period of delay; and a slow 512 Hz
-    // controller with two periods, where the hold and delay matter most.
+    // The paper config: digital at 4096 Hz, one period of delay; slower controllers and
+    // two periods of delay, where the hold and delay matter more.
     for (rate, delay, correction, pred, ff) in [
         (4096.0, 1, "linear", false, false),
         (4096.0, 1, "linear", true, true),
-        (512.0, 2, "linear", true, false),
+        (2048.0, 2, "linear", true, false),
         (1024.0, 1, "none", false, false),
     ] {
         for timing in ["digital", "mixed"] {
@@ -331,9 +331,7 @@ fn digital_sine_samples_match_the_exact_sampled_response() {
             cfg.controller.prediction = pred;
             let model = LinearModel::build(&cfg).unwrap();
             let m = modes(&model).unwrap();
-            if !m.stable {
-                continue;
-            }
+            assert!(m.stable, "{timing} {rate} Hz delay {delay}");
             let settle = settle_time(&model).min(25.0);
             for f in [2.0, 6.136, 30.0] {
                 let (sf, sx) = simulated(&cfg, f, settle);
