@@ -1,6 +1,7 @@
 //! `eft`: the command-line front end. Argument parsing and printing only; every piece of
 //! work is done by eft-lab, which the Python package shares.
 
+mod cmd_analyze;
 mod cmd_batch;
 mod cmd_config;
 mod cmd_envelope;
@@ -26,6 +27,8 @@ enum Command {
     Envelope(Box<cmd_envelope::EnvelopeArgs>),
     /// Run a sweep over records and configuration keys, in parallel.
     Batch(cmd_batch::BatchArgs),
+    /// Linear analysis: closed-loop poles, RK4 limits, zeros and Bode data (CSV).
+    Analyze(Box<cmd_analyze::AnalyzeArgs>),
     /// List the built-in presets.
     Presets,
     /// Print the full default configuration, documented, to edit.
@@ -38,6 +41,7 @@ fn main() {
         Command::Run(args) => cmd_run::run(&args),
         Command::Batch(args) => cmd_batch::run(&args),
         Command::Envelope(args) => cmd_envelope::run(&args),
+        Command::Analyze(args) => cmd_analyze::run(&args),
         Command::Presets => cmd_presets::run(),
         Command::Config(args) => cmd_config::run(&args),
     };

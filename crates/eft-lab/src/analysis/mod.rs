@@ -5,6 +5,7 @@
 pub mod discrete;
 pub mod model;
 pub mod modes;
+pub mod report;
 pub mod response;
 pub mod rk4;
 
@@ -12,4 +13,5 @@ pub mod rk4;
 pub use faer::c64;
 pub use model::LinearModel;
 pub use modes::{ModeKind, Modes, Pole, force_zeros, modes};
+pub use report::{Analysis, analyse};
 pub use response::{Bode, BodeCurve, Method, Quantity, actuator_response, curves, log_grid};

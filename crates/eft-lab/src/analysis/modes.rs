@@ -21,7 +21,8 @@ pub enum ModeKind {
     OilColumn,
     /// A complex pair below or between the specimen's modes that matches none of them.
     Other,
-    /// A pole of the computation-delay line at `z = 0` (sampled loops).
+    /// A pole of the computation-delay line (sampled loops): at `z = 0`, or real and
+    /// decaying by more than `e^-pi` per period.
     Delay,
 }
 
@@ -32,7 +33,7 @@ impl std::fmt::Display for ModeKind {
             ModeKind::Structure(i) => write!(f, "structure mode {i}"),
             ModeKind::OilColumn => write!(f, "oil column"),
             ModeKind::Other => write!(f, "other"),
-            ModeKind::Delay => write!(f, "delay (z = 0)"),
+            ModeKind::Delay => write!(f, "delay line"),
         }
     }
 }
@@ -176,12 +177,18 @@ pub fn modes(model: &LinearModel) -> Result<Modes, LabError> {
                     continue;
                 }
                 let s = z.ln() / t;
+                let kind = match classify(s, &model.natural_frequencies) {
+                    // A real pole decaying by more than e^-pi a period is the delay line's
+                    // pole moved off z = 0 by the loop, not the force loop's lag.
+                    ModeKind::ForceLoop if -s.re * t > std::f64::consts::PI => ModeKind::Delay,
+                    k => k,
+                };
                 poles.push(Pole {
                     s,
                     z: Some(z),
                     freq_hz: s.norm() / (2.0 * std::f64::consts::PI),
                     damping: -s.re / s.norm(),
-                    kind: classify(s, &model.natural_frequencies),
+                    kind,
                 });
             }
         }

@@ -246,7 +246,7 @@ impl Bode {
         let mut out = head.join(",");
         out.push('\n');
         for (k, f) in self.freq_hz.iter().enumerate() {
-            out.push_str(&format!("{f:.6e}"));
+            out.push_str(&format!("{f:e}"));
             for col in &cols {
                 out.push_str(&format!(",{:.9e}", col.get(k).copied().unwrap_or(f64::NAN)));
             }
