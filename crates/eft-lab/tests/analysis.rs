@@ -352,3 +352,22 @@ fn digital_sine_samples_match_the_exact_sampled_response() {
         }
     }
 }
+
+#[test]
+fn precorrected_force_response_is_its_closed_form() {
+    // The correction adds A v_expected instead of A v: with S = m s^2 + c s + k and
+    // v - v_expected = s (F - f) / S, eq. 16 gives
+    // F/f = (a S + kh s) / ((s + a) S + kh s): 1 at fn, the uncorrected dip away from it.
+    let (a, kh) = loop_constants();
+    let mut cfg = analog("linear", false);
+    cfg.controller.velocity_source = "precorrected".into();
+    let model = LinearModel::build(&cfg).unwrap();
+    for f in FREQS {
+        let s = jw(f);
+        let st = s * s * M + s * C + K;
+        let expected = (st * a + s * kh) / ((s + a) * st + s * kh);
+        let (force, _) = actuator_response(&model, f, Method::Sampled)[0];
+        assert!(rel(force, expected) < 1e-9, "{f} Hz: {force} vs {expected}");
+    }
+    assert!(force_zeros(&model, 0).unwrap().is_none());
+}
