@@ -32,5 +32,6 @@ pub mod output;
 pub mod record;
 pub mod report;
 pub mod run;
+pub mod spectra;
 
 pub use record::{Format, Provenance, ReadOptions, Record, RecordError, Units};
