@@ -5,6 +5,7 @@ mod cmd_batch;
 mod cmd_config;
 mod cmd_envelope;
 mod cmd_presets;
+mod cmd_report;
 mod cmd_run;
 mod inputs;
 
@@ -26,6 +27,8 @@ enum Command {
     Envelope(Box<cmd_envelope::EnvelopeArgs>),
     /// Run a sweep over records and configuration keys, in parallel.
     Batch(cmd_batch::BatchArgs),
+    /// A self-contained HTML report (figures, tables, config) of a run's MCAP or a sweep's CSV.
+    Report(cmd_report::ReportArgs),
     /// List the built-in presets.
     Presets,
     /// Print the full default configuration, documented, to edit.
@@ -38,6 +41,7 @@ fn main() {
         Command::Run(args) => cmd_run::run(&args),
         Command::Batch(args) => cmd_batch::run(&args),
         Command::Envelope(args) => cmd_envelope::run(&args),
+        Command::Report(args) => cmd_report::run(&args),
         Command::Presets => cmd_presets::run(),
         Command::Config(args) => cmd_config::run(&args),
     };

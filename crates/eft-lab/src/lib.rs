@@ -25,12 +25,15 @@ pub mod config;
 mod dispatch;
 pub mod envelope;
 pub mod error;
+pub mod figures;
 pub mod inputs;
+pub mod mcap_in;
 pub mod mcap_out;
 pub mod metrics;
 pub mod output;
 pub mod record;
 pub mod report;
+pub mod report_html;
 pub mod run;
 pub mod spectra;
 

@@ -31,9 +31,7 @@ impl Window {
         match self {
             Window::Rectangular => vec![1.0; n],
             Window::Hann => (0..n)
-                .map(|i| {
-                    0.5 * (1.0 - (2.0 * std::f64::consts::PI * i as f64 / n as f64).cos())
-                })
+                .map(|i| 0.5 * (1.0 - (2.0 * std::f64::consts::PI * i as f64 / n as f64).cos()))
                 .collect(),
         }
     }
@@ -152,8 +150,16 @@ mod tests {
         let x = sine(n, dt, 200.5 * df, 1.0, 0.0);
         let s = amplitude_spectrum(&x, dt, Window::Hann);
         let expected = (2.0 / PI) / 0.75;
-        assert!((s.amplitude[200] - expected).abs() < 2e-3, "{}", s.amplitude[200]);
-        assert!((s.amplitude[201] - expected).abs() < 2e-3, "{}", s.amplitude[201]);
+        assert!(
+            (s.amplitude[200] - expected).abs() < 2e-3,
+            "{}",
+            s.amplitude[200]
+        );
+        assert!(
+            (s.amplitude[201] - expected).abs() < 2e-3,
+            "{}",
+            s.amplitude[201]
+        );
     }
 
     #[test]
@@ -182,7 +188,10 @@ mod tests {
                     }
                 })
                 .sum();
-            assert!((sum - mean_sq).abs() < 1e-12 * mean_sq, "{sum} vs {mean_sq}");
+            assert!(
+                (sum - mean_sq).abs() < 1e-12 * mean_sq,
+                "{sum} vs {mean_sq}"
+            );
         }
     }
 

@@ -1,0 +1,220 @@
+//! Reading back an MCAP file written by [`mcap_out`](crate::mcap_out): the metadata
+//! records (record provenance, each variant's configuration and summary) and every
+//! signal, decoded from the flat CDR `float64` messages.
+
+use std::collections::BTreeMap;
+use std::path::Path;
+
+use mcap::records::Record as McapRecord;
+
+use crate::config::LabConfig;
+use crate::error::LabError;
+use crate::mcap_out::{ACTUATOR, CDR_LE_HEADER, GROUND_MOTION, MASS, MessageType};
+use crate::run::{ActuatorSignals, MassSignals, RunSummary, Signals};
+
+/// One variant (run) read back from an MCAP file.
+#[derive(Clone, Debug)]
+pub struct StoredRun {
+    /// Variant name (topic prefix).
+    pub name: String,
+    /// Its configuration as written (TOML).
+    pub config_toml: String,
+    /// That configuration parsed.
+    pub config: LabConfig,
+    /// Its summary.
+    pub summary: RunSummary,
+    /// Its signals at the kept samples; `tripped` is not stored and reads false.
+    pub signals: Signals,
+}
+
+/// Everything eft writes into an MCAP file.
+#[derive(Clone, Debug)]
+pub struct StoredFile {
+    /// `eft.record`: the record's provenance, as strings.
+    pub record: BTreeMap<String, String>,
+    /// `eft.output`: decimation, compression, writer.
+    pub output: BTreeMap<String, String>,
+    /// The runs, in the order they were written.
+    pub runs: Vec<StoredRun>,
+}
+
+fn bad(path: &Path, what: String) -> LabError {
+    LabError::field(&path.display().to_string(), what)
+}
+
+/// Read an eft MCAP file. Errors name the file and what is missing or malformed.
+pub fn read(path: &Path) -> Result<StoredFile, LabError> {
+    let bytes = std::fs::read(path).map_err(|e| LabError::io(path, e))?;
+    let mcap_err = |e: mcap::McapError| bad(path, format!("not a readable MCAP file: {e}"));
+    let mut schemas: BTreeMap<u16, String> = BTreeMap::new();
+    // channel id -> (schema name, variant, index)
+    let mut channels: BTreeMap<u16, (String, String, usize)> = BTreeMap::new();
+    let mut record = None;
+    let mut output = BTreeMap::new();
+    let mut configs: Vec<(String, String)> = Vec::new();
+    let mut summaries: BTreeMap<String, String> = BTreeMap::new();
+    // (variant, kind, index) -> (log times, columns)
+    type Columns = (Vec<u64>, Vec<Vec<f64>>);
+    let mut data: BTreeMap<(String, &'static str, usize), Columns> = BTreeMap::new();
+    for rec in mcap::read::ChunkFlattener::new(&bytes).map_err(mcap_err)? {
+        match rec.map_err(mcap_err)? {
+            McapRecord::Schema { header, .. } => {
+                schemas.insert(header.id, header.name);
+            }
+            McapRecord::Channel(c) => {
+                let schema = schemas.get(&c.schema_id).cloned().unwrap_or_default();
+                let variant = c.metadata.get("variant").cloned().unwrap_or_default();
+                let index = c
+                    .metadata
+                    .get("index")
+                    .and_then(|i| i.parse().ok())
+                    .unwrap_or(0);
+                channels.insert(c.id, (schema, variant, index));
+            }
+            McapRecord::Metadata(m) => match m.name.as_str() {
+                "eft.record" => record = Some(m.metadata),
+                "eft.output" => output = m.metadata,
+                "eft.config" => {
+                    let v = m.metadata.get("variant").cloned().unwrap_or_default();
+                    let t = m.metadata.get("toml").cloned().unwrap_or_default();
+                    configs.push((v, t));
+                }
+                "eft.summary" => {
+                    let v = m.metadata.get("variant").cloned().unwrap_or_default();
+                    let j = m.metadata.get("json").cloned().unwrap_or_default();
+                    summaries.insert(v, j);
+                }
+                _ => {}
+            },
+            McapRecord::Message { header, data: body } => {
+                let Some((schema, variant, index)) = channels.get(&header.channel_id) else {
+                    continue;
+                };
+                let kind: &MessageType = match schema.as_str() {
+                    s if s == ACTUATOR.name => &ACTUATOR,
+                    s if s == MASS.name => &MASS,
+                    s if s == GROUND_MOTION.name => &GROUND_MOTION,
+                    _ => continue,
+                };
+                if body.len() != kind.payload_len() || body[..4] != CDR_LE_HEADER {
+                    return Err(bad(
+                        path,
+                        format!(
+                            "a {} message (sequence {}) has {} bytes, expected {} starting 00 01 00 00",
+                            kind.name,
+                            header.sequence,
+                            body.len(),
+                            kind.payload_len()
+                        ),
+                    ));
+                }
+                let entry = data
+                    .entry((variant.clone(), kind.name, *index))
+                    .or_insert_with(|| (Vec::new(), vec![Vec::new(); kind.fields.len()]));
+                entry.0.push(header.log_time);
+                for (f, col) in entry.1.iter_mut().enumerate() {
+                    let o = 4 + 8 * f;
+                    let mut b = [0u8; 8];
+                    b.copy_from_slice(&body[o..o + 8]);
+                    col.push(f64::from_le_bytes(b));
+                }
+            }
+            _ => {}
+        }
+    }
+    let record = record.ok_or_else(|| bad(path, "has no eft.record metadata".into()))?;
+    if configs.is_empty() {
+        return Err(bad(
+            path,
+            "has no eft.config metadata: not written by eft".into(),
+        ));
+    }
+    let decimate: f64 = output
+        .get("decimate")
+        .and_then(|d| d.parse().ok())
+        .unwrap_or(1.0);
+    let ground = data
+        .iter()
+        .find(|((_, kind, _), _)| *kind == GROUND_MOTION.name)
+        .map(|(_, (_, cols))| cols[0].clone())
+        .unwrap_or_default();
+    let mut runs = Vec::new();
+    for (name, config_toml) in configs {
+        let json = summaries
+            .get(&name)
+            .ok_or_else(|| bad(path, format!("variant {name:?} has no eft.summary")))?;
+        let summary: RunSummary = serde_json::from_str(json)
+            .map_err(|e| bad(path, format!("eft.summary of {name:?}: {e}")))?;
+        let config = crate::config::parse_config(
+            &config_toml,
+            &format!("{} (eft.config {name})", path.display()),
+        )?;
+        let n = summary.actuators.len();
+        let mut take = |kind: &str, i: usize| data.remove(&(name.clone(), kind_name(kind), i));
+        let mut time = Vec::new();
+        let mut actuators = Vec::with_capacity(n);
+        let mut masses = Vec::with_capacity(n);
+        for i in 0..n {
+            let (t, a) = take(ACTUATOR.name, i)
+                .ok_or_else(|| bad(path, format!("no messages on /{name}/actuator{i}")))?;
+            let (_, m) = take(MASS.name, i)
+                .ok_or_else(|| bad(path, format!("no messages on /{name}/mass{i}")))?;
+            if i == 0 {
+                time = t.iter().map(|ns| *ns as f64 * 1e-9).collect();
+            }
+            let mut a = a.into_iter();
+            let mut col = || a.next().unwrap_or_default();
+            actuators.push(ActuatorSignals {
+                force_cmd: col(),
+                command_volts: col(),
+                correction_volts: col(),
+                error_volts: col(),
+                spool: col(),
+                flow: col(),
+                pressure: col(),
+                force: col(),
+            });
+            let mut m = m.into_iter();
+            let mut col = || m.next().unwrap_or_default();
+            masses.push(MassSignals {
+                x: col(),
+                v: col(),
+                a: col(),
+                x_expected: col(),
+                v_expected: col(),
+            });
+        }
+        let len = time.len();
+        runs.push(StoredRun {
+            signals: Signals {
+                dt: decimate / summary.rate_hz,
+                ground_accel: if ground.len() == len {
+                    ground.clone()
+                } else {
+                    Vec::new()
+                },
+                tripped: vec![false; len],
+                time,
+                actuators,
+                masses,
+            },
+            name,
+            config_toml,
+            config,
+            summary,
+        });
+    }
+    Ok(StoredFile {
+        record,
+        output,
+        runs,
+    })
+}
+
+/// The `'static` schema name matching `kind`.
+fn kind_name(kind: &str) -> &'static str {
+    [ACTUATOR.name, MASS.name, GROUND_MOTION.name]
+        .into_iter()
+        .find(|k| *k == kind)
+        .unwrap_or("")
+}
