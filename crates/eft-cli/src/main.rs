@@ -5,8 +5,11 @@ mod cmd_batch;
 mod cmd_config;
 mod cmd_envelope;
 mod cmd_presets;
+mod cmd_rate_study;
 mod cmd_report;
+mod cmd_robustness;
 mod cmd_run;
+mod cmd_studies;
 mod inputs;
 
 use clap::{Parser, Subcommand};
@@ -29,6 +32,10 @@ enum Command {
     Batch(cmd_batch::BatchArgs),
     /// A self-contained HTML report (figures, tables, config) of a run's MCAP or a sweep's CSV.
     Report(cmd_report::ReportArgs),
+    /// Tracking error across controller rates, delays, timings and remedies.
+    RateStudy(Box<cmd_rate_study::RateStudyArgs>),
+    /// Tracking error against mismatched parameters and imperfect sensors.
+    Robustness(Box<cmd_robustness::RobustnessArgs>),
     /// List the built-in presets.
     Presets,
     /// Print the full default configuration, documented, to edit.
@@ -42,6 +49,8 @@ fn main() {
         Command::Batch(args) => cmd_batch::run(&args),
         Command::Envelope(args) => cmd_envelope::run(&args),
         Command::Report(args) => cmd_report::run(&args),
+        Command::RateStudy(args) => cmd_rate_study::run(&args),
+        Command::Robustness(args) => cmd_robustness::run(&args),
         Command::Presets => cmd_presets::run(),
         Command::Config(args) => cmd_config::run(&args),
     };

@@ -332,6 +332,11 @@ pub struct ControllerConfig {
     pub assumed_mass_scale: f64,
     /// Scale on the piston area the correction assumes.
     pub assumed_area_scale: f64,
+    /// Scale on the story stiffnesses of the structure the controller assumes for its
+    /// expected response (the precorrected velocity and acceleration; 1 = exact).
+    pub assumed_stiffness_scale: f64,
+    /// Scale on the story dashpots of that assumed structure (1 = exact).
+    pub assumed_damping_scale: f64,
     /// "auto", "rk4" or "propagator".
     pub integrator: String,
     /// Seed of the sensor noise.
@@ -354,6 +359,8 @@ impl Default for ControllerConfig {
             min_root: 0.1,
             assumed_mass_scale: 1.0,
             assumed_area_scale: 1.0,
+            assumed_stiffness_scale: 1.0,
+            assumed_damping_scale: 1.0,
             integrator: "auto".into(),
             seed: 1,
         }
@@ -586,6 +593,8 @@ pub fn field_docs() -> BTreeMap<String, &'static str> {
         ("controller.min_root", "floor on sqrt(1 - sgn(alpha) p/ps) in the nonlinear correction"),
         ("controller.assumed_mass_scale", "scale on the mass used for the command -m ag (1 = exact)"),
         ("controller.assumed_area_scale", "scale on the piston area the correction assumes (1 = exact)"),
+        ("controller.assumed_stiffness_scale", "scale on the story stiffnesses of the structure behind the precorrected (expected) velocity (1 = exact)"),
+        ("controller.assumed_damping_scale", "scale on the story dashpots of the structure behind the precorrected (expected) velocity (1 = exact)"),
         ("controller.integrator", "\"auto\", \"rk4\" or \"propagator\" (linear models)"),
         ("controller.seed", "seed of the sensor noise"),
         ("interlocks.enabled", "check the interlocks (a trip closes every valve)"),
@@ -794,6 +803,18 @@ impl LabConfig {
             return Err(LabError::field(
                 "controller.assumed_mass_scale",
                 "must be > 0".into(),
+            ));
+        }
+        if !(c.assumed_stiffness_scale.is_finite() && c.assumed_stiffness_scale > 0.0) {
+            return Err(LabError::field(
+                "controller.assumed_stiffness_scale",
+                "must be > 0".into(),
+            ));
+        }
+        if !(c.assumed_damping_scale.is_finite() && c.assumed_damping_scale >= 0.0) {
+            return Err(LabError::field(
+                "controller.assumed_damping_scale",
+                "must be >= 0".into(),
             ));
         }
         let mut command_masses = structure.mass;

@@ -36,5 +36,6 @@ pub mod report;
 pub mod report_html;
 pub mod run;
 pub mod spectra;
+pub mod studies;
 
 pub use record::{Format, Provenance, ReadOptions, Record, RecordError, Units};

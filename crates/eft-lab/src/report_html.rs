@@ -349,6 +349,10 @@ pub fn sweep_report(text: &str, source: &str) -> Result<Report, LabError> {
     // most MAX_CURVES curves.
     others.sort_by_key(|&c| distinct(c).len());
     let mut panel_keys = Vec::new();
+    // A robustness study's factors have different units: one panel each.
+    if let Some(k) = others.iter().position(|&c| csv.header[c] == "factor") {
+        panel_keys.push(others.remove(k));
+    }
     let count = |keys: &[usize]| keys.iter().map(|&c| distinct(c).len()).product::<usize>();
     while count(&others) > MAX_CURVES && others.len() > 1 {
         panel_keys.push(others.remove(0));
@@ -410,7 +414,19 @@ pub fn sweep_report(text: &str, source: &str) -> Result<Report, LabError> {
             } else {
                 format!("{axis}: {panel}")
             };
-            let fig = sweep_figure(&title, &axis_label(&x_name), axis, &curves, log_x)?;
+            // Errors span decades across rates and remedies: log y when they do.
+            let ys = curves
+                .iter()
+                .flat_map(|c| c.y.iter())
+                .filter(|v| v.is_finite());
+            let (lo, hi) = ys.fold((f64::INFINITY, 0.0_f64), |a, v| (a.0.min(*v), a.1.max(*v)));
+            let log_y = lo > 0.0 && hi / lo > 30.0;
+            let x_label = if panel.starts_with("factor = ") {
+                panel.trim_start_matches("factor = ").to_string()
+            } else {
+                axis_label(&x_name)
+            };
+            let fig = sweep_figure(&title, &x_label, axis, &curves, log_x, log_y)?;
             body.push_str(&inline(&fig, &title));
             figures.push((format!("{metric}-{j}"), fig));
         }

@@ -256,15 +256,36 @@ fn run_n<const N: usize>(
         &mut a_exp,
     )
     .map_err(LabError::core)?;
+    // The controller's own expected response comes from the structure it assumes; the
+    // metrics keep comparing with the true one.
+    let c = &config.controller;
+    let assumed = if c.assumed_stiffness_scale != 1.0 || c.assumed_damping_scale != 1.0 {
+        let mut s = cfg.plant.structure;
+        for story in s.stories.iter_mut() {
+            story.stiffness *= c.assumed_stiffness_scale;
+            story.damping *= c.assumed_damping_scale;
+        }
+        let mut x = vec![[0.0; N]; steps];
+        let mut v = vec![[0.0; N]; steps];
+        let mut a = vec![[0.0; N]; steps];
+        eft_core::offline::expected_response(
+            &s,
+            &core_record,
+            dt,
+            cfg.clock.substeps.max(1),
+            &mut x,
+            &mut v,
+            &mut a,
+        )
+        .map_err(LabError::core)?;
+        Some((v, a))
+    } else {
+        None
+    };
+    let (v_ctl, a_ctl) = assumed.as_ref().map_or((&v_exp, &a_exp), |(v, a)| (v, a));
     let expected = ExpectedResponse {
-        velocity: Signal {
-            dt,
-            samples: &v_exp,
-        },
-        acceleration: Signal {
-            dt,
-            samples: &a_exp,
-        },
+        velocity: Signal { dt, samples: v_ctl },
+        acceleration: Signal { dt, samples: a_ctl },
     };
     let command = GroundMotion::new(core_record, parts.command_masses)
         .and_then(|c| c.with_expected(expected))

@@ -301,19 +301,22 @@ pub struct SweepCurve {
 }
 
 /// A metric against a swept parameter, one curve per combination of the other
-/// parameters; `log_x` for rates and other geometric sweeps.
+/// parameters; `log_x` for rates and other geometric sweeps, `log_y` for errors that
+/// span decades.
 pub fn sweep_figure(
     title: &str,
     x_label: &str,
     y_label: &str,
     curves: &[SweepCurve],
     log_x: bool,
+    log_y: bool,
 ) -> Result<Figure, LabError> {
     line_chart(&Chart {
         title: title.into(),
         x_label: x_label.into(),
         y_label: y_label.into(),
         log_x,
+        log_y,
         series: curves
             .iter()
             .map(|c| Series {

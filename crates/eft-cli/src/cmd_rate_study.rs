@@ -1,0 +1,49 @@
+//! `eft rate-study`: tracking error across controller rates, delays, timings and remedies.
+
+use clap::Args;
+use eft_lab::error::LabError;
+use eft_lab::studies::{RateStudy, rate_study};
+
+use crate::cmd_studies::{StudyOutput, finish};
+use crate::inputs::{ConfigArgs, RecordArgs};
+
+/// Arguments of `eft rate-study`.
+#[derive(Args)]
+pub(crate) struct RateStudyArgs {
+    #[command(flatten)]
+    record: RecordArgs,
+    #[command(flatten)]
+    config: ConfigArgs,
+    /// Controller rates (Hz).
+    #[arg(long, value_delimiter = ',', default_value = "512,1024,2048,4096,8192")]
+    rates: Vec<f64>,
+    /// Computation delays (controller periods).
+    #[arg(long, value_delimiter = ',', default_value = "0,1,2")]
+    delays: Vec<usize>,
+    /// Timing set-ups: digital, mixed.
+    #[arg(long, value_delimiter = ',', default_value = "digital,mixed")]
+    timings: Vec<String>,
+    /// Cumulative remedies: none, correction, prediction, feedforward.
+    #[arg(
+        long,
+        value_delimiter = ',',
+        default_value = "none,correction,prediction,feedforward"
+    )]
+    remedies: Vec<String>,
+    #[command(flatten)]
+    output: StudyOutput,
+}
+
+/// Run the study.
+pub(crate) fn run(args: &RateStudyArgs) -> Result<(), LabError> {
+    let rec = args.record.request().load()?;
+    let cfg = args.config.load()?;
+    let study = RateStudy {
+        rates_hz: args.rates.clone(),
+        delays: args.delays.clone(),
+        timings: args.timings.clone(),
+        remedies: args.remedies.clone(),
+    };
+    let result = rate_study(&rec, &cfg, &study, args.output.threads)?;
+    finish(&result, &args.output)
+}

@@ -1,0 +1,40 @@
+//! `eft robustness`: tracking error against mismatched parameters and imperfect sensors.
+
+use clap::Args;
+use eft_lab::error::LabError;
+use eft_lab::studies::{default_factors, robustness};
+
+use crate::cmd_studies::{StudyOutput, finish};
+use crate::inputs::{ConfigArgs, RecordArgs};
+
+/// Arguments of `eft robustness`.
+#[derive(Args)]
+pub(crate) struct RobustnessArgs {
+    #[command(flatten)]
+    record: RecordArgs,
+    #[command(flatten)]
+    config: ConfigArgs,
+    /// Only these factors: correction_gain, assumed_mass, assumed_stiffness,
+    /// assumed_damping, velocity_noise_m_per_s, velocity_delay_periods (default: all).
+    #[arg(long, value_delimiter = ',')]
+    factors: Vec<String>,
+    #[command(flatten)]
+    output: StudyOutput,
+}
+
+/// Run the study.
+pub(crate) fn run(args: &RobustnessArgs) -> Result<(), LabError> {
+    let rec = args.record.request().load()?;
+    let cfg = args.config.load()?;
+    let mut factors = default_factors();
+    if !args.factors.is_empty() {
+        for name in &args.factors {
+            if !factors.iter().any(|f| &f.name == name) {
+                eft_lab::studies::with_factor(&cfg, name, 1.0)?;
+            }
+        }
+        factors.retain(|f| args.factors.contains(&f.name));
+    }
+    let result = robustness(&rec, &cfg, &factors, args.output.threads)?;
+    finish(&result, &args.output)
+}

@@ -1,0 +1,75 @@
+//! Shared output of `eft rate-study` and `eft robustness`: the CSV, the table, the report.
+
+use std::path::PathBuf;
+
+use clap::Args;
+use eft_lab::error::LabError;
+use eft_lab::studies::StudyResult;
+
+/// Where a study writes.
+#[derive(Args, Clone, Debug)]
+pub(crate) struct StudyOutput {
+    /// The results table (the columns of `eft batch`'s results.csv).
+    #[arg(long, value_name = "FILE.csv")]
+    pub(crate) out: PathBuf,
+    /// Also write the HTML report (figures and table) here.
+    #[arg(long, value_name = "FILE.html")]
+    pub(crate) report: Option<PathBuf>,
+    /// Worker threads (0 = every core); the results do not depend on it.
+    #[arg(long, default_value_t = 0)]
+    pub(crate) threads: usize,
+    /// Overwrite existing outputs.
+    #[arg(long)]
+    pub(crate) force: bool,
+}
+
+/// Write the CSV (and report), print the force and displacement errors of every row.
+pub(crate) fn finish(result: &StudyResult, out: &StudyOutput) -> Result<(), LabError> {
+    for p in [Some(&out.out), out.report.as_ref()].into_iter().flatten() {
+        if p.exists() && !out.force {
+            return Err(LabError::OutputExists {
+                path: p.display().to_string(),
+            });
+        }
+    }
+    let csv = result.to_csv();
+    eft_lab::output::write_atomic(&out.out, csv.as_bytes(), out.force)?;
+    let mut header: Vec<String> = result.keys.iter().map(|k| short(k).to_string()).collect();
+    header.extend(["force norm %", "displ norm %", "F delay ms"].map(String::from));
+    println!(
+        "{}",
+        header
+            .iter()
+            .map(|h| format!("{h:>14}"))
+            .collect::<String>()
+    );
+    for r in &result.rows {
+        let mut cells: Vec<String> = result
+            .keys
+            .iter()
+            .map(|k| r.params.get(k).cloned().unwrap_or_default())
+            .collect();
+        match (&r.summary, &r.error) {
+            (Some(s), _) => {
+                let m = eft_lab::batch::metric_numbers(s);
+                cells.extend([m[1], m[4], m[0]].map(|v| format!("{v:.3}")));
+            }
+            (None, e) => cells.push(format!("failed: {}", e.as_deref().unwrap_or(""))),
+        }
+        println!(
+            "{}",
+            cells.iter().map(|c| format!("{c:>14}")).collect::<String>()
+        );
+    }
+    println!("{} runs -> {}", result.rows.len(), out.out.display());
+    if let Some(html) = &out.report {
+        let report = eft_lab::report_html::sweep_report(&csv, &out.out.display().to_string())?;
+        eft_lab::report_html::save(&report, html, None, out.force)?;
+        println!("report -> {}", html.display());
+    }
+    Ok(())
+}
+
+fn short(key: &str) -> &str {
+    key.rsplit_once('.').map_or(key, |(_, s)| s)
+}
