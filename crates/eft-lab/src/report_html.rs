@@ -217,9 +217,9 @@ pub fn run_report(file: &StoredFile, source: &str) -> Result<Report, LabError> {
     }
     body.push_str("<h2>Configuration</h2>\n");
     for r in &file.runs {
-        let _ = write!(
+        let _ = writeln!(
             body,
-            "<details><summary>{}</summary><pre>{}</pre></details>\n",
+            "<details><summary>{}</summary><pre>{}</pre></details>",
             esc(&r.name),
             esc(&r.config_toml)
         );

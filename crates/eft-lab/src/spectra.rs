@@ -50,7 +50,7 @@ pub struct Spectrum {
 /// (see the [module documentation](self) for the scaling). Empty for fewer than 2 samples.
 pub fn amplitude_spectrum(x: &[f64], dt: f64, window: Window) -> Spectrum {
     let n = x.len();
-    if n < 2 || !(dt > 0.0) {
+    if n < 2 || dt.is_nan() || dt <= 0.0 {
         return Spectrum::default();
     }
     let w = window.samples(n);

@@ -47,7 +47,10 @@ fn an_mcap_file_reads_back_to_its_runs_and_reports_as_one_self_contained_page() 
             assert!((a - b).abs() <= 1e-9, "{a} vs {b}");
         }
     }
-    assert_eq!(stored.runs[0].signals.ground_accel, outs[0].signals.ground_accel);
+    assert_eq!(
+        stored.runs[0].signals.ground_accel,
+        outs[0].signals.ground_accel
+    );
     assert!(stored.record["path"].ends_with("elcentro.csv"));
 
     let page = report(&file).unwrap();
@@ -73,7 +76,12 @@ fn an_mcap_file_reads_back_to_its_runs_and_reports_as_one_self_contained_page() 
         assert_eq!(&f.png[..4], b"\x89PNG");
     }
     // The same page from the parsed file, and a bad input names itself.
-    assert_eq!(run_report(&stored, &file.display().to_string()).unwrap().html, page.html);
+    assert_eq!(
+        run_report(&stored, &file.display().to_string())
+            .unwrap()
+            .html,
+        page.html
+    );
     let bad = dir.path().join("bad.mcap");
     std::fs::write(&bad, b"not an mcap").unwrap();
     let e = report(&bad).unwrap_err().to_string();

@@ -108,8 +108,8 @@ fn the_force_delivered_at_fn_with_a_scaled_correction_matches_the_closed_form() 
     let mut base = LabConfig::default();
     base.controller.timing = "analog".into();
     base.controller.correction = "linear".into();
-    let (m, k, c) = (7940.0, 11.8e6, 12.2e3);
-    let wn: f64 = (k / m as f64).sqrt();
+    let (m, k, c): (f64, f64, f64) = (7940.0, 11.8e6, 12.2e3);
+    let wn = (k / m).sqrt();
     let act = &base.actuator;
     let v = &base.valve;
     let kh = act.area_m2 * act.area_m2 / act.compressibility_m5_per_n;
