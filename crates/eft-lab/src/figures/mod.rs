@@ -554,7 +554,7 @@ mod tests {
             style: Style::Line,
         };
         let mut chart = Chart::default();
-        assert_eq!(segments(&s, &chart).len(), 3);
+        assert_eq!(segments(&s, &chart).len(), 2);
         chart.log_y = true;
         assert_eq!(
             segments(&s, &chart),
