@@ -421,8 +421,13 @@ pub fn sweep_report(text: &str, source: &str) -> Result<Report, LabError> {
                 .filter(|v| v.is_finite());
             let (lo, hi) = ys.fold((f64::INFINITY, 0.0_f64), |a, v| (a.0.min(*v), a.1.max(*v)));
             let log_y = lo > 0.0 && hi / lo > 30.0;
-            let x_label = if panel.starts_with("factor = ") {
-                panel.trim_start_matches("factor = ").to_string()
+            let x_label = if let Some(f) = panel.strip_prefix("factor = ") {
+                let unit = if f.ends_with("_m_per_s") || f.ends_with("_periods") {
+                    ""
+                } else {
+                    " (scale, 1 = exact)"
+                };
+                format!("{f}{unit}")
             } else {
                 axis_label(&x_name)
             };

@@ -213,7 +213,8 @@ pub const FACTORS: [(&str, &str); 6] = [
 /// The default factors: +-50 % in 10 % steps on the four assumed parameters, velocity
 /// noise up to 10 mm/s, velocity delay up to 8 periods.
 pub fn default_factors() -> Vec<Factor> {
-    let scales: Vec<f64> = (0..=10).map(|k| 0.5 + 0.1 * k as f64).collect();
+    // k / 10 prints as 0.7, not 0.7000000000000001 as 0.5 + 0.1 k would.
+    let scales: Vec<f64> = (5..=15).map(|k| f64::from(k) / 10.0).collect();
     let f = |name: &str, values: Vec<f64>| Factor {
         name: name.into(),
         values,

@@ -583,6 +583,30 @@ mod tests {
     }
 
     #[test]
+    fn a_bode_chart_has_a_magnitude_and_a_phase_panel() {
+        // a / (s + a) at a = 2 pi 10: -3 dB and -45 degrees at 10 Hz.
+        let f: Vec<f64> = (0..200).map(|k| 0.1 * 1.05_f64.powi(k)).collect();
+        let a = 2.0 * std::f64::consts::PI * 10.0;
+        let h: Vec<Complex64> = f
+            .iter()
+            .map(|f| Complex64::new(a, 0.0) / Complex64::new(a, 2.0 * std::f64::consts::PI * f))
+            .collect();
+        let fig = bode_chart("lag", &f, &[("a/(s+a)", &h)], &[]).unwrap();
+        for text in [
+            "magnitude (dB)",
+            "phase (degrees)",
+            "frequency (Hz)",
+            "a/(s+a)",
+        ] {
+            assert!(fig.svg.contains(text), "{text}");
+        }
+        let p = unwrapped_phase_deg(&h);
+        let k = f.iter().position(|x| *x >= 10.0).unwrap();
+        let expected = -(f[k] / 10.0).atan().to_degrees();
+        assert!((p[k] - expected).abs() < 1e-9);
+    }
+
+    #[test]
     fn a_chart_draws_as_svg_with_its_labels_and_as_a_png() {
         let x: Vec<f64> = (0..50).map(|i| i as f64 * 0.1).collect();
         let y: Vec<f64> = x.iter().map(|t| t.sin()).collect();
