@@ -162,3 +162,30 @@ fn the_force_delivered_at_fn_with_a_scaled_correction_matches_the_closed_form() 
         0.7
     );
 }
+
+#[test]
+fn the_assumed_structure_scales_default_to_the_true_structure_and_reject_bad_values() {
+    let rec = elcentro(3.0);
+    let mut base = LabConfig::default();
+    base.controller.velocity_source = "precorrected".into();
+    let plain = run(&rec, &base, "p").unwrap();
+    let exact = with_factor(&base, "assumed_stiffness", 1.0).unwrap();
+    assert_eq!(run(&rec, &exact, "p").unwrap().signals, plain.signals);
+    // A wrong stiffness changes what the controller does, not the reference the metrics
+    // compare with: the expected displacement stays the true structure's.
+    let soft = with_factor(&base, "assumed_stiffness", 0.8).unwrap();
+    let out = run(&rec, &soft, "p").unwrap();
+    assert_eq!(
+        out.signals.masses[0].x_expected,
+        plain.signals.masses[0].x_expected
+    );
+    assert_ne!(
+        out.signals.actuators[0].force,
+        plain.signals.actuators[0].force
+    );
+    for (factor, bad) in [("assumed_stiffness", 0.0), ("assumed_damping", -0.1)] {
+        let cfg = with_factor(&base, factor, bad).unwrap();
+        let e = run(&rec, &cfg, "p").unwrap_err().to_string();
+        assert!(e.contains(&format!("controller.{factor}_scale")), "{e}");
+    }
+}
