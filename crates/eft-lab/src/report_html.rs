@@ -381,16 +381,23 @@ pub fn sweep_report(text: &str, source: &str) -> Result<Report, LabError> {
     for (metric, axis) in SWEEP_METRICS {
         let Some(mc) = col(metric) else { continue };
         // panel label -> curve label -> points
-        let mut panels: BTreeMap<String, BTreeMap<String, Vec<(f64, f64)>>> = BTreeMap::new();
+        // Panels and curves in the order the rows first show them (a study's rows come in
+        // its own order: remedies none to feedforward, factors as listed).
+        let mut panels: Vec<(String, Vec<(String, Vec<(f64, f64)>)>)> = Vec::new();
         for (k, r) in csv.rows.iter().enumerate() {
             let x = x_col.map_or(k as f64, |c| r[c].parse().unwrap_or(f64::NAN));
             let y = r[mc].parse().unwrap_or(f64::NAN);
-            panels
-                .entry(label_of(r, &panel_keys))
-                .or_default()
-                .entry(label_of(r, &others))
-                .or_default()
-                .push((x, y));
+            let (p, c) = (label_of(r, &panel_keys), label_of(r, &others));
+            let pi = panels.iter().position(|e| e.0 == p).unwrap_or_else(|| {
+                panels.push((p, Vec::new()));
+                panels.len() - 1
+            });
+            let curves = &mut panels[pi].1;
+            let ci = curves.iter().position(|e| e.0 == c).unwrap_or_else(|| {
+                curves.push((c, Vec::new()));
+                curves.len() - 1
+            });
+            curves[ci].1.push((x, y));
         }
         for (j, (panel, curves)) in panels.iter().enumerate() {
             let curves: Vec<SweepCurve> = curves
