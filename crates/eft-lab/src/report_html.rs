@@ -309,6 +309,9 @@ pub const SWEEP_METRICS: [(&str, &str); 3] = [
     ("force_delay_ms", "force delay (ms)"),
 ];
 
+/// A labelled curve of (x, y) points, as gathered from the rows.
+type Curve = (String, Vec<(f64, f64)>);
+
 /// Most curves on one panel of a sweep figure before it is split by another parameter.
 const MAX_CURVES: usize = 8;
 
@@ -383,7 +386,7 @@ pub fn sweep_report(text: &str, source: &str) -> Result<Report, LabError> {
         // panel label -> curve label -> points
         // Panels and curves in the order the rows first show them (a study's rows come in
         // its own order: remedies none to feedforward, factors as listed).
-        let mut panels: Vec<(String, Vec<(String, Vec<(f64, f64)>)>)> = Vec::new();
+        let mut panels: Vec<(String, Vec<Curve>)> = Vec::new();
         for (k, r) in csv.rows.iter().enumerate() {
             let x = x_col.map_or(k as f64, |c| r[c].parse().unwrap_or(f64::NAN));
             let y = r[mc].parse().unwrap_or(f64::NAN);
