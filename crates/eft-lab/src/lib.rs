@@ -26,13 +26,18 @@ pub mod config;
 mod dispatch;
 pub mod envelope;
 pub mod error;
+pub mod figures;
 pub mod inputs;
+pub mod mcap_in;
 pub mod mcap_out;
 pub mod metrics;
 pub mod output;
 pub mod record;
 pub mod report;
+pub mod report_html;
 pub mod run;
 pub mod stream;
+pub mod spectra;
+pub mod studies;
 
 pub use record::{Format, Provenance, ReadOptions, Record, RecordError, Units};
