@@ -5,6 +5,7 @@ mod cmd_batch;
 mod cmd_config;
 mod cmd_envelope;
 mod cmd_presets;
+mod cmd_rt;
 mod cmd_run;
 mod inputs;
 
@@ -30,6 +31,8 @@ enum Command {
     Presets,
     /// Print the full default configuration, documented, to edit.
     Config(cmd_config::ConfigArgs),
+    /// Pace the loop (or the controller alone) by a real-time clock and time every period.
+    Rt(Box<cmd_rt::RtArgs>),
 }
 
 fn main() {
@@ -40,6 +43,7 @@ fn main() {
         Command::Envelope(args) => cmd_envelope::run(&args),
         Command::Presets => cmd_presets::run(),
         Command::Config(args) => cmd_config::run(&args),
+        Command::Rt(args) => cmd_rt::run(&args),
     };
     if let Err(e) = result {
         eprintln!("eft: error: {e}");

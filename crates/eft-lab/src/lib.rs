@@ -29,6 +29,7 @@ pub mod inputs;
 pub mod mcap_out;
 pub mod metrics;
 pub mod output;
+pub mod realtime;
 pub mod record;
 pub mod report;
 pub mod run;

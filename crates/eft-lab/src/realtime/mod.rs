@@ -1,0 +1,531 @@
+//! The paced real-time loop behind `eft rt`: a simulation (or the controller alone) run
+//! against a periodic clock, measuring what a real-time controller would see.
+//!
+//! Each period sleeps to an absolute deadline (`clock_nanosleep` with `TIMER_ABSTIME` on
+//! CLOCK_MONOTONIC), does one period of work, and records its wake-up latency (wake −
+//! deadline) and compute time into arrays allocated before the loop. Where the OS permits,
+//! the loop thread runs under SCHED_FIFO with all memory locked; otherwise it says so in a
+//! warning and carries on. The loop never allocates and never does I/O: each period's
+//! samples leave it through a wait-free [`ring`] to a writer thread, which may write them
+//! to a CSV file (atomically).
+
+mod os;
+pub mod ring;
+pub mod stats;
+
+use std::io::{BufWriter, Write};
+use std::path::{Path, PathBuf};
+use std::time::Duration;
+
+use serde::Serialize;
+
+use crate::config::LabConfig;
+use crate::error::LabError;
+use crate::output::AtomicFile;
+use crate::record::Record;
+use eft_core::{
+    Command, Controller, ControllerInput, ExpectedResponse, GroundMotion, Signal, Simulation,
+};
+use stats::Percentiles;
+
+/// What runs in each period.
+#[derive(Clone, Copy, Debug, PartialEq, Eq, Serialize)]
+#[serde(rename_all = "kebab-case")]
+pub enum Mode {
+    /// One controller period of the whole closed-loop simulation.
+    Simulation,
+    /// The controller alone, on synthetic measurements.
+    ControllerOnly,
+}
+
+/// How to pace the loop.
+#[derive(Clone, Debug, PartialEq)]
+pub struct RtOptions {
+    /// What runs in each period.
+    pub mode: Mode,
+    /// Run for this long (s); the loop runs `round(rate × duration)` periods.
+    pub duration_s: f64,
+    /// SCHED_FIFO priority to ask for (1-99); None runs under the normal scheduler.
+    pub fifo_priority: Option<i32>,
+    /// Whether to try mlockall.
+    pub lock_memory: bool,
+    /// Records the ring to the writer thread holds.
+    pub ring_capacity: usize,
+    /// Write the per-period samples to this CSV file.
+    pub out: Option<PathBuf>,
+    /// Overwrite an existing output.
+    pub overwrite: bool,
+}
+
+impl Default for RtOptions {
+    fn default() -> Self {
+        RtOptions {
+            mode: Mode::Simulation,
+            duration_s: 10.0,
+            fifo_priority: Some(80),
+            lock_memory: true,
+            // Two seconds at 4096 Hz: the writer would have to stall that long to drop.
+            ring_capacity: 8192,
+            out: None,
+            overwrite: false,
+        }
+    }
+}
+
+/// The measurements of one paced run.
+#[derive(Clone, Debug, PartialEq, Serialize)]
+pub struct RtReport {
+    /// What ran in each period.
+    pub mode: Mode,
+    /// Masses (and actuators) simulated.
+    pub masses: usize,
+    /// Loop rate (Hz), the controller rate of the configuration.
+    pub rate_hz: f64,
+    /// Period (ns).
+    pub period_ns: u64,
+    /// Requested duration (s).
+    pub duration_s: f64,
+    /// Periods run.
+    pub periods: u64,
+    /// Whether the loop thread ran under SCHED_FIFO.
+    pub sched_fifo: bool,
+    /// Whether mlockall succeeded.
+    pub memory_locked: bool,
+    /// What could not be set up (each a one-line message).
+    pub warnings: Vec<String>,
+    /// Time from wake-up to the end of the period's work (ns).
+    pub compute_ns: Percentiles,
+    /// Wake-up time minus the deadline (ns).
+    pub wake_latency_ns: Percentiles,
+    /// Periods whose work ended after the next deadline.
+    pub deadline_misses: u64,
+    /// Records the ring holds.
+    pub ring_capacity: usize,
+    /// Records the writer thread received.
+    pub samples_streamed: u64,
+    /// Records dropped because the ring was full.
+    pub samples_dropped: u64,
+    /// The CSV file written, if any.
+    pub out: Option<String>,
+}
+
+impl RtReport {
+    /// The report as a table for the terminal (times in µs).
+    pub fn table(&self) -> String {
+        let us = |ns: u64| ns as f64 / 1000.0;
+        let row = |name: &str, p: &Percentiles| {
+            format!(
+                "{name:<14}{:>10.2}{:>10.2}{:>10.2}{:>10.2}\n",
+                us(p.p50),
+                us(p.p99),
+                us(p.p99_99),
+                us(p.max)
+            )
+        };
+        let mode = match self.mode {
+            Mode::Simulation => "simulation",
+            Mode::ControllerOnly => "controller only",
+        };
+        let yes = |b: bool| if b { "yes" } else { "no" };
+        let mut s = format!(
+            "rt      {mode}, {} mass(es), {} Hz (period {:.1} us), {} s, {} periods\n",
+            self.masses,
+            self.rate_hz,
+            us(self.period_ns),
+            self.duration_s,
+            self.periods
+        );
+        s += &format!(
+            "os      SCHED_FIFO {}, mlockall {}\n\n",
+            yes(self.sched_fifo),
+            yes(self.memory_locked)
+        );
+        s += &format!(
+            "{:<14}{:>10}{:>10}{:>10}{:>10}\n",
+            "us", "p50", "p99", "p99.99", "max"
+        );
+        s += &row("compute", &self.compute_ns);
+        s += &row("wake latency", &self.wake_latency_ns);
+        s += &format!(
+            "\ndeadline misses {} of {}\nstream  {} samples, {} dropped (ring of {})\n",
+            self.deadline_misses,
+            self.periods,
+            self.samples_streamed,
+            self.samples_dropped,
+            self.ring_capacity
+        );
+        if let Some(out) = &self.out {
+            s += &format!("out     {out}\n");
+        }
+        s
+    }
+}
+
+/// Values in front of the body's own in every streamed record: period index, wake-up
+/// latency (ns) and compute time (ns).
+const TIMING_COLUMNS: [&str; 3] = ["period", "wake_latency_ns", "compute_ns"];
+
+/// Run `config` on `record` paced in real time at the configured controller rate.
+pub fn run(record: &Record, config: &LabConfig, options: &RtOptions) -> Result<RtReport, LabError> {
+    crate::config::validate(config)?;
+    crate::dispatch::with_masses!(config.masses(), run_n(record, config, options))
+}
+
+fn run_n<const N: usize>(
+    record: &Record,
+    config: &LabConfig,
+    options: &RtOptions,
+) -> Result<RtReport, LabError> {
+    let parts = config.to_core::<N>()?;
+    let cfg = parts.config;
+    let rate = cfg.clock.rate;
+    let duration = options.duration_s;
+    if !(duration.is_finite() && duration > 0.0) {
+        return Err(LabError::field(
+            "duration",
+            format!("{duration} s; expected a duration > 0 s"),
+        ));
+    }
+    if !(rate.is_finite() && rate > 0.0) {
+        return Err(LabError::field(
+            "controller.rate_hz",
+            format!("{rate} Hz; expected a rate > 0 Hz"),
+        ));
+    }
+    let periods = (rate * duration).round() as usize;
+    if periods == 0 {
+        return Err(LabError::field(
+            "duration",
+            format!("{duration} s is shorter than one period at {rate} Hz"),
+        ));
+    }
+    let core_record = eft_core::Record {
+        dt: record.dt(),
+        samples: record.accel(),
+    };
+    let dt = 1.0 / rate;
+    match options.mode {
+        Mode::Simulation => {
+            // As `run::run`: the expected response at the controller rate, computed before
+            // the test, covering every period paced.
+            let mut x_exp = vec![[0.0; N]; periods + 1];
+            let mut v_exp = vec![[0.0; N]; periods + 1];
+            let mut a_exp = vec![[0.0; N]; periods + 1];
+            eft_core::offline::expected_response(
+                &cfg.plant.structure,
+                &core_record,
+                dt,
+                cfg.clock.substeps.max(1),
+                &mut x_exp,
+                &mut v_exp,
+                &mut a_exp,
+            )
+            .map_err(LabError::core)?;
+            let expected = ExpectedResponse {
+                velocity: Signal {
+                    dt,
+                    samples: &v_exp,
+                },
+                acceleration: Signal {
+                    dt,
+                    samples: &a_exp,
+                },
+            };
+            let command = GroundMotion::new(core_record, parts.command_masses)
+                .and_then(|c| c.with_expected(expected))
+                .map_err(LabError::core)?;
+            let mut sim = Simulation::new(&cfg, command).map_err(LabError::core)?;
+            let mut names = vec!["time_s".to_string()];
+            for i in 0..N {
+                for name in ["force_cmd", "force", "x", "v", "error_volts"] {
+                    names.push(format!("{name}_{i}"));
+                }
+            }
+            let body = |out: &mut [f64]| -> Result<(), LabError> {
+                let s = sim.step().map_err(LabError::core)?;
+                out[0] = s.time;
+                for i in 0..N {
+                    let o = &mut out[1 + 5 * i..6 + 5 * i];
+                    o[0] = s.force_cmd[i];
+                    o[1] = s.force[i];
+                    o[2] = s.x[i];
+                    o[3] = s.v[i];
+                    o[4] = s.drive_volts[i];
+                }
+                Ok(())
+            };
+            pace(options, N, rate, periods, &names, body)
+        }
+        Mode::ControllerOnly => {
+            let command =
+                GroundMotion::new(core_record, parts.command_masses).map_err(LabError::core)?;
+            let mut ctrl = Vec::with_capacity(N);
+            for (i, p) in cfg.controllers.iter().enumerate() {
+                ctrl.push(Controller::new(*p, i).map_err(LabError::core)?);
+            }
+            let mut synth = SyntheticMeasurements::<N>::new(&cfg, dt);
+            let mut names = vec!["time_s".to_string()];
+            for i in 0..N {
+                for name in ["force_cmd", "correction_volts", "error_volts"] {
+                    names.push(format!("{name}_{i}"));
+                }
+            }
+            let mut k = 0_u64;
+            let body = |out: &mut [f64]| -> Result<(), LabError> {
+                let t = k as f64 * dt;
+                k += 1;
+                let c = command.sample(t);
+                out[0] = t;
+                for i in 0..N {
+                    let inp = synth.input(i, &c.force, &c.force_rate);
+                    let o = ctrl[i].update(&inp);
+                    let row = &mut out[1 + 3 * i..4 + 3 * i];
+                    row[0] = inp.force_cmd;
+                    row[1] = o.correction_volts;
+                    row[2] = o.drive_volts;
+                }
+                synth.advance();
+                Ok(())
+            };
+            pace(options, N, rate, periods, &names, body)
+        }
+    }
+}
+
+/// Measurements for the controller alone: the load cell follows the command through the
+/// force-loop lag a/(s+a), and each mass moves as a sine at the first natural frequency
+/// with 0.1 m/s amplitude (advanced by rotation, so no libm call per period).
+struct SyntheticMeasurements<const N: usize> {
+    force: [f64; N],
+    /// exp(-a T) per actuator.
+    decay: [f64; N],
+    /// (sin, cos) of omega t.
+    phase: (f64, f64),
+    /// (sin, cos) of omega T.
+    turn: (f64, f64),
+    omega: f64,
+}
+
+impl<const N: usize> SyntheticMeasurements<N> {
+    fn new(cfg: &eft_core::Config<N>, dt: f64) -> Self {
+        let omega = cfg.plant.structure.natural_frequencies()[0];
+        let mut decay = [0.0; N];
+        for (d, c) in decay.iter_mut().zip(&cfg.controllers) {
+            *d = (-c.loop_pole() * dt).exp();
+        }
+        SyntheticMeasurements {
+            force: [0.0; N],
+            decay,
+            phase: (0.0, 1.0),
+            turn: ((omega * dt).sin(), (omega * dt).cos()),
+            omega,
+        }
+    }
+
+    fn input(&mut self, i: usize, f: &[f64; N], df: &[f64; N]) -> ControllerInput {
+        self.force[i] = f[i] + self.decay[i] * (self.force[i] - f[i]);
+        let (s, c) = self.phase;
+        ControllerInput {
+            force_cmd: f[i],
+            force_cmd_rate: df[i],
+            expected_velocity: 0.1 * s,
+            expected_acceleration: 0.1 * self.omega * c,
+            force: self.force[i],
+            displacement: -0.1 / self.omega * c,
+            velocity: 0.1 * s,
+            acceleration: 0.1 * self.omega * c,
+        }
+    }
+
+    fn advance(&mut self) {
+        let (s, c) = self.phase;
+        let (ts, tc) = self.turn;
+        self.phase = (s * tc + c * ts, c * tc - s * ts);
+    }
+}
+
+/// The paced loop: `periods` periods of `body`, which writes its values into the slice it
+/// is given (after the timing columns), each streamed to the writer thread.
+fn pace<F>(
+    options: &RtOptions,
+    masses: usize,
+    rate: f64,
+    periods: usize,
+    names: &[String],
+    mut body: F,
+) -> Result<RtReport, LabError>
+where
+    F: FnMut(&mut [f64]) -> Result<(), LabError>,
+{
+    let period_ns = (1e9 / rate).round() as u64;
+    let width = TIMING_COLUMNS.len() + names.len();
+    let mut header: Vec<&str> = TIMING_COLUMNS.to_vec();
+    header.extend(names.iter().map(String::as_str));
+    let file = match &options.out {
+        Some(path) => Some(AtomicFile::create(path, options.overwrite)?),
+        None => None,
+    };
+    // Written with a value, not zeros, so every page is touched now and not by the loop.
+    let mut compute = vec![u64::MAX; periods];
+    let mut latency = vec![u64::MAX; periods];
+    let mut values = vec![0.0; width];
+    let (mut producer, consumer) = ring::ring(options.ring_capacity, width);
+    let mut warnings = Vec::new();
+    let mut misses = 0_u64;
+
+    let (loop_result, writer_result, sched_fifo, memory_locked) = std::thread::scope(|scope| {
+        // Spawned before the loop thread turns real-time, so it stays under the normal
+        // scheduler and cannot preempt the loop.
+        let writer = scope.spawn(|| write_samples(consumer, file, &header));
+        let memory_locked = options.lock_memory
+            && match os::lock_memory() {
+                Ok(()) => true,
+                Err(e) => {
+                    warnings.push(format!("mlockall failed ({e}); memory not locked"));
+                    false
+                }
+            };
+        let sched_fifo = match options.fifo_priority {
+            Some(p) => match os::set_fifo(p) {
+                Ok(()) => true,
+                Err(e) => {
+                    warnings.push(format!(
+                        "SCHED_FIFO {p} refused ({e}); running under the normal scheduler"
+                    ));
+                    false
+                }
+            },
+            None => false,
+        };
+        let mut loop_result = Ok(());
+        // Deadline k is start + (k + 1) T, rounded from the exact period (1/4096 s is not
+        // a whole number of ns), so the grid does not drift.
+        let start = os::now_ns();
+        let period_exact = 1e9 / rate;
+        let deadline_of = |k: usize| start + ((k + 1) as f64 * period_exact).round() as u64;
+        for k in 0..periods {
+            let deadline = deadline_of(k);
+            os::sleep_until(deadline);
+            let wake = os::now_ns();
+            if let Err(e) = body(&mut values[TIMING_COLUMNS.len()..]) {
+                loop_result = Err(e);
+                break;
+            }
+            let done = os::now_ns();
+            let late = wake.saturating_sub(deadline);
+            let took = done - wake;
+            latency[k] = late;
+            compute[k] = took;
+            if done > deadline_of(k + 1) {
+                misses += 1;
+            }
+            values[0] = k as f64;
+            values[1] = late as f64;
+            values[2] = took as f64;
+            producer.push(&values);
+        }
+        if sched_fifo {
+            os::set_normal();
+        }
+        if memory_locked {
+            os::unlock_memory();
+        }
+        let dropped = producer.dropped();
+        drop(producer);
+        let writer_result = writer
+            .join()
+            .unwrap_or_else(|_| Err(LabError::internal("the sample writer panicked")));
+        (
+            loop_result,
+            writer_result.map(|n| (n, dropped)),
+            sched_fifo,
+            memory_locked,
+        )
+    });
+    loop_result?;
+    let (streamed, dropped) = writer_result?;
+    Ok(RtReport {
+        mode: options.mode,
+        masses,
+        rate_hz: rate,
+        period_ns,
+        duration_s: options.duration_s,
+        periods: periods as u64,
+        sched_fifo,
+        memory_locked,
+        warnings,
+        compute_ns: Percentiles::of(&mut compute),
+        wake_latency_ns: Percentiles::of(&mut latency),
+        deadline_misses: misses,
+        ring_capacity: options.ring_capacity.max(1),
+        samples_streamed: streamed,
+        samples_dropped: dropped,
+        out: options.out.as_deref().map(|p| p.display().to_string()),
+    })
+}
+
+/// The writer thread: drain the ring until the producer is gone, writing each record as
+/// a CSV row when there is a file. Returns the records received.
+fn write_samples(
+    mut consumer: ring::Consumer,
+    file: Option<AtomicFile>,
+    header: &[&str],
+) -> Result<u64, LabError> {
+    let path = file.as_ref().map(|f| f.path().to_path_buf());
+    let io_err = |e| LabError::io(path.as_deref().unwrap_or(Path::new("")), e);
+    let mut row = vec![0.0; consumer.width()];
+    let mut received = 0_u64;
+    let mut error: Option<std::io::Error> = None;
+    {
+        let mut writer = file.as_ref().map(|f| BufWriter::new(f.file()));
+        if let Some(w) = writer.as_mut() {
+            if let Err(e) = writeln!(w, "{}", header.join(",")) {
+                error = Some(e);
+            }
+        }
+        loop {
+            // Read the flag before draining: every record pushed before it was set is
+            // then visible to the pops that follow.
+            let closed = consumer.is_closed();
+            while consumer.pop(&mut row) {
+                received += 1;
+                if let (Some(w), None) = (writer.as_mut(), &error) {
+                    if let Err(e) = write_row(w, &row) {
+                        error = Some(e);
+                    }
+                }
+            }
+            if closed {
+                break;
+            }
+            std::thread::sleep(Duration::from_millis(2));
+        }
+        if let (Some(w), None) = (writer, &error) {
+            if let Err(e) = w.into_inner() {
+                error = Some(e.into_error());
+            }
+        }
+    }
+    if let Some(e) = error {
+        return Err(io_err(e));
+    }
+    if let Some(f) = file {
+        f.commit()?;
+    }
+    Ok(received)
+}
+
+/// One CSV row: integers for the timing columns, shortest round-trip text for the rest.
+fn write_row(w: &mut impl Write, row: &[f64]) -> std::io::Result<()> {
+    for (j, v) in row.iter().enumerate() {
+        if j > 0 {
+            w.write_all(b",")?;
+        }
+        if j < TIMING_COLUMNS.len() {
+            write!(w, "{}", *v as u64)?;
+        } else {
+            write!(w, "{v}")?;
+        }
+    }
+    w.write_all(b"\n")
+}
