@@ -11,7 +11,7 @@ use std::sync::OnceLock;
 use divan::{AllocProfiler, Bencher, black_box};
 use eft_core::{
     Actuator, Clock, Config, ControllerParams, Correction, FlowLaw, GroundMotion, Integrator,
-    Limits, Plant, Record, SensorSet, Simulation, Structure, Timing, Valve,
+    Limits, Plant, Record, SensorSet, Simulation, StoryLaw, Structure, Timing, Valve,
 };
 
 #[global_allocator]
@@ -148,6 +148,42 @@ fn building_rk4<const N: usize>(b: Bencher) {
 #[divan::bench(consts = [1, 2, 5, 10, 15, 20, 25, 30, 40])]
 fn building_propagator<const N: usize>(b: Bencher) {
     bench_steps(b, building::<N>(Integrator::Propagator));
+}
+
+/// Story laws of the hysteretic building benchmarks: yield at 2 mm drift (El Centro drives
+/// the paper's stories to about 7 mm), 10 % post-yield stiffness.
+#[derive(Clone, Copy, Debug)]
+enum Hysteresis {
+    Bilinear,
+    BoucWen,
+}
+
+impl Hysteresis {
+    fn law(self) -> StoryLaw {
+        match self {
+            Hysteresis::Bilinear => StoryLaw::Bilinear {
+                post_yield_ratio: 0.1,
+                yield_drift: 2e-3,
+            },
+            Hysteresis::BoucWen => StoryLaw::BoucWen {
+                post_yield_ratio: 0.1,
+                yield_drift: 2e-3,
+                exponent: 2.0,
+                beta_share: 0.5,
+            },
+        }
+    }
+}
+
+/// Shear buildings of N masses with hysteretic stories (RK4; the story states z are
+/// integrated with the plant).
+#[divan::bench(consts = [1, 2, 5, 10, 20, 50], args = [Hysteresis::Bilinear, Hysteresis::BoucWen])]
+fn building_hysteretic<const N: usize>(b: Bencher, h: Hysteresis) {
+    let mut cfg = building::<N>(Integrator::Rk4);
+    for story in cfg.plant.structure.stories.iter_mut() {
+        story.law = h.law();
+    }
+    bench_steps(b, cfg);
 }
 
 /// The paper's default test, `Config::paper` with prediction and feedforward, for the

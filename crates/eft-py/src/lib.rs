@@ -17,6 +17,7 @@ use eft_lab::error::LabError;
 use eft_lab::record::RecordError;
 
 mod config;
+mod offline;
 mod record;
 mod run;
 mod stepper;
@@ -241,5 +242,6 @@ fn _eft(m: &Bound<'_, PyModule>) -> PyResult<()> {
     config::register(m)?;
     run::register(m)?;
     stepper::register(m)?;
+    offline::register(m)?;
     Ok(())
 }

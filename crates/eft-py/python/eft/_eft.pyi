@@ -407,3 +407,13 @@ def batch(
     threads: int = 0,
 ) -> dict[str, npt.NDArray[Any]]:
     """A sweep run in parallel in Rust; a dict of numpy columns."""
+
+def sdof_response(
+    accel: npt.NDArray[np.float64],
+    dt: float,
+    mass: float,
+    stiffness: float,
+    damping: float,
+    substeps: int = 1,
+) -> tuple[npt.NDArray[np.float64], npt.NDArray[np.float64], npt.NDArray[np.float64]]:
+    """Relative x, v, a of a linear SDOF under base acceleration (RK4, from rest)."""
