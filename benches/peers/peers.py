@@ -51,7 +51,7 @@ def state_space() -> tuple[np.ndarray, np.ndarray, np.ndarray, np.ndarray]:
 def solve_eft(t: np.ndarray, ag: np.ndarray, dt: float) -> np.ndarray:
     import eft
 
-    x, _, _ = eft.sdof_response(ag, dt, M, K, C)
+    x, _ = eft.sdof_response(ag, dt, M, K, C)
     return x
 
 
@@ -124,7 +124,7 @@ def solve_sdof(t: np.ndarray, ag: np.ndarray, dt: float) -> np.ndarray:
 
 SOLVERS: list[tuple[str, str, Callable[..., np.ndarray], int]] = [
     # name, method, function, repeats
-    ("eft", "RK4, 1 step per sample (Rust)", solve_eft, 51),
+    ("eft", "exact map, linear input (Rust)", solve_eft, 51),
     ("sdof", "Newmark average accel. (C)", solve_sdof, 51),
     ("scipy lsim", "matrix exponential, linear input", solve_lsim, 21),
     ("python-control", "forced_response", solve_control, 21),

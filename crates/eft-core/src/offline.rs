@@ -145,3 +145,104 @@ pub fn precorrected_command<const N: usize>(
     }
     Ok(())
 }
+
+/// The exact response of a linear SDOF, `m x'' + c x' + k x = -m ag(t)`, from rest, with
+/// the record linear between its samples (the reference solution of records/README.md):
+/// x and v at every sample of `accel` (interval `dt`). Each step is the exact map of the
+/// interval, `y1 = Φ y0 + Γa ag0 + Γb (ag1 − ag0)/dt`, from the exponential of the
+/// augmented matrix [[A, B, 0], [0, 0, 1], [0, 0, 0]] dt, computed once; so the result is
+/// exact to rounding at any dt, and one step costs eight multiply-adds.
+pub fn sdof_exact_response(
+    mass: f64,
+    stiffness: f64,
+    damping: f64,
+    accel: &[f64],
+    dt: f64,
+    x_out: &mut [f64],
+    v_out: &mut [f64],
+) -> Result<(), Error> {
+    use crate::error::{Field, non_negative, positive};
+    positive(Field::Mass, 0, mass)?;
+    positive(Field::StoryStiffness, 0, stiffness)?;
+    non_negative(Field::StoryDamping, 0, damping)?;
+    Record { dt, samples: accel }.validate()?;
+    same_length("x_out", accel.len(), x_out.len())?;
+    same_length("v_out", accel.len(), v_out.len())?;
+    // State (x, v), inputs (ag, ag'): x' = v, v' = -(k x + c v)/m - ag.
+    let mut aug = [[0.0; 4]; 4];
+    aug[0][1] = dt;
+    aug[1][0] = -stiffness / mass * dt;
+    aug[1][1] = -damping / mass * dt;
+    aug[1][2] = -dt;
+    aug[2][3] = dt;
+    let e = expm4(&aug);
+    let (mut x, mut v) = (0.0, 0.0);
+    let n = accel.len();
+    for k in 0..n {
+        x_out[k] = x;
+        v_out[k] = v;
+        if k + 1 < n {
+            let a0 = accel[k];
+            let slope = (accel[k + 1] - a0) / dt;
+            let x1 = e[0][0] * x + e[0][1] * v + e[0][2] * a0 + e[0][3] * slope;
+            v = e[1][0] * x + e[1][1] * v + e[1][2] * a0 + e[1][3] * slope;
+            x = x1;
+        }
+    }
+    Ok(())
+}
+
+/// exp(m) of a 4x4 matrix by scaling and squaring a 24-term Taylor series (the scaled
+/// norm is at most 1/2, so the series is exact to rounding).
+fn expm4(m: &[[f64; 4]; 4]) -> [[f64; 4]; 4] {
+    let norm = m
+        .iter()
+        .map(|row| row.iter().map(|x| x.abs()).sum::<f64>())
+        .fold(0.0, f64::max);
+    let mut squarings = 0;
+    let mut scale = 1.0;
+    while norm * scale > 0.5 && squarings < 64 {
+        scale *= 0.5;
+        squarings += 1;
+    }
+    let mul = |a: &[[f64; 4]; 4], b: &[[f64; 4]; 4]| {
+        let mut c = [[0.0; 4]; 4];
+        for i in 0..4 {
+            for j in 0..4 {
+                for l in 0..4 {
+                    c[i][j] += a[i][l] * b[l][j];
+                }
+            }
+        }
+        c
+    };
+    let mut a = *m;
+    for row in a.iter_mut() {
+        for x in row.iter_mut() {
+            *x *= scale;
+        }
+    }
+    let mut sum = [[0.0; 4]; 4];
+    let mut term = [[0.0; 4]; 4];
+    for i in 0..4 {
+        sum[i][i] = 1.0;
+        term[i][i] = 1.0;
+    }
+    for n in 1..=24 {
+        term = mul(&term, &a);
+        for row in term.iter_mut() {
+            for x in row.iter_mut() {
+                *x /= n as f64;
+            }
+        }
+        for i in 0..4 {
+            for j in 0..4 {
+                sum[i][j] += term[i][j];
+            }
+        }
+    }
+    for _ in 0..squarings {
+        sum = mul(&sum, &sum);
+    }
+    sum
+}

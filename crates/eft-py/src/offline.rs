@@ -5,22 +5,16 @@
 use numpy::{PyArray1, PyReadonlyArray1};
 use pyo3::prelude::*;
 
-use eft_core::{Rayleigh, Record, Story, Structure};
 use eft_lab::error::LabError;
 
 use crate::{guard, lab_err};
 
-type Arrays<'py> = (
-    Bound<'py, PyArray1<f64>>,
-    Bound<'py, PyArray1<f64>>,
-    Bound<'py, PyArray1<f64>>,
-);
+type Arrays<'py> = (Bound<'py, PyArray1<f64>>, Bound<'py, PyArray1<f64>>);
 
-/// Relative displacement, velocity and acceleration of `m x'' + c x' + k x = -m ag(t)`
-/// at every sample of `accel` (m/s^2, interval `dt` s, linear between samples), by RK4
-/// with `substeps` steps per sample, from rest.
+/// Relative displacement and velocity of `m x'' + c x' + k x = -m ag(t)` at every sample of
+/// `accel` (m/s^2, interval `dt` s, linear between samples), from rest: the exact map of
+/// each interval (eft-core's `offline::sdof_exact_response`).
 #[pyfunction]
-#[pyo3(signature = (accel, dt, mass, stiffness, damping, substeps = 1))]
 fn sdof_response<'py>(
     py: Python<'py>,
     accel: PyReadonlyArray1<'py, f64>,
@@ -28,41 +22,20 @@ fn sdof_response<'py>(
     mass: f64,
     stiffness: f64,
     damping: f64,
-    substeps: usize,
 ) -> PyResult<Arrays<'py>> {
     guard(|| {
         let samples = accel.as_slice()?;
-        let structure = Structure {
-            mass: [mass],
-            stories: [Story::linear(stiffness, damping)],
-            rayleigh: Rayleigh {
-                mass_coeff: 0.0,
-                stiffness_coeff: 0.0,
-            },
-        };
         let n = samples.len();
-        let (x, v, a) = py
+        let (x, v) = py
             .detach(|| {
-                let (mut x, mut v, mut a) = (vec![[0.0]; n], vec![[0.0]; n], vec![[0.0]; n]);
-                eft_core::offline::expected_response(
-                    &structure,
-                    &Record { dt, samples },
-                    dt,
-                    substeps,
-                    &mut x,
-                    &mut v,
-                    &mut a,
+                let (mut x, mut v) = (vec![0.0; n], vec![0.0; n]);
+                eft_core::offline::sdof_exact_response(
+                    mass, stiffness, damping, samples, dt, &mut x, &mut v,
                 )
-                .map(|()| (x, v, a))
+                .map(|()| (x, v))
             })
             .map_err(|e| lab_err(LabError::core(e)))?;
-        // [f64; 1] -> f64 has the same layout, so these collects reuse the allocation.
-        let flat = |b: Vec<[f64; 1]>| b.into_iter().map(|[s]| s).collect::<Vec<f64>>();
-        Ok((
-            PyArray1::from_vec(py, flat(x)),
-            PyArray1::from_vec(py, flat(v)),
-            PyArray1::from_vec(py, flat(a)),
-        ))
+        Ok((PyArray1::from_vec(py, x), PyArray1::from_vec(py, v)))
     })
 }
 

@@ -414,6 +414,5 @@ def sdof_response(
     mass: float,
     stiffness: float,
     damping: float,
-    substeps: int = 1,
-) -> tuple[npt.NDArray[np.float64], npt.NDArray[np.float64], npt.NDArray[np.float64]]:
-    """Relative x, v, a of a linear SDOF under base acceleration (RK4, from rest)."""
+) -> tuple[npt.NDArray[np.float64], npt.NDArray[np.float64]]:
+    """Exact relative x, v of a linear SDOF under base acceleration, from rest."""
