@@ -150,7 +150,13 @@ def main() -> None:
     t, ag = elcentro(Path("records/elcentro.csv"))
     print(f"linear SDOF m={M} kg k={K} N/m c={C} N s/m on records/elcentro.csv")
     print(f"exact peak {EXACT_PEAK_MM} mm; wall time per response, median (min-max)\n")
-    header = f"{'dt':>8}  {'solver':<15}{'method':<35}{'median ms':>11}{'min-max ms':>20}{'peak mm':>10}{'error %':>10}{'/ eft':>9}"
+    print("error %: sampled peak |x| against the exact peak (the exact solution sampled at dt")
+    print("misses the peak between samples by up to ~0.02 % at 1/1024 s); dev um: largest")
+    print("|x - x_lsim| over the samples (lsim is exact at the samples for a linear input)\n")
+    header = (
+        f"{'dt':>8}  {'solver':<15}{'method':<35}{'median ms':>11}{'min-max ms':>20}"
+        f"{'peak mm':>10}{'error %':>10}{'dev um':>10}{'/ eft':>9}"
+    )
     print(header)
     for rate in (1024, 4096):
         dt = 1.0 / rate
@@ -161,20 +167,22 @@ def main() -> None:
             try:
                 x, times = timed(lambda: f(tt, a, dt), reps)
             except Exception as e:  # a peer that fails to install or run is reported
-                rows.append((name, method, None, None, None, str(e)))
+                rows.append((name, method, None, [], 0.0, str(e)))
                 continue
             peak = float(np.max(np.abs(x))) * 1e3
-            rows.append((name, method, statistics.median(times), times, peak, None))
+            rows.append((name, method, statistics.median(times), times, peak, x))
         eft_time = rows[0][2]
-        for name, method, med, times, peak, err in rows:
+        x_lsim = next(r[5] for r in rows if r[0] == "scipy lsim" and r[2] is not None)
+        for name, method, med, times, peak, x_or_error in rows:
             if med is None:
-                print(f"1/{rate:<6}  {name:<15}{method:<35}  failed: {err}")
+                print(f"1/{rate:<6}  {name:<15}{method:<35}  failed: {x_or_error}")
                 continue
             spread = f"{min(times) * 1e3:.3f}-{max(times) * 1e3:.3f}"
             error = 100.0 * (peak - EXACT_PEAK_MM) / EXACT_PEAK_MM
+            dev = float(np.max(np.abs(np.asarray(x_or_error) - x_lsim))) * 1e6
             print(
                 f"1/{rate:<6}  {name:<15}{method:<35}{med * 1e3:>11.3f}{spread:>20}"
-                f"{peak:>10.5f}{error:>+10.4f}{med / eft_time:>8.1f}x"
+                f"{peak:>10.5f}{error:>+10.4f}{dev:>10.4f}{med / eft_time:>8.1f}x"
             )
         print()
 
