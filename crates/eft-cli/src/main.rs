@@ -9,6 +9,7 @@ mod cmd_presets;
 mod cmd_rate_study;
 mod cmd_report;
 mod cmd_robustness;
+mod cmd_rt;
 mod cmd_run;
 mod cmd_studies;
 mod inputs;
@@ -43,6 +44,8 @@ enum Command {
     Presets,
     /// Print the full default configuration, documented, to edit.
     Config(cmd_config::ConfigArgs),
+    /// Pace the loop (or the controller alone) by a real-time clock and time every period.
+    Rt(Box<cmd_rt::RtArgs>),
 }
 
 fn main() {
@@ -57,6 +60,7 @@ fn main() {
         Command::Robustness(args) => cmd_robustness::run(&args),
         Command::Presets => cmd_presets::run(),
         Command::Config(args) => cmd_config::run(&args),
+        Command::Rt(args) => cmd_rt::run(&args),
     };
     if let Err(e) = result {
         eprintln!("eft: error: {e}");

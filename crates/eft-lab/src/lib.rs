@@ -32,6 +32,7 @@ pub mod mcap_in;
 pub mod mcap_out;
 pub mod metrics;
 pub mod output;
+pub mod realtime;
 pub mod record;
 pub mod report;
 pub mod report_html;

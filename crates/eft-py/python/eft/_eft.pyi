@@ -419,3 +419,12 @@ def batch(
     threads: int = 0,
 ) -> dict[str, npt.NDArray[Any]]:
     """A sweep run in parallel in Rust; a dict of numpy columns."""
+
+def sdof_response(
+    accel: npt.NDArray[np.float64],
+    dt: float,
+    mass: float,
+    stiffness: float,
+    damping: float,
+) -> tuple[npt.NDArray[np.float64], npt.NDArray[np.float64]]:
+    """Exact relative x, v of a linear SDOF under base acceleration, from rest."""
