@@ -429,10 +429,9 @@ where
                 .legend(move |(lx, ly)| Cross::new((lx + 10, ly), 6, style));
         }
     }
-    let _ = x;
     if legend {
         ctx.configure_series_labels()
-            .position(SeriesLabelPosition::UpperRight)
+            .position(legend_corner(chart, segs, x, y))
             .background_style(WHITE.mix(0.85))
             .border_style(RGBColor(150, 150, 150))
             .label_font((FAMILY, 14).into_font())
@@ -440,6 +439,43 @@ where
             .map_err(draw_error)?;
     }
     Ok(())
+}
+
+/// The corner whose box (40 % of the width, 35 % of the height) holds the fewest data
+/// points, so the legend hides as little as possible.
+fn legend_corner(
+    chart: &Chart<'_>,
+    segs: &[Vec<Vec<(f64, f64)>>],
+    x: (f64, f64),
+    y: (f64, f64),
+) -> SeriesLabelPosition {
+    let frac = |v: f64, (lo, hi): (f64, f64), log: bool| {
+        if log {
+            (v.ln() - lo.ln()) / (hi.ln() - lo.ln())
+        } else {
+            (v - lo) / (hi - lo)
+        }
+    };
+    let mut count = [0usize; 4];
+    for &(px, py) in segs.iter().flatten().flatten() {
+        let (u, v) = (frac(px, x, chart.log_x), frac(py, y, chart.log_y));
+        let (left, right, low, high) = (u < 0.4, u > 0.6, v < 0.35, v > 0.65);
+        for (k, inside) in [high && right, high && left, low && left, low && right]
+            .into_iter()
+            .enumerate()
+        {
+            count[k] += usize::from(inside);
+        }
+    }
+    let corners = [
+        SeriesLabelPosition::UpperRight,
+        SeriesLabelPosition::UpperLeft,
+        SeriesLabelPosition::LowerLeft,
+        SeriesLabelPosition::LowerRight,
+    ];
+    // Ties keep the first corner, upper right.
+    let best = (0..4).min_by_key(|&k| (count[k], k)).unwrap_or(0);
+    corners[best].clone()
 }
 
 /// A tick label: few digits, scientific notation for very large or small numbers.

@@ -156,12 +156,7 @@ pub fn spectra_figure(runs: &[Named<'_>], act: usize, fn_hz: f64) -> Result<Figu
     let Some(first) = specs.first() else {
         return Err(LabError::internal("no run to plot"));
     };
-    let mut amp = vec![Series {
-        label: "command f_cmd".into(),
-        x: &first.1,
-        y: &first.2,
-        style: Style::Dashed,
-    }];
+    let mut amp = Vec::new();
     let mut ratio = Vec::new();
     for (name, f, _, m, r) in &specs {
         amp.push(Series {
@@ -177,6 +172,13 @@ pub fn spectra_figure(runs: &[Named<'_>], act: usize, fn_hz: f64) -> Result<Figu
             style: Style::Line,
         });
     }
+    // The command last, so each run keeps one colour in both panels.
+    amp.push(Series {
+        label: "command f_cmd".into(),
+        x: &first.1,
+        y: &first.2,
+        style: Style::Dashed,
+    });
     let fn_line = vec![VLine {
         label: format!("fn = {fn_hz:.2} Hz"),
         x: fn_hz,
