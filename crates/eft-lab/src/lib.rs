@@ -37,8 +37,8 @@ pub mod record;
 pub mod report;
 pub mod report_html;
 pub mod run;
-pub mod stream;
 pub mod spectra;
+pub mod stream;
 pub mod studies;
 
 pub use record::{Format, Provenance, ReadOptions, Record, RecordError, Units};
