@@ -1,10 +1,13 @@
 //! `eft analyze`: the linearised loop's eigen table and RK4 limits, and its Bode data.
 
-use std::path::PathBuf;
+use std::path::{Path, PathBuf};
 
 use clap::Args;
-use eft_lab::analysis::{Method, analyse, log_grid};
+use eft_lab::analysis::response::{Bode, Quantity};
+use eft_lab::analysis::{LinearModel, Method, analyse, log_grid};
+use eft_lab::config::LabConfig;
 use eft_lab::error::LabError;
+use eft_lab::figures::{VLine, bode_figure};
 
 use crate::inputs::ConfigArgs;
 
@@ -19,6 +22,10 @@ pub(crate) struct AnalyzeArgs {
     /// Write the Bode data (CSV) to this file.
     #[arg(long, value_name = "FILE.csv")]
     out: Option<PathBuf>,
+    /// Write Bode plots of F/f_cmd and x/f_cmd to STEM-force.{svg,png} and
+    /// STEM-displacement.{svg,png}.
+    #[arg(long, value_name = "STEM")]
+    plot: Option<PathBuf>,
     /// Overwrite an existing output.
     #[arg(long)]
     force: bool,
@@ -82,6 +89,41 @@ pub(crate) fn run(args: &AnalyzeArgs) -> Result<(), LabError> {
     if let Some(path) = &args.out {
         eft_lab::output::write_atomic(path, analysis.bode.to_csv().as_bytes(), args.force)?;
         println!("\nBode data: {}", path.display());
+    }
+    if let Some(stem) = &args.plot {
+        plot(&analysis.bode, &cfg, stem, args.force)?;
+    }
+    Ok(())
+}
+
+/// The two Bode figures, with the specimen's first natural frequency marked.
+fn plot(bode: &Bode, cfg: &LabConfig, stem: &Path, force: bool) -> Result<(), LabError> {
+    let model = LinearModel::build(cfg)?;
+    let fn_hz = model
+        .natural_frequencies
+        .first()
+        .map(|w| w / (2.0 * std::f64::consts::PI));
+    let vlines: Vec<VLine> = fn_hz
+        .map(|f| VLine {
+            label: format!("fn = {f:.3} Hz"),
+            x: f,
+        })
+        .into_iter()
+        .collect();
+    let name = stem.file_name().map(|n| n.to_string_lossy().into_owned());
+    let name = name.unwrap_or_else(|| "bode".into());
+    for (quantity, what, title) in [
+        (Quantity::Force, "force", "force over its command, F/f_cmd"),
+        (
+            Quantity::Displacement,
+            "displacement",
+            "displacement over the force command, x/f_cmd (m/N)",
+        ),
+    ] {
+        let figure = bode_figure(bode, quantity, title, &vlines)?;
+        let path = stem.with_file_name(format!("{name}-{what}"));
+        figure.save(&path, force)?;
+        println!("Bode plot: {}.{{svg,png}}", path.display());
     }
     Ok(())
 }

@@ -88,3 +88,35 @@ fn default_digital_loop_is_stable_with_its_delay_line_pole() {
         "{table}"
     );
 }
+
+#[test]
+fn bode_plots_are_written_with_the_variants_and_the_natural_frequency() {
+    let dir = tempfile::tempdir().unwrap();
+    let out = eft(
+        &["analyze", "--timing", "analog", "--plot", "bode"],
+        dir.path(),
+    );
+    assert!(
+        out.status.success(),
+        "{}",
+        String::from_utf8_lossy(&out.stderr)
+    );
+    // fn of the paper's specimen: sqrt(k/m) / 2 pi with k = 11.8 MN/m, m = 7940 kg.
+    let fn_hz = (11.8e6_f64 / 7940.0).sqrt() / (2.0 * std::f64::consts::PI);
+    let marker = format!("fn = {fn_hz:.3} Hz");
+    for what in ["force", "displacement"] {
+        let svg = std::fs::read_to_string(dir.path().join(format!("bode-{what}.svg"))).unwrap();
+        assert!(svg.starts_with("<svg"), "{what}");
+        for text in ["no-correction", "linear", "best", marker.as_str()] {
+            assert!(svg.contains(text), "{what}: no {text:?}");
+        }
+        let png = std::fs::read(dir.path().join(format!("bode-{what}.png"))).unwrap();
+        assert!(
+            png.starts_with(b"\x89PNG\r\n\x1a\n") && png.len() > 20_000,
+            "{what}"
+        );
+    }
+    // The plots follow the output rules: refused when present, unless --force.
+    let again = eft(&["analyze", "--plot", "bode"], dir.path());
+    assert_eq!(again.status.code(), Some(2));
+}

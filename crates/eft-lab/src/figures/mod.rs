@@ -545,6 +545,43 @@ pub fn bode_chart(
     panels(title, &charts)
 }
 
+/// Bode plot of one quantity of an [`analysis`](crate::analysis) result: every curve of
+/// that quantity, labelled by variant (and actuator when there are several).
+pub fn bode_figure(
+    bode: &crate::analysis::response::Bode,
+    quantity: crate::analysis::response::Quantity,
+    title: &str,
+    vlines: &[VLine],
+) -> Result<Figure, LabError> {
+    let several = bode.curves.iter().any(|c| c.actuator > 0);
+    // A curve equal to an earlier one (the configured loop is usually one of the comparison
+    // set) would hide under it: draw it once, with both names.
+    let mut chosen: Vec<&crate::analysis::response::BodeCurve> = Vec::new();
+    let mut labels: Vec<String> = Vec::new();
+    for c in bode.curves.iter().filter(|c| c.quantity == quantity) {
+        let name = match several {
+            true => format!("{}, actuator {}", c.label, c.actuator + 1),
+            false => c.label.clone(),
+        };
+        let same = |k: &&crate::analysis::response::BodeCurve| {
+            k.actuator == c.actuator && k.values == c.values
+        };
+        match chosen.iter().position(same) {
+            Some(i) => labels[i] = format!("{} = {}", labels[i], c.label),
+            None => {
+                chosen.push(c);
+                labels.push(name);
+            }
+        }
+    }
+    let curves: Vec<(&str, &[Complex64])> = chosen
+        .iter()
+        .zip(&labels)
+        .map(|(c, l)| (l.as_str(), c.values.as_slice()))
+        .collect();
+    bode_chart(title, &bode.freq_hz, &curves, vlines)
+}
+
 /// The phase of `h` in degrees, unwrapped: consecutive values never differ by more than
 /// 180 degrees.
 pub fn unwrapped_phase_deg(h: &[Complex64]) -> Vec<f64> {
