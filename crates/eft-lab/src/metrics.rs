@@ -93,34 +93,94 @@ pub fn peak_error(measured: &[f64], target: &[f64]) -> f64 {
 }
 
 /// The lag in samples (`-max_lag..=max_lag`) maximising `sum m[i + lag] t[i]`.
+///
+/// Long signals are correlated through an FFT (O(n log n) instead of O(n lags)); the
+/// lags whose FFT value is within rounding of the best are then summed directly, so the
+/// answer is the direct scan's, bit for bit, on every machine.
 pub fn delay_samples(measured: &[f64], target: &[f64], max_lag: usize) -> i64 {
     let n = measured.len().min(target.len());
-    let corr = |lag: i64| -> f64 {
-        let mut c = 0.0;
-        if lag >= 0 {
-            let l = lag as usize;
-            for i in 0..n.saturating_sub(l) {
-                c += measured[i + l] * target[i];
-            }
-        } else {
-            let l = (-lag) as usize;
-            for i in 0..n.saturating_sub(l) {
-                c += measured[i] * target[i + l];
-            }
-        }
-        c
-    };
+    let (m, t) = (&measured[..n], &target[..n]);
     let max_lag = max_lag.min(n.saturating_sub(1)) as i64;
+    let lags = -max_lag..=max_lag;
+    // Below about a million multiply-adds the direct scan is as fast as planning an FFT.
+    if (n as u64) * (2 * max_lag as u64 + 1) < 1 << 20 {
+        return best_lag(lags.map(|lag| (lag, correlation(m, t, lag))));
+    }
+    let fft_corr = fft_correlation(m, t, max_lag as usize);
+    let best = fft_corr
+        .iter()
+        .map(|&(_, c)| c)
+        .fold(f64::NEG_INFINITY, f64::max);
+    // The FFT's rounding is a few ulps of |m| |t|; anything within 1e-9 of that of the best
+    // is a candidate, summed exactly.
+    let norm = |v: &[f64]| v.iter().map(|x| x * x).sum::<f64>().sqrt();
+    let slack = 1e-9 * norm(m) * norm(t);
+    let candidates = fft_corr
+        .iter()
+        .filter(|&&(_, c)| !(c < best - slack))
+        .map(|&(lag, _)| (lag, correlation(m, t, lag)));
+    best_lag(candidates)
+}
+
+/// `sum m[i + lag] t[i]`, summed directly in index order.
+fn correlation(m: &[f64], t: &[f64], lag: i64) -> f64 {
+    let n = m.len();
+    let mut c = 0.0;
+    if lag >= 0 {
+        let l = lag as usize;
+        for i in 0..n.saturating_sub(l) {
+            c += m[i + l] * t[i];
+        }
+    } else {
+        let l = (-lag) as usize;
+        for i in 0..n.saturating_sub(l) {
+            c += m[i] * t[i + l];
+        }
+    }
+    c
+}
+
+/// The largest correlation; ties go to the smaller |lag|, then to the earlier lag.
+fn best_lag(scan: impl Iterator<Item = (i64, f64)>) -> i64 {
     let mut best = (0i64, f64::NEG_INFINITY);
-    for lag in -max_lag..=max_lag {
-        let c = corr(lag);
-        // Ties go to the smaller |lag| because lags are scanned outward from the left only
-        // when strictly better.
+    for (lag, c) in scan {
         if c > best.1 || (c == best.1 && lag.abs() < best.0.abs()) {
             best = (lag, c);
         }
     }
     best.0
+}
+
+/// `(lag, correlation)` for every lag in `-max_lag..=max_lag`, by a zero-padded FFT
+/// (padding to `n + max_lag` keeps the circular wrap out of those lags).
+fn fft_correlation(m: &[f64], t: &[f64], max_lag: usize) -> Vec<(i64, f64)> {
+    use rustfft::FftPlanner;
+    use rustfft::num_complex::Complex64;
+    let len = (m.len() + max_lag).next_power_of_two();
+    let mut planner = FftPlanner::new();
+    let (forward, inverse) = (planner.plan_fft_forward(len), planner.plan_fft_inverse(len));
+    let padded = |v: &[f64]| {
+        let mut b = vec![Complex64::new(0.0, 0.0); len];
+        b.iter_mut().zip(v).for_each(|(z, &x)| z.re = x);
+        b
+    };
+    let (mut fm, mut ft) = (padded(m), padded(t));
+    forward.process(&mut fm);
+    forward.process(&mut ft);
+    fm.iter_mut().zip(&ft).for_each(|(a, b)| *a *= b.conj());
+    inverse.process(&mut fm);
+    let scale = 1.0 / len as f64;
+    let max_lag = max_lag as i64;
+    (-max_lag..=max_lag)
+        .map(|lag| {
+            let k = if lag >= 0 {
+                lag as usize
+            } else {
+                len - (-lag) as usize
+            };
+            (lag, fm[k].re * scale)
+        })
+        .collect()
 }
 
 /// Ratio of the Fourier amplitudes of `measured` and `target` over the DFT bins in

@@ -46,3 +46,52 @@ fn criteria_from_the_summary_metrics_equal_the_direct_ones() {
     assert_eq!(direct.j1_s, 7.0 * dt);
     assert_eq!(via, direct);
 }
+
+/// Direct scan over every lag: the definition, written out again.
+fn scan(measured: &[f64], target: &[f64], max_lag: i64) -> i64 {
+    let n = measured.len() as i64;
+    let mut best = (0i64, f64::NEG_INFINITY);
+    for lag in -max_lag..=max_lag {
+        let c: f64 = (0..n)
+            .filter(|i| (0..n).contains(&(i + lag)))
+            .map(|i| measured[(i + lag) as usize] * target[i as usize])
+            .sum();
+        if c > best.1 || (c == best.1 && lag.abs() < best.0.abs()) {
+            best = (lag, c);
+        }
+    }
+    best.0
+}
+
+#[test]
+fn long_signals_take_the_fft_path_and_find_the_same_lag_as_the_direct_scan() {
+    // 30,000 samples and +-600 lags (36 M multiply-adds) go through the FFT. Band-limited
+    // noise (a sum of sines with seeded phases) delayed by a known number of samples, and
+    // a delayed signal with added noise, against the direct scan of the definition.
+    let n = 30_000;
+    let mut seed = 0x9e37_79b9_7f4a_7c15_u64;
+    let mut uniform = || {
+        seed ^= seed << 13;
+        seed ^= seed >> 7;
+        seed ^= seed << 17;
+        (seed >> 11) as f64 / (1u64 << 53) as f64
+    };
+    let phases: Vec<f64> = (0..40).map(|_| 6.283 * uniform()).collect();
+    let signal = |k: i64| -> f64 {
+        let t = k as f64 * 2.5e-4;
+        phases
+            .iter()
+            .enumerate()
+            .map(|(j, p)| ((j as f64 + 1.0) * 1.7 * t * 6.283 + p).sin())
+            .sum()
+    };
+    for delay in [0_i64, 1, 37, -5, -418, 599] {
+        let target: Vec<f64> = (0..n).map(signal).collect();
+        let measured: Vec<f64> = (0..n)
+            .map(|k| signal(k - delay) + 0.3 * (uniform() - 0.5))
+            .collect();
+        let found = eft_lab::metrics::delay_samples(&measured, &target, 600);
+        assert_eq!(found, delay, "delay {delay}");
+        assert_eq!(found, scan(&measured, &target, 600), "delay {delay}");
+    }
+}
