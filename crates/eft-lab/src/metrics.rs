@@ -117,7 +117,7 @@ pub fn delay_samples(measured: &[f64], target: &[f64], max_lag: usize) -> i64 {
     let slack = 1e-9 * norm(m) * norm(t);
     let candidates = fft_corr
         .iter()
-        .filter(|&&(_, c)| !(c < best - slack))
+        .filter(|&&(_, c)| c >= best - slack)
         .map(|&(lag, _)| (lag, correlation(m, t, lag)));
     best_lag(candidates)
 }
