@@ -76,13 +76,13 @@ fn long_signals_take_the_fft_path_and_find_the_same_lag_as_the_direct_scan() {
         seed ^= seed << 17;
         (seed >> 11) as f64 / (1u64 << 53) as f64
     };
-    let phases: Vec<f64> = (0..40).map(|_| 6.283 * uniform()).collect();
+    let phases: Vec<f64> = (0..40).map(|_| std::f64::consts::TAU * uniform()).collect();
     let signal = |k: i64| -> f64 {
         let t = k as f64 * 2.5e-4;
         phases
             .iter()
             .enumerate()
-            .map(|(j, p)| ((j as f64 + 1.0) * 1.7 * t * 6.283 + p).sin())
+            .map(|(j, p)| ((j as f64 + 1.0) * 1.7 * t * std::f64::consts::TAU + p).sin())
             .sum()
     };
     for delay in [0_i64, 1, 37, -5, -418, 599] {
