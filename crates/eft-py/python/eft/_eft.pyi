@@ -43,6 +43,7 @@ __all__ = [
     "run",
     "run_all",
     "summary",
+    "sdof_response",
     "table",
     "write_mcap",
 ]
