@@ -42,8 +42,8 @@ __all__ = [
     "presets",
     "run",
     "run_all",
-    "summary",
     "sdof_response",
+    "summary",
     "table",
     "write_mcap",
 ]
