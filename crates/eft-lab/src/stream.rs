@@ -100,15 +100,7 @@ fn run_n<const N: usize>(
     let parts = config.to_core::<N>()?;
     let cfg = parts.config;
     let rate = cfg.clock.rate;
-    if !(rate.is_finite() && rate > 0.0) {
-        return Err(LabError::core(eft_core::Error::Invalid {
-            field: eft_core::Field::Rate,
-            index: 0,
-            value: rate,
-            expected: "a rate > 0 Hz",
-        }));
-    }
-    let dt = 1.0 / rate;
+    let dt = crate::run::controller_period(rate)?;
     let steps = (record.duration() * rate).floor() as usize + 1;
     let core_record = eft_core::Record {
         dt: record.dt(),

@@ -208,19 +208,14 @@ fn run_n<const N: usize>(
         Mode::Simulation => {
             // As `run::run`: the expected response at the controller rate, computed before
             // the test, covering every period paced.
-            let mut x_exp = vec![[0.0; N]; periods + 1];
-            let mut v_exp = vec![[0.0; N]; periods + 1];
-            let mut a_exp = vec![[0.0; N]; periods + 1];
-            eft_core::offline::expected_response(
-                &cfg.plant.structure,
+            let assumed = crate::run::assumed_structure(config, &cfg.plant.structure);
+            let (_, v_exp, a_exp) = crate::run::expected_at_rate(
+                &assumed.unwrap_or(cfg.plant.structure),
                 &core_record,
                 dt,
                 cfg.clock.substeps.max(1),
-                &mut x_exp,
-                &mut v_exp,
-                &mut a_exp,
-            )
-            .map_err(LabError::core)?;
+                periods + 1,
+            )?;
             let expected = ExpectedResponse {
                 velocity: Signal {
                     dt,
