@@ -737,7 +737,7 @@ fn r55_sweep_with_a_missing_record() {
 #[test]
 fn r56_diverging_loop_names_the_time_and_the_state() {
     // Twenty times the matched correction with the interlocks off: the loop grows until
-    // the state overflows.
+    // a state passes a thousand times its physical limit (here the pressure: 1000 ps).
     let row = Row::new();
     let c = row.write(
         "c.toml",
@@ -750,7 +750,8 @@ fn r56_diverging_loop_names_the_time_and_the_state() {
         3,
         &[
             "the simulation diverged at t = ",
-            "of index 0 is not finite",
+            "Pressure of index 0 reached ",
+            "beyond 1.7200e10 Pa (a thousand times its physical limit)",
         ],
         &["c.toml"],
     );

@@ -91,6 +91,17 @@ pub enum StateVar {
     Hysteretic,
 }
 
+impl StateVar {
+    /// The SI unit of the variable.
+    pub const fn unit(self) -> &'static str {
+        match self {
+            StateVar::Displacement | StateVar::Hysteretic => "m",
+            StateVar::Velocity => "m/s",
+            StateVar::Pressure => "Pa",
+        }
+    }
+}
+
 /// Everything that can go wrong in eft-core.
 #[derive(Clone, Copy, Debug, PartialEq)]
 pub enum Error {
@@ -119,7 +130,8 @@ pub enum Error {
         /// The actuator whose controller asked for it.
         actuator: usize,
     },
-    /// The state became non-finite: the run diverged.
+    /// The state became non-finite or left its divergence bounds
+    /// ([`crate::state::StateBounds`]): the run diverged.
     Diverged {
         /// Simulation time (s) at the end of the controller period in which it happened.
         time: f64,
@@ -127,6 +139,10 @@ pub enum Error {
         var: StateVar,
         /// The mass, story or actuator index.
         index: usize,
+        /// Its value (SI unit of `var`; possibly NaN or infinite).
+        value: f64,
+        /// The bound it passed (infinite where only finiteness is required).
+        bound: f64,
     },
     /// The propagator was asked for, but the model is nonlinear (nonlinear flow, hysteretic
     /// stories, or the nonlinear correction inside an analog loop).
@@ -169,7 +185,21 @@ impl fmt::Display for Error {
                 f,
                 "actuator {actuator} uses the precorrected velocity, but the command carries no expected response"
             ),
-            Error::Diverged { time, var, index } => write!(
+            Error::Diverged {
+                time,
+                var,
+                index,
+                value,
+                bound,
+            } if value.is_finite() => write!(
+                f,
+                "the simulation diverged at t = {time:.6} s: {var:?} of index {index} reached \
+                 {value:.4e} {unit}, beyond {bound:.4e} {unit} (a thousand times its physical limit)",
+                unit = var.unit()
+            ),
+            Error::Diverged {
+                time, var, index, ..
+            } => write!(
                 f,
                 "the simulation diverged at t = {time:.6} s: {var:?} of index {index} is not finite"
             ),

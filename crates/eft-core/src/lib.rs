@@ -43,7 +43,7 @@ pub use interlock::{Limit, Limits, Trip};
 pub use plant::Plant;
 pub use sensors::{DELAY_CAPACITY, SensorParams};
 pub use sim::{Clock, Config, Integrator, Sample, SensorSet, Simulation, Timing};
-pub use state::PlantState;
+pub use state::{DIVERGENCE_FACTOR, OutOfBounds, PlantState, StateBounds};
 pub use structure::{Rayleigh, Story, Structure};
 
 /// Standard gravity (m/s^2), for records given in g.

@@ -23,7 +23,7 @@ use crate::interlock::{Limits, Trip};
 use crate::math::{sgn, sqrt};
 use crate::plant::Plant;
 use crate::sensors::{DELAY_CAPACITY, DelayLine, Sensor, SensorParams};
-use crate::state::PlantState;
+use crate::state::{PlantState, StateBounds};
 use crate::structure::{StoryForces, Structure};
 
 /// Where the controller runs.
@@ -458,6 +458,7 @@ pub struct Simulation<const N: usize, C> {
     ideal_sensors: [bool; N],
     output_delay: [DelayLine; N],
     limits: [Limits; N],
+    bounds: [StateBounds; N],
     trip: Option<Trip>,
     propagator: Option<Linear<N>>,
     fastest_eigenvalue: f64,
@@ -593,6 +594,9 @@ impl<const N: usize, C: Command<N>> Simulation<N, C> {
             }),
             output_delay: [DelayLine::new(clock.delay); N],
             limits: config.limits,
+            bounds: core::array::from_fn(|i| {
+                StateBounds::of(&config.plant.actuators[i], &config.plant.valves[i])
+            }),
             trip: None,
             propagator,
             fastest_eigenvalue: fastest,
@@ -778,11 +782,13 @@ impl<const N: usize, C: Command<N>> Simulation<N, C> {
         }
         self.advance(t, cmd, &held, safe);
         self.steps += 1;
-        match self.state.first_non_finite() {
-            Some((var, index)) => Err(Error::Diverged {
+        match self.state.first_out_of_bounds(&self.bounds) {
+            Some(b) => Err(Error::Diverged {
                 time: self.time(),
-                var,
-                index,
+                var: b.var,
+                index: b.index,
+                value: b.value,
+                bound: b.bound,
             }),
             None => Ok(out),
         }

@@ -1,5 +1,53 @@
 //! The integrated state of the plant: per mass x, v; per actuator p; per story z.
 
+use crate::error::StateVar;
+use crate::hydraulics::{Actuator, PAPER_BULK_MODULUS, Valve};
+
+/// How many times its physical limit a state may reach before the run counts as diverged.
+///
+/// A thousand times the supply pressure, half the stroke or the no-load velocity is beyond
+/// any servohydraulic test. The margin is wide on purpose: the linear flow law (eq. 14) has
+/// no ceiling, so an overdriven valve with the interlocks off legitimately runs its
+/// actuator at ten or twenty times the no-load velocity; only a growing instability gets
+/// to a thousand, and it crosses the bound within a few e-foldings of the last sane value.
+pub const DIVERGENCE_FACTOR: f64 = 1000.0;
+
+/// Magnitudes of one actuator's state that no physical test reaches (see
+/// [`DIVERGENCE_FACTOR`]); beyond them, or at a non-finite value, the run has diverged.
+#[derive(Clone, Copy, Debug, PartialEq)]
+pub struct StateBounds {
+    /// Largest |x| (m): the factor times half the stroke `4 beta C12 / A`.
+    pub displacement: f64,
+    /// Largest |v| (m/s): the factor times the no-load velocity `q_max / A`.
+    pub velocity: f64,
+    /// Largest |p| (Pa): the factor times the supply pressure.
+    pub pressure: f64,
+}
+
+impl StateBounds {
+    /// The divergence bounds of an actuator driven by `valve`.
+    pub fn of(actuator: &Actuator, valve: &Valve) -> Self {
+        StateBounds {
+            displacement: DIVERGENCE_FACTOR * 0.5 * actuator.stroke(PAPER_BULK_MODULUS),
+            velocity: DIVERGENCE_FACTOR * valve.q_max / actuator.area,
+            pressure: DIVERGENCE_FACTOR * actuator.supply_pressure,
+        }
+    }
+}
+
+/// A state entry beyond its divergence bound: which, where, its value and the bound.
+#[derive(Clone, Copy, Debug, PartialEq)]
+pub struct OutOfBounds {
+    /// The state variable.
+    pub var: StateVar,
+    /// The mass, story or actuator index.
+    pub index: usize,
+    /// Its value (possibly NaN or infinite).
+    pub value: f64,
+    /// The bound it passed (infinite where only finiteness is required).
+    pub bound: f64,
+}
+
 /// Plant state; all arrays are indexed by mass (= actuator = story below that mass).
 #[derive(Clone, Copy, Debug, PartialEq)]
 pub struct PlantState<const N: usize> {
@@ -37,15 +85,28 @@ impl<const N: usize> PlantState<N> {
         axpy(&mut self.z, h, &d.z);
     }
 
-    /// The first non-finite entry, as (variable, index).
-    pub fn first_non_finite(&self) -> Option<(crate::error::StateVar, usize)> {
-        use crate::error::StateVar;
-        let find = |a: &[f64; N]| a.iter().position(|v| !v.is_finite());
-        find(&self.x)
-            .map(|i| (StateVar::Displacement, i))
-            .or_else(|| find(&self.v).map(|i| (StateVar::Velocity, i)))
-            .or_else(|| find(&self.p).map(|i| (StateVar::Pressure, i)))
-            .or_else(|| find(&self.z).map(|i| (StateVar::Hysteretic, i)))
+    /// The first entry that is non-finite or beyond its bound in `bounds` (x, v, p per
+    /// actuator; the hysteretic variables need only be finite), in the order x, v, p, z.
+    pub fn first_out_of_bounds(&self, bounds: &[StateBounds; N]) -> Option<OutOfBounds> {
+        // Out of bounds: non-finite (the hysteretic bound is infinite), or beyond the bound.
+        let find = |a: &[f64; N], var: StateVar, bound: fn(&StateBounds) -> f64| {
+            a.iter()
+                .zip(bounds.iter())
+                .enumerate()
+                .find_map(|(index, (&value, b))| {
+                    let bound = bound(b);
+                    (!value.is_finite() || value.abs() > bound).then_some(OutOfBounds {
+                        var,
+                        index,
+                        value,
+                        bound,
+                    })
+                })
+        };
+        find(&self.x, StateVar::Displacement, |b| b.displacement)
+            .or_else(|| find(&self.v, StateVar::Velocity, |b| b.velocity))
+            .or_else(|| find(&self.p, StateVar::Pressure, |b| b.pressure))
+            .or_else(|| find(&self.z, StateVar::Hysteretic, |_| f64::INFINITY))
     }
 }
 

@@ -198,10 +198,7 @@ impl Sweep {
     /// Run every spec in memory, `threads` at once (0 = all cores), writing no file:
     /// every row in id order, identical whatever the thread count.
     pub fn run_rows(&self, threads: usize) -> Result<Vec<Row>, LabError> {
-        let pool = rayon::ThreadPoolBuilder::new()
-            .num_threads(threads)
-            .build()
-            .map_err(LabError::internal)?;
+        let pool = crate::stack::pool(threads)?;
         Ok(pool.install(|| {
             self.runs
                 .par_iter()
@@ -406,10 +403,7 @@ pub fn run_sweep(
     let total = sweep.runs.len();
     let finished = std::sync::atomic::AtomicUsize::new(done.len());
     progress(done.len(), total);
-    let pool = rayon::ThreadPoolBuilder::new()
-        .num_threads(threads)
-        .build()
-        .map_err(LabError::internal)?;
+    let pool = crate::stack::pool(threads)?;
     let rows: Vec<Row> = pool.install(|| {
         todo.par_iter()
             .map(|spec| {

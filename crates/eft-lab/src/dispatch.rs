@@ -1,10 +1,11 @@
 //! Runtime mass count to the core's compile-time N.
 
-/// Call `$f::<N>($args)` for the N equal to `$n`, or return a `LabError` naming the
+/// Call `$f::<N>($args)` for the N equal to `$n`, on a thread with the stack a
+/// simulation of N masses needs (`crate::stack`), or return a `LabError` naming the
 /// supported counts.
 macro_rules! with_masses {
     ($n:expr, $f:ident($($arg:expr),*)) => {
-        match $n {
+        $crate::stack::on_simulation_stack(|| match $n {
             1 => $f::<1>($($arg),*),
             2 => $f::<2>($($arg),*),
             3 => $f::<3>($($arg),*),
@@ -27,7 +28,7 @@ macro_rules! with_masses {
                 "specimen.masses_kg",
                 format!("{n} masses; supported: {:?}", $crate::run::SUPPORTED_MASSES),
             )),
-        }
+        })
     };
 }
 

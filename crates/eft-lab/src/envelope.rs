@@ -445,6 +445,9 @@ fn demand_n<const N: usize>(record: &Record, config: &LabConfig) -> Result<Deman
                     time: k as f64 * dt,
                     var: eft_core::StateVar::Velocity,
                     index: i,
+                    // Record samples are checked finite on load, so the velocity is the culprit.
+                    value: vk[i],
+                    bound: f64::INFINITY,
                 }));
             }
             force.push(f);

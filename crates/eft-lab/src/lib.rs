@@ -38,6 +38,7 @@ pub mod report;
 pub mod report_html;
 pub mod run;
 pub mod spectra;
+pub mod stack;
 pub mod stream;
 pub mod studies;
 

@@ -79,10 +79,7 @@ pub fn run_specs(
         validate(cfg)
             .map_err(|e| LabError::field(&format!("study run {params:?}"), e.to_string()))?;
     }
-    let pool = rayon::ThreadPoolBuilder::new()
-        .num_threads(threads)
-        .build()
-        .map_err(LabError::internal)?;
+    let pool = crate::stack::pool(threads)?;
     let path = record.provenance().path.clone();
     Ok(pool.install(|| {
         specs

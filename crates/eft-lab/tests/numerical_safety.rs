@@ -11,6 +11,7 @@ use eft_lab::mcap_out::{McapOptions, McapRun};
 use eft_lab::record::{ReadOptions, Record, read};
 use eft_lab::run::{RunOutput, run};
 use proptest::prelude::*;
+use proptest::test_runner::RngSeed;
 
 fn elcentro() -> Record {
     let path = std::path::Path::new(env!("CARGO_MANIFEST_DIR")).join("../../records/elcentro.csv");
@@ -172,8 +173,65 @@ impl Draw {
     }
 }
 
+/// The property's configuration: 48 cases from a fixed seed, so that every run of the test
+/// command checks the same configurations; `PROPTEST_CASES` and `PROPTEST_RNG_SEED` widen
+/// or move the search.
+fn property_config() -> ProptestConfig {
+    let env = |k: &str| std::env::var(k).ok().and_then(|v| v.parse::<u64>().ok());
+    ProptestConfig {
+        cases: env("PROPTEST_CASES").map_or(48, |c| c as u32),
+        rng_seed: RngSeed::Fixed(env("PROPTEST_RNG_SEED").unwrap_or(0x00ef_7001)),
+        failure_persistence: None,
+        ..ProptestConfig::default()
+    }
+}
+
+/// Why a reported divergence is real, or the reason it is not. A linear loop (linear flow,
+/// no nonlinear correction) may diverge only if its closed-loop eigenvalues
+/// (eft_lab::analysis) say it is unstable. A nonlinear one (the sqrt correction floors at
+/// `min_root` once |p| passes ps, a tenfold gain) may be unstable only away from rest, so
+/// its witness is the dynamics: at half the substep the same state must also diverge, or
+/// at least grow past a tenth of the bound (a hundred times its physical limit) before the
+/// record ends.
+fn divergence_witness(cfg: &LabConfig, rec: &Record, e: &eft_core::Error) -> Result<(), String> {
+    let linear = cfg.valve.flow == "linear" && cfg.controller.correction != "nonlinear";
+    if linear {
+        let model = eft_lab::analysis::LinearModel::build(cfg).unwrap();
+        return match eft_lab::analysis::modes(&model).unwrap().stable {
+            false => Ok(()),
+            true => Err("a linear loop with stable eigenvalues diverged".into()),
+        };
+    }
+    let &eft_core::Error::Diverged {
+        var, index, bound, ..
+    } = e
+    else {
+        return Err("not a divergence".into());
+    };
+    let mut finer = cfg.clone();
+    finer.controller.substeps *= 2;
+    let out = match run(rec, &finer, "run") {
+        Err(LabError::Numerical(eft_core::Error::Diverged { .. })) => return Ok(()),
+        Err(e) => return Err(format!("at half the substep: {e}")),
+        Ok(out) => out,
+    };
+    let signal = match var {
+        eft_core::StateVar::Displacement => &out.signals.masses[index].x,
+        eft_core::StateVar::Velocity => &out.signals.masses[index].v,
+        eft_core::StateVar::Pressure => &out.signals.actuators[index].pressure,
+        eft_core::StateVar::Hysteretic => return Err("no hysteretic story was drawn".into()),
+    };
+    let peak = signal.iter().fold(0.0f64, |m, v| m.max(v.abs()));
+    match peak >= 0.1 * bound {
+        true => Ok(()),
+        false => Err(format!(
+            "at half the substep {var:?} peaks at {peak:.4e} only"
+        )),
+    }
+}
+
 proptest! {
-    #![proptest_config(ProptestConfig { cases: 48, ..ProptestConfig::default() })]
+    #![proptest_config(property_config())]
 
     #[test]
     fn no_output_holds_a_nan(d in draw()) {
@@ -186,6 +244,13 @@ proptest! {
             Ok(o) => o,
             // A substep RK4 cannot integrate is refused before the run: not an output.
             Err(LabError::Numerical(eft_core::Error::UnstableStep { .. })) => return Ok(()),
+            // An unstable loop stops with an error, not an output, and only an unstable one.
+            Err(LabError::Numerical(e @ eft_core::Error::Diverged { value, bound, .. })) => {
+                prop_assert!(!value.is_finite() || value.abs() > bound, "{e}");
+                divergence_witness(&cfg, &rec, &e)
+                    .map_err(|w| TestCaseError::fail(format!("{e}: {w}")))?;
+                return Ok(());
+            }
             Err(e) => return Err(TestCaseError::fail(format!("{e}"))),
         };
         signals_finite(&out).map_err(TestCaseError::fail)?;
@@ -239,14 +304,17 @@ fn an_unstable_loop_stops_naming_the_time_and_the_state() {
     cfg.interlocks.enabled = false;
     let rec = elcentro().segment(0.0, 10.0).unwrap();
     match run(&rec, &cfg, "run") {
-        Err(LabError::Numerical(eft_core::Error::Diverged { time, var, index })) => {
+        Err(
+            e @ LabError::Numerical(eft_core::Error::Diverged {
+                time, var, index, ..
+            }),
+        ) => {
             assert!(
                 time > 0.0 && time <= rec.duration() + 1.0 / 4096.0,
                 "{time}"
             );
             assert_eq!(index, 0);
-            let msg =
-                LabError::Numerical(eft_core::Error::Diverged { time, var, index }).to_string();
+            let msg = e.to_string();
             assert!(msg.contains(&format!("t = {time:.6} s")), "{msg}");
             assert!(msg.contains(&format!("{var:?}")), "{msg}");
         }

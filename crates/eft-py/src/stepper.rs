@@ -319,19 +319,20 @@ fn build<const N: usize>(
     Ok(Box::new(sim))
 }
 
-/// `build::<N>` for the configuration's mass count. The list is that of
+/// `build::<N>` for the configuration's mass count, on a thread with the stack a
+/// simulation of N masses needs (`eft_lab::stack`). The list is that of
 /// `eft_lab::run::SUPPORTED_MASSES` (eft-lab's own dispatch macro is crate-private);
 /// `test_stepper_supports_every_mass_count` builds a stepper for each of them.
 fn build_any(config: &LabConfig, source: Source<'_>) -> Result<Box<dyn Loop>, LabError> {
     macro_rules! dispatch {
         ($($n:literal)*) => {
-            match config.masses() {
+            eft_lab::stack::on_simulation_stack(|| match config.masses() {
                 $($n => build::<$n>(config, source),)*
                 n => Err(LabError::field(
                     "specimen.masses_kg",
                     format!("{n} masses; supported: {:?}", eft_lab::run::SUPPORTED_MASSES),
                 )),
-            }
+            })
         };
     }
     dispatch!(1 2 3 4 5 6 7 8 9 10 12 15 16 20 25 30 40 50)

@@ -1,0 +1,56 @@
+//! Deep enough stacks for simulations of many masses.
+//!
+//! eft-core keeps every array inline (`no_std`, no allocation), so a `Simulation<50, _>`
+//! with its propagator slot is about 0.7 MB, and building it holds several of those at
+//! once: setting up a 50-mass run needs about 5 MB of stack, its linear analysis about 7.
+//! That is more than the 2 MiB of a std or rayon thread (and than the 512 KiB of a
+//! secondary thread on macOS), so every entry point that builds a simulation runs on a
+//! thread of [`SIMULATION_STACK`] bytes: the pools eft-lab creates get it from [`pool`],
+//! any other caller's work moves to a scoped thread of that size ([`on_simulation_stack`]).
+
+use std::cell::Cell;
+
+use crate::error::LabError;
+
+/// Stack size of every thread that builds or steps a simulation (bytes); reserved
+/// address space, committed only as far as it is used.
+pub const SIMULATION_STACK: usize = 16 << 20;
+
+thread_local! {
+    /// Whether this thread was created with [`SIMULATION_STACK`].
+    static DEEP: Cell<bool> = const { Cell::new(false) };
+}
+
+/// Run `f` on a thread with [`SIMULATION_STACK`]: on this one if it was created with it,
+/// else on a scoped thread of that size (the caller waits; a spawn costs tens of
+/// microseconds against the milliseconds of any run).
+pub fn on_simulation_stack<T: Send>(
+    f: impl FnOnce() -> Result<T, LabError> + Send,
+) -> Result<T, LabError> {
+    if DEEP.get() {
+        return f();
+    }
+    std::thread::scope(|scope| {
+        let handle = std::thread::Builder::new()
+            .name("eft-simulation".into())
+            .stack_size(SIMULATION_STACK)
+            .spawn_scoped(scope, || {
+                DEEP.set(true);
+                f()
+            })
+            .map_err(|e| LabError::Internal(format!("cannot start a simulation thread: {e}")))?;
+        handle
+            .join()
+            .unwrap_or_else(|panic| std::panic::resume_unwind(panic))
+    })
+}
+
+/// A rayon pool of `threads` workers (0 = one per core), each with [`SIMULATION_STACK`].
+pub fn pool(threads: usize) -> Result<rayon::ThreadPool, LabError> {
+    rayon::ThreadPoolBuilder::new()
+        .num_threads(threads)
+        .stack_size(SIMULATION_STACK)
+        .start_handler(|_| DEEP.set(true))
+        .build()
+        .map_err(LabError::internal)
+}
