@@ -59,6 +59,9 @@ def assert_same_as_run(out, res, masses):
     [
         pytest.param(lambda: two_mass(prediction=True, feedforward=True), id="2-mass-best"),
         pytest.param(lambda: two_mass(velocity_source="precorrected"), id="2-mass-precorrected"),
+        # The controller's expected response from a mis-assumed structure, as eft.run does it.
+        pytest.param(lambda: two_mass(velocity_source="precorrected", assumed_stiffness_scale=1.3,
+                                      assumed_damping_scale=0.5), id="2-mass-precorrected-mismatched"),
         pytest.param(lambda: two_mass(timing="mixed", correction="none"), id="2-mass-mixed-none"),
         pytest.param(lambda: building([2000.0, 2000.0, 2000.0], [6e6, 5e6, 4e6], [5e3, 4e3, 3e3],
                                       timing="analog", velocity_source="precorrected"), id="3-mass-analog"),

@@ -252,15 +252,7 @@ fn build<const N: usize>(
 ) -> Result<Box<dyn Loop>, LabError> {
     let (cfg, mass) = eft_lab::config::core_config::<N>(config)?;
     let rate = cfg.clock.rate;
-    if !(rate.is_finite() && rate > 0.0) {
-        return Err(LabError::core(eft_core::Error::Invalid {
-            field: eft_core::Field::Rate,
-            index: 0,
-            value: rate,
-            expected: "a rate > 0 Hz",
-        }));
-    }
-    let period = 1.0 / rate;
+    let period = eft_lab::run::controller_period(rate)?;
     let command = match source {
         Source::Stream { controller_only } => LoopCommand::Stream(StreamCommand {
             mass,
@@ -277,19 +269,17 @@ fn build<const N: usize>(
                 dt: record.dt(),
                 samples: record.accel(),
             };
-            let mut x = vec![[0.0; N]; steps];
-            let mut velocity = vec![[0.0; N]; steps];
-            let mut acceleration = vec![[0.0; N]; steps];
-            eft_core::offline::expected_response(
-                &cfg.plant.structure,
+            // The controller's expected response comes from the structure it assumes
+            // (controller.assumed_*_scale), as in `run`.
+            let structure = eft_lab::run::assumed_structure(config, &cfg.plant.structure)
+                .unwrap_or(cfg.plant.structure);
+            let (_, velocity, acceleration) = eft_lab::run::expected_at_rate(
+                &structure,
                 &core_record,
                 period,
                 cfg.clock.substeps.max(1),
-                &mut x,
-                &mut velocity,
-                &mut acceleration,
-            )
-            .map_err(LabError::core)?;
+                steps,
+            )?;
             // Built only to validate the record, masses and expected response as `run` does.
             let expected = eft_core::ExpectedResponse {
                 velocity: Signal {
