@@ -2,7 +2,8 @@
 //!
 //! eft-core keeps every array inline (`no_std`, no allocation), so a `Simulation<50, _>`
 //! with its propagator slot is about 0.7 MB, and building it holds several of those at
-//! once: setting up a 50-mass run needs about 5 MB of stack, its linear analysis about 7.
+//! once: setting up a 50-mass run needs about 5 MB of stack, its linear analysis about 7
+//! (release frames, docs/numerical-safety.md).
 //! That is more than the 2 MiB of a std or rayon thread (and than the 512 KiB of a
 //! secondary thread on macOS), so every entry point that builds a simulation runs on a
 //! thread of [`SIMULATION_STACK`] bytes: the pools eft-lab creates get it from [`pool`],
