@@ -93,3 +93,41 @@ fn passing_the_physical_limits_alone_is_not_a_divergence() {
         "{peak_v} vs {no_load}"
     );
 }
+
+#[test]
+fn the_check_flags_nan_infinity_and_values_past_the_bound_only() {
+    use eft_core::{PlantState, StateBounds};
+    let b = StateBounds {
+        displacement: 1.0,
+        velocity: 2.0,
+        pressure: 3.0,
+    };
+    let bounds = [b; 2];
+    let mut s = PlantState::<2>::ZERO;
+    // At the bound is inside.
+    s.x = [1.0, -1.0];
+    s.v = [2.0, -2.0];
+    s.p = [3.0, -3.0];
+    s.z = [1e300, -1e300];
+    assert_eq!(s.first_out_of_bounds(&bounds), None);
+    for (var, index, value) in [
+        (StateVar::Displacement, 1, -1.0000001),
+        (StateVar::Velocity, 0, f64::NAN),
+        (StateVar::Pressure, 1, f64::NEG_INFINITY),
+        (StateVar::Hysteretic, 0, f64::INFINITY),
+    ] {
+        let mut t = s;
+        let slot = match var {
+            StateVar::Displacement => &mut t.x,
+            StateVar::Velocity => &mut t.v,
+            StateVar::Pressure => &mut t.p,
+            StateVar::Hysteretic => &mut t.z,
+        };
+        slot[index] = value;
+        let o = t.first_out_of_bounds(&bounds).expect("not flagged");
+        assert_eq!((o.var, o.index), (var, index));
+        assert!(o.value.to_bits() == value.to_bits());
+        let expected = [1.0, 2.0, 3.0, f64::INFINITY][var as usize];
+        assert_eq!(o.bound, expected);
+    }
+}

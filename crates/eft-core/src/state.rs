@@ -88,6 +88,18 @@ impl<const N: usize> PlantState<N> {
     /// The first entry that is non-finite or beyond its bound in `bounds` (x, v, p per
     /// actuator; the hysteretic variables need only be finite), in the order x, v, p, z.
     pub fn first_out_of_bounds(&self, bounds: &[StateBounds; N]) -> Option<OutOfBounds> {
+        // The step path's check: one branch-free pass, false for NaN and infinities too
+        // (every comparison with NaN is false); only a failing state takes the search below.
+        let mut inside = true;
+        for (i, b) in bounds.iter().enumerate() {
+            inside &= (self.x[i].abs() <= b.displacement)
+                & (self.v[i].abs() <= b.velocity)
+                & (self.p[i].abs() <= b.pressure)
+                & self.z[i].is_finite();
+        }
+        if inside {
+            return None;
+        }
         // Out of bounds: non-finite (the hysteretic bound is infinite), or beyond the bound.
         let find = |a: &[f64; N], var: StateVar, bound: fn(&StateBounds) -> f64| {
             a.iter()
