@@ -2,7 +2,8 @@
 
 /// Call `$f::<N>($args)` for the N equal to `$n`, on a thread with the stack a
 /// simulation of N masses needs (`crate::stack`), or return a `LabError` naming the
-/// supported counts.
+/// supported counts. Public so that eft-py dispatches its stepper with the same list.
+#[macro_export]
 macro_rules! with_masses {
     ($n:expr, $f:ident($($arg:expr),*)) => {
         $crate::stack::on_simulation_stack(|| match $n {
@@ -32,4 +33,4 @@ macro_rules! with_masses {
     };
 }
 
-pub(crate) use with_masses;
+pub(crate) use crate::with_masses;

@@ -361,6 +361,38 @@ struct Stream<'a> {
 
 type Written = (u64, BTreeMap<String, u64>, u32);
 
+/// The schemas of an eft file and its ground-motion channel, as every writer adds them.
+pub(crate) struct Layout {
+    /// Schema id of the per-actuator messages.
+    pub(crate) actuator_schema: u16,
+    /// Schema id of the per-mass messages.
+    pub(crate) mass_schema: u16,
+    /// Channel id of the ground motion.
+    pub(crate) ground_channel: u16,
+}
+
+/// Add the three schemas and the ground-motion channel to `w`.
+pub(crate) fn add_layout<W: std::io::Write + std::io::Seek>(
+    w: &mut mcap::Writer<W>,
+) -> Result<Layout, mcap::McapError> {
+    let mut schema =
+        |t: &MessageType| w.add_schema(t.name, SCHEMA_ENCODING, t.schema_text().as_bytes());
+    let ground_schema = schema(&GROUND_MOTION)?;
+    let actuator_schema = schema(&ACTUATOR)?;
+    let mass_schema = schema(&MASS)?;
+    let ground_channel = w.add_channel(
+        ground_schema,
+        GROUND_MOTION_TOPIC,
+        MESSAGE_ENCODING,
+        &BTreeMap::from([("units".to_string(), GROUND_MOTION.units())]),
+    )?;
+    Ok(Layout {
+        actuator_schema,
+        mass_schema,
+        ground_channel,
+    })
+}
+
 fn write_file(
     file: &File,
     path: &Path,
@@ -418,21 +450,13 @@ fn write_file(
     })
     .map_err(err)?;
 
-    let mut schema =
-        |t: &MessageType| w.add_schema(t.name, SCHEMA_ENCODING, t.schema_text().as_bytes());
-    let ground_schema = schema(&GROUND_MOTION).map_err(err)?;
-    let actuator_schema = schema(&ACTUATOR).map_err(err)?;
-    let mass_schema = schema(&MASS).map_err(err)?;
+    let Layout {
+        actuator_schema,
+        mass_schema,
+        ground_channel,
+    } = add_layout(&mut w).map_err(err)?;
 
     let mut names = Vec::new();
-    let ground_channel = w
-        .add_channel(
-            ground_schema,
-            GROUND_MOTION_TOPIC,
-            MESSAGE_ENCODING,
-            &BTreeMap::from([("units".to_string(), GROUND_MOTION.units())]),
-        )
-        .map_err(err)?;
     names.push(GROUND_MOTION_TOPIC.to_string());
     let mut streams = vec![Stream {
         time: &first.signals.time,

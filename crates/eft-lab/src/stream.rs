@@ -22,8 +22,8 @@ use serde::{Deserialize, Serialize};
 use crate::config::LabConfig;
 use crate::error::LabError;
 use crate::mcap_out::{
-    ACTUATOR, CDR_LE_HEADER, CHUNK_SIZE, GROUND_MOTION, GROUND_MOTION_TOPIC, MASS,
-    MESSAGE_ENCODING, McapOptions, MessageType, SCHEMA_ENCODING, actuator_topic, mass_topic,
+    ACTUATOR, CDR_LE_HEADER, CHUNK_SIZE, MASS, MESSAGE_ENCODING, McapOptions, MessageType,
+    actuator_topic, mass_topic,
 };
 use crate::record::Record;
 use crate::run::TripSummary;
@@ -152,19 +152,11 @@ fn run_n<const N: usize>(
         ],
     ))
     .map_err(err)?;
-    let mut schema =
-        |t: &MessageType| w.add_schema(t.name, SCHEMA_ENCODING, t.schema_text().as_bytes());
-    let ground_schema = schema(&GROUND_MOTION).map_err(err)?;
-    let actuator_schema = schema(&ACTUATOR).map_err(err)?;
-    let mass_schema = schema(&MASS).map_err(err)?;
-    let ground = w
-        .add_channel(
-            ground_schema,
-            GROUND_MOTION_TOPIC,
-            MESSAGE_ENCODING,
-            &BTreeMap::from([("units".to_string(), GROUND_MOTION.units())]),
-        )
-        .map_err(err)?;
+    let crate::mcap_out::Layout {
+        actuator_schema,
+        mass_schema,
+        ground_channel: ground,
+    } = crate::mcap_out::add_layout(&mut w).map_err(err)?;
     let mut channels = [(0u16, 0u16); N];
     for (i, ch) in channels.iter_mut().enumerate() {
         let channel_meta = |t: &MessageType| {

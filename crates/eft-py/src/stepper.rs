@@ -309,23 +309,11 @@ fn build<const N: usize>(
     Ok(Box::new(sim))
 }
 
-/// `build::<N>` for the configuration's mass count, on a thread with the stack a
-/// simulation of N masses needs (`eft_lab::stack`). The list is that of
-/// `eft_lab::run::SUPPORTED_MASSES` (eft-lab's own dispatch macro is crate-private);
+/// `build::<N>` for the configuration's mass count, through eft-lab's own dispatch (the
+/// same supported counts, on a thread with the stack N masses need);
 /// `test_stepper_supports_every_mass_count` builds a stepper for each of them.
 fn build_any(config: &LabConfig, source: Source<'_>) -> Result<Box<dyn Loop>, LabError> {
-    macro_rules! dispatch {
-        ($($n:literal)*) => {
-            eft_lab::stack::on_simulation_stack(|| match config.masses() {
-                $($n => build::<$n>(config, source),)*
-                n => Err(LabError::field(
-                    "specimen.masses_kg",
-                    format!("{n} masses; supported: {:?}", eft_lab::run::SUPPORTED_MASSES),
-                )),
-            })
-        };
-    }
-    dispatch!(1 2 3 4 5 6 7 8 9 10 12 15 16 20 25 30 40 50)
+    eft_lab::with_masses!(config.masses(), build(config, source))
 }
 
 /// A per-actuator value as Python sees it: a float for one mass, a tuple otherwise.
