@@ -1,7 +1,8 @@
 //! The integrated state of the plant: per mass x, v; per actuator p; per story z.
 
 use crate::error::StateVar;
-use crate::hydraulics::{Actuator, PAPER_BULK_MODULUS, Valve};
+use crate::hydraulics::{Actuator, Valve};
+use crate::interlock::Limits;
 
 /// How many times its physical limit a state may reach before the run counts as diverged.
 ///
@@ -12,8 +13,8 @@ use crate::hydraulics::{Actuator, PAPER_BULK_MODULUS, Valve};
 /// to a thousand, and it crosses the bound within a few e-foldings of the last sane value.
 pub const DIVERGENCE_FACTOR: f64 = 1000.0;
 
-/// Magnitudes of one actuator's state that no physical test reaches (see
-/// [`DIVERGENCE_FACTOR`]); beyond them, or at a non-finite value, the run has diverged.
+/// Magnitudes of one actuator's state that no physical test reaches: the factor times its
+/// physical interlock limits ([`Limits::physical`], see [`DIVERGENCE_FACTOR`]); beyond them, or at a non-finite value, the run has diverged.
 #[derive(Clone, Copy, Debug, PartialEq)]
 pub struct StateBounds {
     /// Largest |x| (m): the factor times half the stroke `4 beta C12 / A`.
@@ -27,10 +28,11 @@ pub struct StateBounds {
 impl StateBounds {
     /// The divergence bounds of an actuator driven by `valve`.
     pub fn of(actuator: &Actuator, valve: &Valve) -> Self {
+        let physical = Limits::physical(actuator, valve);
         StateBounds {
-            displacement: DIVERGENCE_FACTOR * 0.5 * actuator.stroke(PAPER_BULK_MODULUS),
-            velocity: DIVERGENCE_FACTOR * valve.q_max / actuator.area,
-            pressure: DIVERGENCE_FACTOR * actuator.supply_pressure,
+            displacement: DIVERGENCE_FACTOR * physical.stroke,
+            velocity: DIVERGENCE_FACTOR * physical.velocity,
+            pressure: DIVERGENCE_FACTOR * physical.pressure,
         }
     }
 }
