@@ -32,7 +32,7 @@ fn config(rate: f64) -> LabConfig {
     let mut c = LabConfig::default();
     c.controller.rate_hz = rate;
     c.controller.correction = "linear".into();
-    c.controller.prediction = true;
+    c.controller.prediction = eft_lab::config::PredictionChoice::BEST;
     c.controller.feedforward = true;
     c
 }

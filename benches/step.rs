@@ -60,7 +60,7 @@ fn sdof(law: FlowLaw, corr: Correction, timing: Timing, integrator: Integrator) 
     let mut c = Config::paper(Valve::gpm90(law), corr);
     c.clock.timing = timing;
     c.integrator = integrator;
-    c.controllers[0].prediction = true;
+    c.controllers[0].prediction = eft_core::Prediction::Model;
     c.controllers[0].feedforward = true;
     c.limits = [Limits::NONE];
     c
@@ -116,7 +116,7 @@ fn building<const N: usize>(integrator: Integrator) -> Config<N> {
     let a = Actuator::paper();
     let v = Valve::gpm90(FlowLaw::Linear);
     let mut ctrl = ControllerParams::matched(&a, &v, Correction::Linear);
-    ctrl.prediction = true;
+    ctrl.prediction = eft_core::Prediction::Model;
     ctrl.feedforward = true;
     Config {
         plant: Plant {
@@ -132,6 +132,7 @@ fn building<const N: usize>(integrator: Integrator) -> Config<N> {
             rate: RATE,
             substeps: 4,
             delay: 1,
+            force_loop_multiple: 1,
         },
         integrator,
         seed: 1,
@@ -190,7 +191,7 @@ fn building_hysteretic<const N: usize>(b: Bencher, h: Hysteresis) {
 /// named flow law and correction.
 fn elcentro_config(law: FlowLaw, corr: Correction) -> Config<1> {
     let mut c = Config::paper(Valve::gpm90(law), corr);
-    c.controllers[0].prediction = true;
+    c.controllers[0].prediction = eft_core::Prediction::Model;
     c.controllers[0].feedforward = true;
     c
 }

@@ -17,7 +17,11 @@ fn force_error(
     let mut cfg = Config::paper(Valve::gpm90(FlowLaw::Linear), correction);
     cfg.clock.timing = timing;
     cfg.clock.rate = rate;
-    cfg.controllers[0].prediction = prediction;
+    cfg.controllers[0].prediction = if prediction {
+        eft_core::Prediction::First
+    } else {
+        eft_core::Prediction::None
+    };
     cfg.controllers[0].feedforward = feedforward;
     let cmd = GroundMotion::new(Record { dt, samples: &a }, [7940.0]).unwrap();
     let samples = common::run(&cfg, cmd, (31.0 * rate) as usize);

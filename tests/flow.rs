@@ -111,7 +111,7 @@ proptest! {
         cfg.clock.substeps = substeps;
         cfg.clock.delay = delay;
         cfg.controllers[0].correction_gain = gain;
-        cfg.controllers[0].prediction = prediction;
+        cfg.controllers[0].prediction = if prediction { eft_core::Prediction::Model } else { eft_core::Prediction::None };
         cfg.controllers[0].feedforward = feedforward;
         if !limits_on {
             cfg.limits = [Limits::NONE];

@@ -207,7 +207,7 @@ fn propagator_equals_plain_rk4_to_rounding() {
             cfg.clock.timing = timing;
             cfg.integrator = integrator;
             cfg.controllers[0].velocity_source = source;
-            cfg.controllers[0].prediction = true;
+            cfg.controllers[0].prediction = eft_core::Prediction::Model;
             cfg.controllers[0].feedforward = true;
             let cmd = GroundMotion::new(record, [7940.0])
                 .unwrap()

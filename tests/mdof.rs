@@ -43,7 +43,7 @@ fn rayleigh_coefficients_give_the_target_damping_at_both_modes() {
 
 fn sdof_config() -> Config<1> {
     let mut c = Config::paper(Valve::gpm90(FlowLaw::Linear), Correction::Linear);
-    c.controllers[0].prediction = true;
+    c.controllers[0].prediction = eft_core::Prediction::Model;
     c.controllers[0].feedforward = true;
     c
 }
@@ -139,6 +139,7 @@ fn mdof_effective_force_testing_reproduces_the_base_excited_response() {
             rate: 4096.0,
             substeps: 2,
             delay: 0,
+            force_loop_multiple: 1,
         },
         integrator: Integrator::Auto,
         seed: 0,

@@ -87,7 +87,7 @@ fn construction_and_stepping_never_allocate() {
         let mut cfg = Config::paper(Valve::gpm90(law), corr);
         cfg.clock.timing = timing;
         cfg.integrator = integrator;
-        cfg.controllers[0].prediction = true;
+        cfg.controllers[0].prediction = eft_core::Prediction::Model;
         cfg.controllers[0].feedforward = true;
         cfg.sensors[0].velocity = noisy;
         cfg.sensors[0].force = SensorParams {

@@ -3,7 +3,7 @@
 use std::path::PathBuf;
 
 use clap::Args;
-use eft_lab::config::LabConfig;
+use eft_lab::config::{LabConfig, PredictionChoice};
 use eft_lab::error::LabError;
 use eft_lab::inputs::{Overrides, RecordRequest};
 use eft_lab::record::{Format, Units};
@@ -96,12 +96,21 @@ pub(crate) struct ConfigArgs {
     /// Velocity feedback correction: none, linear or nonlinear (with --single).
     #[arg(long)]
     pub(crate) correction: Option<String>,
-    /// Predict the velocity across the hold and delay (with --single).
-    #[arg(long)]
-    pub(crate) prediction: bool,
+    /// Predict the velocity across the hold and delay (with --single): none, first,
+    /// second, model, polynomial or adaptive; the flag alone picks the best (model).
+    #[arg(long, value_name = "KIND", num_args = 0..=1, default_missing_value = "model", value_parser = parse_prediction)]
+    pub(crate) prediction: Option<PredictionChoice>,
+    /// Digital timing: close an inner force loop at this multiple of the controller rate
+    /// (its own hold, no delay; the substeps must be a multiple of it).
+    #[arg(long, value_name = "M")]
+    pub(crate) force_loop_multiple: Option<usize>,
     /// Feed the command forward through the inverse force-loop lag (with --single).
     #[arg(long)]
     pub(crate) feedforward: bool,
+}
+
+fn parse_prediction(s: &str) -> Result<PredictionChoice, String> {
+    PredictionChoice::parse(s)
 }
 
 impl ConfigArgs {
@@ -119,7 +128,8 @@ impl ConfigArgs {
             delay_periods: self.delay,
             substeps: self.substeps,
             correction: self.correction.clone(),
-            prediction: self.prediction.then_some(true),
+            prediction: self.prediction,
+            force_loop_multiple: self.force_loop_multiple,
             feedforward: self.feedforward.then_some(true),
         }
         .apply(&mut cfg)?;

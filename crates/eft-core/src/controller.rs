@@ -3,6 +3,7 @@
 //! It sees only what a real controller sees: the command (known before the test) and the
 //! measurements, and returns servovalve volts, so the same code can drive real hardware.
 
+use crate::compensation::{Feedforward, Lead, MassModel, Prediction, Predictor};
 use crate::error::{Error, Field, non_negative, positive};
 use crate::hydraulics::{Actuator, Valve};
 use crate::math::{sgn, sqrt};
@@ -37,10 +38,11 @@ pub struct ControllerParams {
     pub correction: Correction,
     /// Velocity used by the correction.
     pub velocity_source: VelocitySource,
-    /// Predict the velocity across the hold and delay with the acceleration.
-    pub prediction: bool,
-    /// Feed the command forward through the inverse of the force-loop lag `a / (s + a)`,
-    /// looking ahead across the hold and delay.
+    /// How the measured velocity is carried across the hold and delay.
+    pub prediction: Prediction,
+    /// Feed the command forward through the inverse of the force loop, with the command's
+    /// known future values over the window where the output acts (the law depends on the
+    /// timing; see `docs/compensation.md`).
     pub feedforward: bool,
     /// Scale on the correction volts (1 = matched; 0.8 = 20 % low).
     pub correction_gain: f64,
@@ -59,10 +61,11 @@ pub struct ControllerParams {
     /// Floor on the root `sqrt(1 - sgn(alpha) p / ps)` of the nonlinear correction, which
     /// bounds its gain at `1 / min_root` times the linear one near the supply pressure.
     pub min_root: f64,
-    /// How long after sampling the command volts act (s): hold and delay; set by the timing.
-    pub command_lead: f64,
-    /// How long after the velocity was measured the correction acts (s); set by the timing.
-    pub velocity_lead: f64,
+    /// The controller's model of the structure at its mass, for the second-order, model
+    /// and adaptive predictions.
+    pub model: MassModel,
+    /// Where the output acts; set from the clock by [`crate::Config::controller`].
+    pub lead: Lead,
 }
 
 impl ControllerParams {
@@ -73,7 +76,7 @@ impl ControllerParams {
             cf: 2.8e-5,
             correction,
             velocity_source: VelocitySource::Measured,
-            prediction: false,
+            prediction: Prediction::None,
             feedforward: false,
             correction_gain: 1.0,
             area: actuator.area,
@@ -83,8 +86,8 @@ impl ControllerParams {
             kc: valve.drive.kc(),
             supply_pressure: actuator.supply_pressure,
             min_root: 0.1,
-            command_lead: 0.0,
-            velocity_lead: 0.0,
+            model: MassModel::default(),
+            lead: Lead::ANALOG,
         }
     }
 
@@ -106,8 +109,24 @@ impl ControllerParams {
                 expected: "a root floor in (0, 1]",
             });
         }
-        non_negative(Field::Correction, i, self.command_lead)?;
-        non_negative(Field::Correction, i, self.velocity_lead)
+        let l = &self.lead;
+        non_negative(Field::Rate, i, l.period)?;
+        non_negative(Field::Sensor, i, l.velocity_delay)?;
+        if l.force_loop_multiple == 0 {
+            return Err(Error::Invalid {
+                field: Field::Rate,
+                index: i,
+                value: 0.0,
+                expected: "at least one force-loop period per controller period",
+            });
+        }
+        if self.prediction.needs_model() {
+            let m = &self.model;
+            positive(Field::Mass, i, m.mass)?;
+            non_negative(Field::StoryStiffness, i, m.stiffness)?;
+            non_negative(Field::StoryDamping, i, m.damping)?;
+        }
+        Ok(())
     }
 
     /// The assumed force-loop pole `a = (A / C12) Kv Kc CF` (1/s).
@@ -135,6 +154,36 @@ pub struct ControllerInput {
     pub velocity: f64,
     /// Accelerometer (m/s^2).
     pub acceleration: f64,
+    /// Command force at the start and end of the window where this sample's output acts,
+    /// `f(t + s1)` and `f(t + s2)` with `(s1, s2) =` [`Controller::window`] (N); known
+    /// before the test, so exact.
+    pub window_force_cmd: [f64; 2],
+    /// Mean expected velocity over that window (m/s), for the precorrected source.
+    pub window_expected_velocity: f64,
+}
+
+impl ControllerInput {
+    /// This input with the look-ahead of actuator `i` taken from the command sampled at the
+    /// window's ends, `[f(t + s1), f(t + s2)]` ([`Controller::window`]). The expected
+    /// velocity is taken as linear over the window, so its mean is the mean of the ends.
+    #[inline]
+    pub fn looking_ahead<const N: usize>(
+        mut self,
+        window: &[crate::command::CommandSample<N>; 2],
+        i: usize,
+    ) -> Self {
+        let [w1, w2] = window;
+        if let (Some(f1), Some(f2), Some(v1), Some(v2)) = (
+            w1.force.get(i),
+            w2.force.get(i),
+            w1.velocity.get(i),
+            w2.velocity.get(i),
+        ) {
+            self.window_force_cmd = [*f1, *f2];
+            self.window_expected_velocity = 0.5 * (v1 + v2);
+        }
+        self
+    }
 }
 
 /// The controller's volts for one actuator.
@@ -150,20 +199,20 @@ pub struct ControllerOutput {
     pub drive_volts: f64,
 }
 
-/// A validated controller with its derived constants.
+/// A validated controller with its derived constants and the state of its predictor.
 #[derive(Clone, Copy, Debug, PartialEq)]
 pub struct Controller {
     params: ControllerParams,
-    /// Lead applied to the command rate: hold/delay, plus 1/a with feedforward.
-    rate_lead: f64,
+    /// How the command volts are formed from the command and its look-ahead.
+    feedforward: Feedforward,
+    /// The velocity across the lead (stateful for the polynomial and adaptive choices).
+    predictor: Predictor,
+    /// Whether the output is sampled and held (it then acts over a window ahead).
+    sampled: bool,
     /// Linear correction gain `gain A / (Kv Kc)` (V per m/s).
     linear_gain: f64,
     /// Nonlinear correction gain at zero pressure `gain A / (q_max Kc)` (V per m/s).
     nonlinear_gain: f64,
-    /// Lead applied to the velocity (s); zero without prediction.
-    v_lead: f64,
-    /// Lead applied to the expected velocity (s); zero without prediction.
-    v_exp_lead: f64,
     min_root_sq: f64,
     inv_area: f64,
     inv_ps: f64,
@@ -178,23 +227,33 @@ impl Controller {
 
     /// Derive the constants of parameters already validated.
     pub(crate) fn from_validated(params: ControllerParams) -> Self {
-        let rate_lead = if params.feedforward {
-            params.command_lead + 1.0 / params.loop_pole()
+        let lead = params.lead;
+        let (_, s2) = lead.window();
+        let sampled = s2 > 0.0;
+        // Analog: no window to predict across.
+        let prediction = if sampled {
+            params.prediction
         } else {
-            0.0
-        };
-        let (v_lead, v_exp_lead) = if params.prediction {
-            (params.velocity_lead, params.command_lead)
-        } else {
-            (0.0, 0.0)
+            Prediction::None
         };
         Controller {
             params,
-            rate_lead,
+            feedforward: Feedforward::new(
+                params.feedforward,
+                &lead,
+                params.loop_pole(),
+                params.area * params.area / params.compressibility,
+            ),
+            predictor: Predictor::new(
+                prediction,
+                &lead,
+                &params.model,
+                params.loop_pole(),
+                params.area * params.area / params.compressibility,
+            ),
+            sampled,
             linear_gain: params.correction_gain * params.area / (params.flow_gain * params.kc),
             nonlinear_gain: params.correction_gain * params.area / (params.q_max * params.kc),
-            v_lead,
-            v_exp_lead,
             min_root_sq: params.min_root * params.min_root,
             inv_area: 1.0 / params.area,
             inv_ps: 1.0 / params.supply_pressure,
@@ -206,27 +265,84 @@ impl Controller {
         &self.params
     }
 
-    /// The velocity the correction acts on, predicted ahead when prediction is on.
+    /// The window `(s1, s2)` (s after a sample) where its output acts: where the caller
+    /// samples the command for [`ControllerInput::window_force_cmd`].
+    pub fn window(&self) -> (f64, f64) {
+        self.params.lead.window()
+    }
+
+    /// Forget the predictor's history (the adaptive fit starts again from the model).
+    pub fn reset(&mut self) {
+        self.predictor.reset();
+    }
+
+    /// The adaptive predictor's coefficients on `(v, tau a, w f' / m)`; (1, 1, 1) with a
+    /// matched model and no delay error. Other predictors report their fixed start.
+    pub fn adaptive_coefficients(&self) -> [f64; 3] {
+        self.predictor.coefficients()
+    }
+
+    /// The command rate the predictors use: the secant of the known command from now to
+    /// the window's end (the rate itself in analog timing).
     #[inline]
-    fn correction_velocity(&self, inp: &ControllerInput) -> f64 {
+    fn horizon_rate(&self, inp: &ControllerInput) -> f64 {
+        let (_, s2) = self.params.lead.window();
+        if s2 > 0.0 {
+            (inp.window_force_cmd[1] - inp.force_cmd) / s2
+        } else {
+            inp.force_cmd_rate
+        }
+    }
+
+    /// The jerk of the mass from the controller's model and the known command rate,
+    /// `(f' - k v - c a) / m`; zero without a model.
+    #[inline]
+    fn jerk(&self, inp: &ControllerInput) -> f64 {
+        let m = &self.params.model;
+        if m.mass > 0.0 {
+            (self.horizon_rate(inp) - m.stiffness * inp.velocity - m.damping * inp.acceleration)
+                / m.mass
+        } else {
+            0.0
+        }
+    }
+
+    /// The velocity the correction acts on at this sample: predicted across the lead by
+    /// the configured predictor (advancing its state), or the precorrected one.
+    #[inline]
+    pub fn correction_velocity(&mut self, inp: &ControllerInput) -> f64 {
+        let rate = self.horizon_rate(inp);
         match self.params.velocity_source {
-            VelocitySource::Measured => inp.velocity + self.v_lead * inp.acceleration,
+            VelocitySource::Measured => {
+                self.predictor
+                    .predict(inp.velocity, inp.acceleration, inp.displacement, rate)
+            }
             VelocitySource::Precorrected => {
-                inp.expected_velocity + self.v_exp_lead * inp.expected_acceleration
+                if self.sampled && self.params.prediction != Prediction::None {
+                    inp.window_expected_velocity
+                } else {
+                    inp.expected_velocity
+                }
             }
         }
     }
 
-    /// Command and correction volts: the part a digital controller may send through a DAC.
+    /// Command and correction volts for correction velocity `v` (no state is touched).
     #[inline]
-    pub fn reference(&self, inp: &ControllerInput) -> (f64, f64) {
+    pub fn reference_at(&self, inp: &ControllerInput, v: f64) -> (f64, f64) {
         let cf = self.params.cf;
-        let vc = cf * (inp.force_cmd + self.rate_lead * inp.force_cmd_rate);
+        let u = self.feedforward.force(
+            inp.force_cmd,
+            inp.force_cmd_rate,
+            inp.window_force_cmd,
+            inp.acceleration,
+            self.jerk(inp),
+        );
+        let vc = cf * u;
         let vvfc = match self.params.correction {
             Correction::None => 0.0,
-            Correction::Linear => self.linear_gain * self.correction_velocity(inp),
+            Correction::Linear => self.linear_gain * v,
             Correction::Nonlinear => {
-                let v = self.correction_velocity(inp);
                 // The sign of alpha is taken from the linearly corrected drive, which does
                 // not depend on the root being computed.
                 let s = sgn(vc - cf * inp.force + self.linear_gain * v);
@@ -237,16 +353,42 @@ impl Controller {
         (vc, vvfc)
     }
 
+    /// Command and correction volts of one sample: the part a digital controller may send
+    /// through a DAC. Advances the predictor.
+    #[inline]
+    pub fn reference(&mut self, inp: &ControllerInput) -> (f64, f64) {
+        let v = self.correction_velocity(inp);
+        self.reference_at(inp, v)
+    }
+
     /// Close the force loop around `reference` volts: `Ve = reference - CF F`.
     #[inline]
     pub fn force_loop(&self, reference: f64, force: f64) -> f64 {
         reference - self.params.cf * force
     }
 
-    /// The whole controller: command, correction and force loop.
+    /// The whole controller at one sample: command, correction and force loop. Advances
+    /// the predictor.
     #[inline]
-    pub fn update(&self, inp: &ControllerInput) -> ControllerOutput {
-        let (vc, vvfc) = self.reference(inp);
+    pub fn update(&mut self, inp: &ControllerInput) -> ControllerOutput {
+        let v = self.correction_velocity(inp);
+        self.output_at(inp, v)
+    }
+
+    /// The whole controller evaluated continuously (analog timing): the velocity as
+    /// measured (or expected), no state touched.
+    #[inline]
+    pub fn continuous(&self, inp: &ControllerInput) -> ControllerOutput {
+        let v = match self.params.velocity_source {
+            VelocitySource::Measured => inp.velocity,
+            VelocitySource::Precorrected => inp.expected_velocity,
+        };
+        self.output_at(inp, v)
+    }
+
+    #[inline]
+    fn output_at(&self, inp: &ControllerInput, v: f64) -> ControllerOutput {
+        let (vc, vvfc) = self.reference_at(inp, v);
         let vf = self.params.cf * inp.force;
         ControllerOutput {
             command_volts: vc,

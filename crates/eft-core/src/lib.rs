@@ -16,6 +16,7 @@
 )]
 
 pub mod command;
+pub mod compensation;
 pub mod controller;
 pub mod error;
 pub mod hydraulics;
@@ -33,6 +34,7 @@ pub mod structure;
 pub use command::{
     Command, CommandSample, ExpectedResponse, GroundMotion, Record, Signal, SineForce,
 };
+pub use compensation::{Lead, MassModel, Prediction};
 pub use controller::{
     Controller, ControllerInput, ControllerOutput, ControllerParams, Correction, VelocitySource,
 };

@@ -47,3 +47,18 @@ pub fn sgn(x: f64) -> f64 {
         0.0
     }
 }
+
+/// `e^x`.
+#[inline]
+pub fn exp(x: f64) -> f64 {
+    libm::exp(x)
+}
+
+/// `x^n` by repeated multiplication (set-up only: n is a small count).
+pub fn powi(x: f64, n: i32) -> f64 {
+    let mut p = 1.0;
+    for _ in 0..n.unsigned_abs() {
+        p *= x;
+    }
+    if n < 0 { 1.0 / p } else { p }
+}

@@ -10,6 +10,7 @@
 //!   computed digitally and added through a held, delayed DAC.
 
 use crate::command::{Command, CommandSample};
+use crate::compensation::{Lead, MassModel};
 use crate::controller::{
     Controller, ControllerInput, ControllerOutput, ControllerParams, Correction, VelocitySource,
 };
@@ -48,6 +49,11 @@ pub struct Clock {
     pub substeps: usize,
     /// Computation delay in controller periods (digital and mixed), at most 64.
     pub delay: usize,
+    /// Digital timing: force-loop periods per controller period. 1 closes the force loop in
+    /// the controller's own (held, delayed) computation; M > 1 adds an inner force loop at
+    /// M times the rate with its own hold and no delay, around the held, delayed command
+    /// and correction. `substeps` must be a multiple of it.
+    pub force_loop_multiple: usize,
 }
 
 /// How the plant is advanced over a substep.
@@ -128,7 +134,10 @@ impl Config<1> {
                 actuators: [actuator],
                 valves: [valve],
             },
-            controllers: [ControllerParams::matched(&actuator, &valve, correction)],
+            controllers: [ControllerParams {
+                model: MassModel::of(&Structure::paper_specimen(), 0),
+                ..ControllerParams::matched(&actuator, &valve, correction)
+            }],
             sensors: [SensorSet::IDEAL],
             limits: [Limits::physical(&actuator, &valve)],
             clock: Clock {
@@ -136,10 +145,35 @@ impl Config<1> {
                 rate: 4096.0,
                 substeps: 4,
                 delay: 1,
+                force_loop_multiple: 1,
             },
             integrator: Integrator::Auto,
             seed: 1,
         }
+    }
+}
+
+impl<const N: usize> Config<N> {
+    /// Controller `i` as the simulation runs it: its parameters with the lead of the clock
+    /// and of its velocity channel. The one place the lead is set, for the simulation and
+    /// for a controller run alone on real hardware.
+    pub fn controller(&self, i: usize) -> Result<Controller, Error> {
+        if i >= N {
+            return Err(invalid(
+                Field::Correction,
+                i,
+                i as f64,
+                "an actuator of the config",
+            ));
+        }
+        Controller::new(self.controller_params(i), i)
+    }
+
+    /// The parameters of controller `i < N` with the lead set.
+    fn controller_params(&self, i: usize) -> ControllerParams {
+        let mut p = self.controllers[i];
+        p.lead = Lead::of(&self.clock, self.sensors[i].velocity.delay);
+        p
     }
 }
 
@@ -298,6 +332,8 @@ impl<const N: usize> Model<N> {
             displacement: g.displacement.gain * s.x[i],
             velocity: g.velocity.gain * s.v[i],
             acceleration: g.acceleration.gain * acc[i],
+            window_force_cmd: [cmd.force[i]; 2],
+            window_expected_velocity: cmd.velocity[i],
         }
     }
 
@@ -361,7 +397,7 @@ impl<const N: usize> Model<N> {
                 }
                 _ => {
                     let inp = self.analog_input(i, s, &out.v, &force, cmd);
-                    self.controllers[i].update(&inp).drive_volts
+                    self.controllers[i].continuous(&inp).drive_volts
                 }
             };
             // Eq. 16: C12 p' = q - G p - A v.
@@ -462,6 +498,10 @@ pub struct Simulation<const N: usize, C> {
     trip: Option<Trip>,
     propagator: Option<Linear<N>>,
     fastest_eigenvalue: f64,
+    /// Offsets `(s1, s2)` of the window where a sample's output acts.
+    window: (f64, f64),
+    /// Force-loop periods per controller period (digital timing).
+    inner: usize,
 }
 
 fn invalid(field: Field, index: usize, value: f64, expected: &'static str) -> Error {
@@ -492,14 +532,25 @@ impl<const N: usize, C: Command<N>> Simulation<N, C> {
                 "a delay within the 64-period buffer",
             ));
         }
+        let inner = clock.force_loop_multiple;
+        if inner == 0 || (inner > 1 && clock.timing != Timing::Digital) {
+            return Err(invalid(
+                Field::Rate,
+                0,
+                inner as f64,
+                "a force-loop multiple of 1, or more with digital timing",
+            ));
+        }
+        if clock.substeps % inner != 0 {
+            return Err(invalid(
+                Field::Substeps,
+                0,
+                clock.substeps as f64,
+                "substeps a multiple of the force-loop multiple",
+            ));
+        }
         let period = 1.0 / clock.rate;
-        // The output acts, on average, half a period after it is held, plus the delay.
-        let lead = match clock.timing {
-            Timing::Analog => 0.0,
-            Timing::Digital | Timing::Mixed => (clock.delay as f64 + 0.5) * period,
-        };
-        let mut params = config.controllers;
-        for (i, p) in params.iter_mut().enumerate() {
+        for (i, p) in config.controllers.iter().enumerate() {
             let set = &config.sensors[i];
             for sp in [
                 &set.force,
@@ -510,12 +561,7 @@ impl<const N: usize, C: Command<N>> Simulation<N, C> {
                 sp.validate(i)?;
             }
             config.limits[i].validate(i)?;
-            p.command_lead = lead;
-            p.velocity_lead = match clock.timing {
-                Timing::Analog => 0.0,
-                _ => lead + set.velocity.delay as f64 * period,
-            };
-            p.validate(i)?;
+            config.controller(i)?;
             if p.velocity_source == VelocitySource::Precorrected
                 && p.correction != Correction::None
                 && !command.has_expected_response()
@@ -523,7 +569,8 @@ impl<const N: usize, C: Command<N>> Simulation<N, C> {
                 return Err(Error::NoExpectedResponse { actuator: i });
             }
         }
-        let controllers = params.map(Controller::from_validated);
+        let controllers: [Controller; N] =
+            core::array::from_fn(|i| Controller::from_validated(config.controller_params(i)));
         let model = Model::new(config.plant, controllers, config.sensors, clock.timing);
         let substep = period / clock.substeps as f64;
         let deriv =
@@ -560,7 +607,7 @@ impl<const N: usize, C: Command<N>> Simulation<N, C> {
             match clock.timing {
                 Timing::Analog => Linear::Substep(step),
                 Timing::Digital | Timing::Mixed => {
-                    Linear::Period(HeldPropagator::compose(&step, clock.substeps))
+                    Linear::Period(HeldPropagator::compose(&step, clock.substeps / inner))
                 }
             }
         });
@@ -600,6 +647,8 @@ impl<const N: usize, C: Command<N>> Simulation<N, C> {
             trip: None,
             propagator,
             fastest_eigenvalue: fastest,
+            window: Lead::of(&clock, 0).window(),
+            inner,
         })
     }
 
@@ -667,11 +716,36 @@ impl<const N: usize, C: Command<N>> Simulation<N, C> {
         out
     }
 
-    /// The volts the controller sends to its hold at a sample of `state` under `cmd`,
-    /// before the computation delay: the drive Ve (digital; analog: the drive applied
-    /// now), or the reference Vc + Vvfc (mixed). The sensors are taken as perfect apart
-    /// from their gains. Off the step path, for linearisation like [`Self::derivative`].
-    pub fn sampled_volts(&self, state: &PlantState<N>, cmd: &CommandSample<N>) -> [f64; N] {
+    /// The volts the controller sends to its hold at a sample of `state` under the command
+    /// `cmd` and its look-ahead `window` (at `t + s1`, `t + s2`), before the computation
+    /// delay: the drive Ve (digital; analog: the drive applied now), or the reference
+    /// Vc + Vvfc (mixed, or digital with an inner force loop). Copies of the controllers
+    /// first see the samples of `history` (oldest first, at rest command), so a predictor
+    /// with memory can be linearised too. The sensors are taken as perfect apart from
+    /// their gains. Off the step path, for linearisation like [`Self::derivative`].
+    pub fn sampled_volts(
+        &self,
+        history: &[PlantState<N>],
+        state: &PlantState<N>,
+        cmd: &CommandSample<N>,
+        window: &[CommandSample<N>; 2],
+    ) -> [f64; N] {
+        // Copies: linearising must not advance the predictors' state.
+        let mut controllers = self.model.controllers;
+        let rest = CommandSample::ZERO;
+        for past in history {
+            self.controller_volts(&mut controllers, past, &rest, &[rest; 2]);
+        }
+        self.controller_volts(&mut controllers, state, cmd, window)
+    }
+
+    fn controller_volts(
+        &self,
+        controllers: &mut [Controller; N],
+        state: &PlantState<N>,
+        cmd: &CommandSample<N>,
+        window: &[CommandSample<N>; 2],
+    ) -> [f64; N] {
         let mut d = PlantState::ZERO;
         let force = if self.model.k.linear_structure {
             self.model.mechanics::<true>(state, &mut d)
@@ -679,18 +753,43 @@ impl<const N: usize, C: Command<N>> Simulation<N, C> {
             self.model.mechanics::<false>(state, &mut d)
         };
         let mut volts = [0.0; N];
-        for (i, v) in volts.iter_mut().enumerate() {
+        for (i, (v, ctrl)) in volts.iter_mut().zip(controllers.iter_mut()).enumerate() {
             let inp = self.model.analog_input(i, state, &d.v, &force, cmd);
-            let ctrl = &self.model.controllers[i];
             *v = match self.model.timing {
-                Timing::Analog | Timing::Digital => ctrl.update(&inp).drive_volts,
-                Timing::Mixed => {
-                    let (vc, vvfc) = ctrl.reference(&inp);
+                Timing::Analog => ctrl.continuous(&inp).drive_volts,
+                Timing::Digital if self.inner == 1 => {
+                    ctrl.update(&inp.looking_ahead(window, i)).drive_volts
+                }
+                Timing::Digital | Timing::Mixed => {
+                    let (vc, vvfc) = ctrl.reference(&inp.looking_ahead(window, i));
                     vc + vvfc
                 }
             };
         }
         volts
+    }
+
+    /// Force-loop periods per controller period (digital timing; 1 = no inner loop).
+    pub fn force_loop_multiple(&self) -> usize {
+        self.inner
+    }
+
+    /// The window `(s1, s2)` (s after a sample) over which a sample's output acts.
+    pub fn window(&self) -> (f64, f64) {
+        self.window
+    }
+
+    /// The drive of the inner force loop at `state` around held `reference` volts:
+    /// `reference - CF F` through the load cell's gain. The step path's own law, public
+    /// for linearisation.
+    #[inline]
+    pub fn inner_loop_volts(&self, state: &PlantState<N>, reference: &[f64; N]) -> [f64; N] {
+        let mut drive = [0.0; N];
+        for (i, d) in drive.iter_mut().enumerate() {
+            let force = self.model.sensors[i].force.gain * self.model.k.area[i] * state.p[i];
+            *d = self.model.controllers[i].force_loop(reference[i], force);
+        }
+        drive
     }
 
     /// Sample the loop at the current time, then advance it by one controller period.
@@ -723,27 +822,39 @@ impl<const N: usize, C: Command<N>> Simulation<N, C> {
             a: acc,
             tripped: false,
         };
+        // The command where this sample's output will act, known before the test.
+        let (s1, s2) = self.window;
+        let window = if s2 > 0.0 {
+            [self.command.sample(t + s1), self.command.sample(t + s2)]
+        } else {
+            [cmd, cmd]
+        };
         for i in 0..N {
-            let ctrl = self.model.controllers[i];
             let (c, drive) = match self.model.timing {
                 Timing::Analog => {
-                    let c = ctrl.update(&self.model.analog_input(i, &s, &acc, &force, &cmd));
+                    let inp = self.model.analog_input(i, &s, &acc, &force, &cmd);
+                    let c = self.model.controllers[i].continuous(&inp);
                     (c, c.drive_volts)
                 }
-                Timing::Digital => {
-                    let c = ctrl.update(&self.sampled_input(i, &cmd, &force, &acc));
+                Timing::Digital if self.inner == 1 => {
+                    let inp = self.sampled_input(i, &cmd, &window, &force, &acc);
+                    let c = self.model.controllers[i].update(&inp);
                     held[i] = self.output_delay[i].push(c.drive_volts);
                     (c, held[i])
                 }
-                Timing::Mixed => {
-                    let (vc, vvfc) = ctrl.reference(&self.sampled_input(i, &cmd, &force, &acc));
+                // An undelayed force loop (analog, or a faster inner one) around the held,
+                // delayed command and correction.
+                Timing::Digital | Timing::Mixed => {
+                    let inp = self.sampled_input(i, &cmd, &window, &force, &acc);
+                    let ctrl = &mut self.model.controllers[i];
+                    let (vc, vvfc) = ctrl.reference(&inp);
                     held[i] = self.output_delay[i].push(vc + vvfc);
-                    let analog_force = self.model.sensors[i].force.gain * force[i];
+                    let loop_force = self.model.sensors[i].force.gain * force[i];
                     let c = ControllerOutput {
                         command_volts: vc,
                         correction_volts: vvfc,
-                        feedback_volts: ctrl.params().cf * analog_force,
-                        drive_volts: ctrl.force_loop(held[i], analog_force),
+                        feedback_volts: ctrl.params().cf * loop_force,
+                        drive_volts: ctrl.force_loop(held[i], loop_force),
                     };
                     (c, c.drive_volts)
                 }
@@ -800,6 +911,7 @@ impl<const N: usize, C: Command<N>> Simulation<N, C> {
         &mut self,
         i: usize,
         cmd: &CommandSample<N>,
+        window: &[CommandSample<N>; 2],
         force: &[f64; N],
         acc: &[f64; N],
     ) -> ControllerInput {
@@ -813,7 +925,9 @@ impl<const N: usize, C: Command<N>> Simulation<N, C> {
                 displacement: self.state.x[i],
                 velocity: self.state.v[i],
                 acceleration: acc[i],
-            };
+                ..ControllerInput::default()
+            }
+            .looking_ahead(window, i);
         }
         let [lc, lvdt, vel, accel] = &mut self.sensors[i];
         ControllerInput {
@@ -825,12 +939,18 @@ impl<const N: usize, C: Command<N>> Simulation<N, C> {
             displacement: lvdt.sample(self.state.x[i]),
             velocity: vel.sample(self.state.v[i]),
             acceleration: accel.sample(acc[i]),
+            ..ControllerInput::default()
         }
+        .looking_ahead(window, i)
     }
 
     /// Integrate the plant over one controller period with `held` volts.
     #[inline]
     fn advance(&mut self, t: f64, cmd: CommandSample<N>, held: &[f64; N], safe: bool) {
+        if !safe && self.inner > 1 {
+            self.advance_inner(held);
+            return;
+        }
         if !safe {
             match &self.propagator {
                 Some(Linear::Period(p)) => {
@@ -859,48 +979,71 @@ impl<const N: usize, C: Command<N>> Simulation<N, C> {
         } else {
             (held, mode_of(self.model.timing))
         };
+        let n = self.substeps;
         match (
             mode,
             self.model.k.linear_structure,
             self.model.k.linear_flow,
         ) {
-            (HELD, true, true) => self.rk4_period::<HELD, true, true>(t, cmd, held),
-            (HELD, true, false) => self.rk4_period::<HELD, true, false>(t, cmd, held),
-            (HELD, false, true) => self.rk4_period::<HELD, false, true>(t, cmd, held),
-            (HELD, false, false) => self.rk4_period::<HELD, false, false>(t, cmd, held),
-            (MIXED, true, true) => self.rk4_period::<MIXED, true, true>(t, cmd, held),
-            (MIXED, true, false) => self.rk4_period::<MIXED, true, false>(t, cmd, held),
-            (MIXED, false, true) => self.rk4_period::<MIXED, false, true>(t, cmd, held),
-            (MIXED, false, false) => self.rk4_period::<MIXED, false, false>(t, cmd, held),
-            (_, true, true) => self.rk4_period::<ANALOG, true, true>(t, cmd, held),
-            (_, true, false) => self.rk4_period::<ANALOG, true, false>(t, cmd, held),
-            (_, false, true) => self.rk4_period::<ANALOG, false, true>(t, cmd, held),
-            (_, false, false) => self.rk4_period::<ANALOG, false, false>(t, cmd, held),
+            (HELD, _, _) => self.rk4_held(held, self.substeps),
+            (MIXED, true, true) => self.rk4_period::<MIXED, true, true>(t, cmd, held, n),
+            (MIXED, true, false) => self.rk4_period::<MIXED, true, false>(t, cmd, held, n),
+            (MIXED, false, true) => self.rk4_period::<MIXED, false, true>(t, cmd, held, n),
+            (MIXED, false, false) => self.rk4_period::<MIXED, false, false>(t, cmd, held, n),
+            (_, true, true) => self.rk4_period::<ANALOG, true, true>(t, cmd, held, n),
+            (_, true, false) => self.rk4_period::<ANALOG, true, false>(t, cmd, held, n),
+            (_, false, true) => self.rk4_period::<ANALOG, false, true>(t, cmd, held, n),
+            (_, false, false) => self.rk4_period::<ANALOG, false, false>(t, cmd, held, n),
         }
     }
 
-    /// RK4 over one controller period in derivative mode `M` (see [`HELD`]); the command
-    /// is sampled at every substep end only in analog mode, where the derivative reads it.
+    /// The inner force loop of digital timing: `inner` periods, each sampling the load
+    /// cell and holding `reference - CF F` over its share of the substeps.
+    fn advance_inner(&mut self, reference: &[f64; N]) {
+        let substeps = self.substeps / self.inner;
+        for _ in 0..self.inner {
+            let drive = self.inner_loop_volts(&self.state, reference);
+            match &self.propagator {
+                Some(Linear::Period(p)) => p.apply(&mut self.state, &drive),
+                _ => self.rk4_held(&drive, substeps),
+            }
+        }
+    }
+
+    /// RK4 over `substeps` substeps with `held` volts on the valves.
+    fn rk4_held(&mut self, held: &[f64; N], substeps: usize) {
+        let t = self.time();
+        let none = CommandSample::ZERO;
+        match (self.model.k.linear_structure, self.model.k.linear_flow) {
+            (true, true) => self.rk4_period::<HELD, true, true>(t, none, held, substeps),
+            (true, false) => self.rk4_period::<HELD, true, false>(t, none, held, substeps),
+            (false, true) => self.rk4_period::<HELD, false, true>(t, none, held, substeps),
+            (false, false) => self.rk4_period::<HELD, false, false>(t, none, held, substeps),
+        }
+    }
+
+    /// RK4 over `n` substeps in derivative mode `M` (see [`HELD`]); the command is sampled
+    /// at every substep end only in analog mode, where the derivative reads it.
     #[inline(always)]
     fn rk4_period<const M: u8, const LS: bool, const LF: bool>(
         &mut self,
         t: f64,
         cmd: CommandSample<N>,
         held: &[f64; N],
+        n: usize,
     ) {
         let Simulation {
             model,
             command,
             state,
             substep,
-            substeps,
             ..
         } = self;
         let h = *substep;
         let deriv = Stage::<N, M, LS, LF> { model, held };
         if M == ANALOG {
             let mut start = cmd;
-            for j in 0..*substeps {
+            for j in 0..n {
                 let end = command.sample(t + (j + 1) as f64 * h);
                 let mid = CommandSample::lerp(&start, &end, 0.5);
                 rk4_step_with::<N, LS, _>(state, h, [&start, &mid, &end], &deriv);
@@ -911,7 +1054,7 @@ impl<const N: usize, C: Command<N>> Simulation<N, C> {
             }
         } else {
             let none = CommandSample::ZERO;
-            for _ in 0..*substeps {
+            for _ in 0..n {
                 rk4_step_with::<N, LS, _>(state, h, [&none, &none, &none], &deriv);
                 if !LS {
                     model.plant.project(state);

@@ -302,7 +302,93 @@ impl ValveConfig {
     }
 }
 
-/// Controller, correction and timing.
+/// How the controller carries the measured velocity across its hold and delay
+/// (`controller.prediction`): a name, or `true` (the best, [`PredictionChoice::BEST`]) and
+/// `false` (none).
+#[derive(Clone, Copy, Debug, PartialEq, Eq, Default, Serialize, Deserialize)]
+#[serde(rename_all = "lowercase", try_from = "PredictionValue")]
+pub enum PredictionChoice {
+    /// Order 0: the measured velocity.
+    #[default]
+    None,
+    /// Order 1: `v + tau a`.
+    First,
+    /// Order 2: `v + tau a + w j`, the jerk from the controller's structure model.
+    Second,
+    /// The controller's structure model propagated exactly over the window.
+    Model,
+    /// Cubic extrapolation of the last four velocity samples (Horiuchi et al. 1999).
+    Polynomial,
+    /// Order 2 with coefficients fitted online by least squares (after Chae et al. 2013).
+    Adaptive,
+}
+
+/// What `controller.prediction` may be written as.
+#[derive(Deserialize)]
+#[serde(untagged)]
+enum PredictionValue {
+    Flag(bool),
+    Name(String),
+}
+
+impl TryFrom<PredictionValue> for PredictionChoice {
+    type Error = String;
+    fn try_from(v: PredictionValue) -> Result<Self, String> {
+        match v {
+            PredictionValue::Flag(true) => Ok(PredictionChoice::BEST),
+            PredictionValue::Flag(false) => Ok(PredictionChoice::None),
+            PredictionValue::Name(n) => PredictionChoice::parse(&n),
+        }
+    }
+}
+
+impl PredictionChoice {
+    /// Every choice, in the order tables list them.
+    pub const ALL: [PredictionChoice; 6] = [
+        PredictionChoice::None,
+        PredictionChoice::First,
+        PredictionChoice::Second,
+        PredictionChoice::Model,
+        PredictionChoice::Polynomial,
+        PredictionChoice::Adaptive,
+    ];
+
+    /// The best measured choice (docs/compensation.md), which `true` selects.
+    pub const BEST: PredictionChoice = PredictionChoice::Model;
+
+    /// Its name in configs.
+    pub fn name(self) -> &'static str {
+        self.to_core().name()
+    }
+
+    /// The choice named `n`, or a message listing the names.
+    pub fn parse(n: &str) -> Result<Self, String> {
+        Self::ALL
+            .into_iter()
+            .find(|c| c.name() == n)
+            .ok_or_else(|| {
+                let names: Vec<String> = Self::ALL
+                    .iter()
+                    .map(|c| format!("\"{}\"", c.name()))
+                    .collect();
+                format!("\"{n}\" is not true, false or one of {}", names.join(", "))
+            })
+    }
+
+    /// The core's choice.
+    pub fn to_core(self) -> eft_core::Prediction {
+        match self {
+            PredictionChoice::None => eft_core::Prediction::None,
+            PredictionChoice::First => eft_core::Prediction::First,
+            PredictionChoice::Second => eft_core::Prediction::Second,
+            PredictionChoice::Model => eft_core::Prediction::Model,
+            PredictionChoice::Polynomial => eft_core::Prediction::Polynomial,
+            PredictionChoice::Adaptive => eft_core::Prediction::Adaptive,
+        }
+    }
+}
+
+/// Controller, correction and timing (the `[controller]` table).
 #[derive(Clone, Debug, PartialEq, Serialize, Deserialize)]
 #[serde(deny_unknown_fields, default)]
 pub struct ControllerConfig {
@@ -318,10 +404,14 @@ pub struct ControllerConfig {
     pub correction: String,
     /// Velocity of the correction: "measured" or "precorrected".
     pub velocity_source: String,
-    /// Predict the velocity across the hold and delay.
-    pub prediction: bool,
-    /// Feed the command forward through the inverse force-loop lag.
+    /// How the velocity is predicted across the hold and delay.
+    pub prediction: PredictionChoice,
+    /// Feed the command forward through the inverse force loop, looking ahead over the
+    /// window where each output acts.
     pub feedforward: bool,
+    /// Digital timing: force-loop periods per controller period (1 = the force loop in the
+    /// controller's computation; M > 1 = an inner force loop at M times the rate).
+    pub force_loop_multiple: usize,
     /// Force calibration CF (V/N); 0.028 V/kN.
     pub cf_v_per_n: f64,
     /// Scale on the correction (1 = matched).
@@ -332,8 +422,9 @@ pub struct ControllerConfig {
     pub assumed_mass_scale: f64,
     /// Scale on the piston area the correction assumes.
     pub assumed_area_scale: f64,
-    /// Scale on the story stiffnesses of the structure the controller assumes for its
-    /// expected response (the precorrected velocity and acceleration; 1 = exact).
+    /// Scale on the story stiffnesses of the structure the controller assumes: for its
+    /// expected response (the precorrected velocity) and its model-based predictions
+    /// (1 = exact).
     pub assumed_stiffness_scale: f64,
     /// Scale on the story dashpots of that assumed structure (1 = exact).
     pub assumed_damping_scale: f64,
@@ -352,8 +443,9 @@ impl Default for ControllerConfig {
             delay_periods: 1,
             correction: "linear".into(),
             velocity_source: "measured".into(),
-            prediction: false,
+            prediction: PredictionChoice::None,
             feedforward: false,
+            force_loop_multiple: 1,
             cf_v_per_n: 2.8e-5,
             correction_gain: 1.0,
             min_root: 0.1,
@@ -586,15 +678,16 @@ pub fn field_docs() -> BTreeMap<String, &'static str> {
         ("controller.delay_periods", "computation delay (controller periods, <= 64)"),
         ("controller.correction", "velocity feedback correction: \"none\", \"linear\", \"nonlinear\""),
         ("controller.velocity_source", "\"measured\" (transducer) or \"precorrected\" (expected velocity)"),
-        ("controller.prediction", "predict the velocity across hold and delay with the acceleration"),
-        ("controller.feedforward", "invert the force-loop lag a/(s+a) on the known command"),
+        ("controller.prediction", "velocity prediction across hold and delay: \"none\", \"first\", \"second\", \"model\", \"polynomial\", \"adaptive\" (true = \"model\")"),
+        ("controller.feedforward", "invert the force loop on the known command, looking ahead over the window where each output acts"),
+        ("controller.force_loop_multiple", "digital: inner force-loop periods per controller period (1 = none; substeps must be a multiple)"),
         ("controller.cf_v_per_n", "force calibration CF (V/N; 0.028 V/kN)"),
         ("controller.correction_gain", "scale on the correction volts (1 = matched)"),
         ("controller.min_root", "floor on sqrt(1 - sgn(alpha) p/ps) in the nonlinear correction"),
         ("controller.assumed_mass_scale", "scale on the mass used for the command -m ag (1 = exact)"),
         ("controller.assumed_area_scale", "scale on the piston area the correction assumes (1 = exact)"),
-        ("controller.assumed_stiffness_scale", "scale on the story stiffnesses of the structure behind the precorrected (expected) velocity (1 = exact)"),
-        ("controller.assumed_damping_scale", "scale on the story dashpots of the structure behind the precorrected (expected) velocity (1 = exact)"),
+        ("controller.assumed_stiffness_scale", "scale on the story stiffnesses of the structure the controller assumes: precorrected velocity and model-based prediction (1 = exact)"),
+        ("controller.assumed_damping_scale", "scale on the story dashpots of the structure the controller assumes (1 = exact)"),
         ("controller.integrator", "\"auto\", \"rk4\" or \"propagator\" (linear models)"),
         ("controller.seed", "seed of the sensor noise"),
         ("interlocks.enabled", "check the interlocks (a trip closes every valve)"),
@@ -748,7 +841,7 @@ impl LabConfig {
                 ("precorrected", eft_core::VelocitySource::Precorrected),
             ],
         )?;
-        ctrl.prediction = c.prediction;
+        ctrl.prediction = c.prediction.to_core();
         ctrl.feedforward = c.feedforward;
         ctrl.correction_gain = c.correction_gain;
         ctrl.min_root = c.min_root;
@@ -821,6 +914,9 @@ impl LabConfig {
         for m in command_masses.iter_mut() {
             *m *= c.assumed_mass_scale;
         }
+        // The structure the controller's predictions assume.
+        let mut assumed = crate::run::assumed_structure(self, &structure).unwrap_or(structure);
+        assumed.mass = command_masses;
         Ok(CoreParts {
             config: eft_core::Config {
                 plant: eft_core::Plant {
@@ -828,7 +924,10 @@ impl LabConfig {
                     actuators: [actuator; N],
                     valves: [valve; N],
                 },
-                controllers: [ctrl; N],
+                controllers: core::array::from_fn(|i| eft_core::ControllerParams {
+                    model: eft_core::MassModel::of(&assumed, i),
+                    ..ctrl
+                }),
                 sensors: [sensors; N],
                 limits: [limits; N],
                 clock: eft_core::Clock {
@@ -836,6 +935,7 @@ impl LabConfig {
                     rate: c.rate_hz,
                     substeps: c.substeps,
                     delay: c.delay_periods,
+                    force_loop_multiple: c.force_loop_multiple,
                 },
                 integrator,
                 seed: c.seed,

@@ -81,7 +81,9 @@ pub struct Overrides {
     /// Correction ("none", "linear", "nonlinear").
     pub correction: Option<String>,
     /// Velocity prediction.
-    pub prediction: Option<bool>,
+    pub prediction: Option<crate::config::PredictionChoice>,
+    /// Digital timing: inner force-loop periods per controller period.
+    pub force_loop_multiple: Option<usize>,
     /// Force-loop feedforward.
     pub feedforward: Option<bool>,
 }
@@ -124,6 +126,9 @@ impl Overrides {
         }
         if let Some(v) = self.feedforward {
             c.feedforward = v;
+        }
+        if let Some(v) = self.force_loop_multiple {
+            c.force_loop_multiple = v;
         }
         Ok(())
     }

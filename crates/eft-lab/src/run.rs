@@ -3,7 +3,7 @@
 
 use serde::{Deserialize, Serialize};
 
-use crate::config::LabConfig;
+use crate::config::{LabConfig, PredictionChoice};
 use crate::error::LabError;
 use crate::metrics::{RthsCriteria, Tracking, band_amplitude_ratio, tracking};
 use crate::record::Record;
@@ -163,7 +163,7 @@ pub struct Variant {
 /// The default comparison: no correction, linear correction, and the best available mode
 /// (the correction that matches the valve's flow law, with prediction and feedforward).
 pub fn comparison_set(base: &LabConfig) -> Vec<Variant> {
-    let with = |correction: &str, prediction: bool, feedforward: bool| {
+    let with = |correction: &str, prediction: PredictionChoice, feedforward: bool| {
         let mut c = base.clone();
         c.controller.correction = correction.into();
         c.controller.prediction = prediction;
@@ -178,15 +178,15 @@ pub fn comparison_set(base: &LabConfig) -> Vec<Variant> {
     vec![
         Variant {
             name: "no-correction".into(),
-            config: with("none", false, false),
+            config: with("none", PredictionChoice::None, false),
         },
         Variant {
             name: "linear".into(),
-            config: with("linear", false, false),
+            config: with("linear", PredictionChoice::None, false),
         },
         Variant {
             name: "best".into(),
-            config: with(best, true, true),
+            config: with(best, PredictionChoice::BEST, true),
         },
     ]
 }
@@ -201,8 +201,11 @@ fn describe(c: &LabConfig) -> String {
     if k.correction != "none" && k.velocity_source != "measured" {
         parts.push(k.velocity_source.clone());
     }
-    if k.prediction {
-        parts.push("prediction".into());
+    if k.prediction != PredictionChoice::None {
+        parts.push(format!("{} prediction", k.prediction.name()));
+    }
+    if k.force_loop_multiple > 1 {
+        parts.push(format!("force loop x{}", k.force_loop_multiple));
     }
     if k.feedforward {
         parts.push("feedforward".into());

@@ -15,13 +15,23 @@ use std::collections::BTreeMap;
 use rayon::prelude::*;
 
 use crate::batch::{Row, to_csv};
-use crate::config::{LabConfig, validate};
+use crate::config::{LabConfig, PredictionChoice, validate};
 use crate::error::LabError;
 use crate::record::Record;
 
-/// The cumulative remedies of the rate study, in order: no correction; the velocity
-/// feedback correction; + prediction across hold and delay; + feedforward on the command.
-pub const REMEDIES: [&str; 4] = ["none", "correction", "prediction", "feedforward"];
+/// The remedies of the rate study, in order: no correction; the velocity feedback
+/// correction; + first-order prediction across hold and delay; + feedforward on the
+/// command; then feedforward with each other predictor in place of the first-order one.
+pub const REMEDIES: [&str; 8] = [
+    "none",
+    "correction",
+    "prediction",
+    "feedforward",
+    "second",
+    "model",
+    "polynomial",
+    "adaptive",
+];
 
 /// A study's result: its parameter columns and one row per run, in a fixed order.
 #[derive(Clone, Debug)]
@@ -63,7 +73,11 @@ pub fn with_remedy(base: &LabConfig, remedy: &str) -> Result<LabConfig, LabError
         _ => "linear",
     }
     .into();
-    c.controller.prediction = level >= 2;
+    c.controller.prediction = match remedy {
+        "none" | "correction" => PredictionChoice::None,
+        "prediction" | "feedforward" => PredictionChoice::First,
+        name => PredictionChoice::parse(name).map_err(|e| LabError::field("remedy", e))?,
+    };
     c.controller.feedforward = level >= 3;
     Ok(c)
 }

@@ -8,7 +8,7 @@ use eft_core::{Command, FlowLaw, SineForce, Valve};
 use eft_lab::analysis::{
     LinearModel, Method, ModeKind, actuator_response, c64, force_zeros, modes, rk4::ray_radius,
 };
-use eft_lab::config::{LabConfig, core_config};
+use eft_lab::config::{LabConfig, PredictionChoice, core_config};
 
 const M: f64 = 7940.0;
 const K: f64 = 11.8e6;
@@ -328,7 +328,11 @@ fn digital_sine_samples_match_the_exact_sampled_response() {
             cfg.controller.timing = timing.into();
             cfg.controller.rate_hz = rate;
             cfg.controller.delay_periods = delay;
-            cfg.controller.prediction = pred;
+            cfg.controller.prediction = if pred {
+                PredictionChoice::First
+            } else {
+                PredictionChoice::None
+            };
             let model = LinearModel::build(&cfg).unwrap();
             let m = modes(&model).unwrap();
             assert!(m.stable, "{timing} {rate} Hz delay {delay}");

@@ -5,7 +5,7 @@
 
 use std::collections::BTreeMap;
 
-use eft_lab::config::LabConfig;
+use eft_lab::config::{LabConfig, PredictionChoice};
 use eft_lab::error::LabError;
 use eft_lab::mcap_out::{McapOptions, McapRun};
 use eft_lab::record::{ReadOptions, Record, read};
@@ -78,7 +78,7 @@ struct Draw {
     substeps: usize,
     delay: usize,
     correction: &'static str,
-    prediction: bool,
+    prediction: PredictionChoice,
     feedforward: bool,
     noise_n: f64,
     bits: u32,
@@ -96,7 +96,10 @@ fn draw() -> impl Strategy<Value = Draw> {
         1usize..=8,
         0usize..=8,
         prop_oneof![Just("none"), Just("linear"), Just("nonlinear")],
-        (any::<bool>(), any::<bool>()),
+        (
+            proptest::sample::select(PredictionChoice::ALL.to_vec()),
+            any::<bool>(),
+        ),
         (0.0f64..200.0, prop_oneof![Just(0u32), 12u32..=16]),
         0.05f64..1.0,
         any::<bool>(),

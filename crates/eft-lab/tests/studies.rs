@@ -1,6 +1,6 @@
 //! The controller-rate and robustness studies against independent physics: the closed-form
-//! force transfer of physics.md section 2 with a partial correction, first-order
-//! convergence of a sampled controller to the analog one, and parity with plain runs.
+//! force transfer of docs/model.md with a partial correction, second-order convergence
+//! of a sampled controller to the analog one, and parity with plain runs.
 
 use std::f64::consts::PI;
 
@@ -27,7 +27,7 @@ fn force_errors(rows: &[eft_lab::batch::Row]) -> Vec<f64> {
 }
 
 #[test]
-fn a_sampled_controller_with_both_remedies_converges_to_the_analog_feedforward_error_at_first_order()
+fn a_sampled_controller_with_both_remedies_converges_to_the_analog_feedforward_error_at_second_order()
  {
     let rec = elcentro(8.0);
     let base = LabConfig::default();
@@ -47,11 +47,14 @@ fn a_sampled_controller_with_both_remedies_converges_to_the_analog_feedforward_e
         .force
         .normalised_error_pct;
     assert!(e_analog < 0.1, "analog with feedforward: {e_analog} %");
-    // The residual of a hold and delay of T is first order in T: halving T halves it.
+    // With the command's exact look-ahead, what the hold and delay of T leave is second
+    // order in T (the jerk term first-order prediction omits, and the hold ripple the
+    // feedforward takes out of the sampled force): halving T quarters it.
     for w in e.windows(2) {
-        let ratio = (w[0] - e_analog) / (w[1] - e_analog);
-        assert!((1.6..2.5).contains(&ratio), "{e:?}: ratio {ratio}");
+        let ratio = w[0] / w[1];
+        assert!((3.2..5.0).contains(&ratio), "{e:?}: ratio {ratio}");
     }
+    assert!(e[2] > e_analog, "{e:?} vs analog {e_analog}");
     assert!(e[2] - e_analog < 1.0, "{e:?}");
 }
 

@@ -252,7 +252,7 @@ impl PyConfig {
             c.controller.timing,
             c.controller.rate_hz,
             c.controller.correction,
-            c.controller.prediction,
+            c.controller.prediction.name(),
             c.controller.feedforward
         )
     }

@@ -886,7 +886,7 @@ impl PyControllerOutput {
 /// exactly the controller `run` and `Stepper` use for that actuator (correction,
 /// prediction and feedforward leads set by the timing). The precorrected velocity source
 /// is allowed: the caller hands the expected velocity to `update`.
-#[pyclass(module = "eft._eft", frozen, name = "Controller")]
+#[pyclass(module = "eft._eft", name = "Controller")]
 pub(crate) struct Controller {
     inner: eft_core::Controller,
 }
@@ -901,7 +901,10 @@ fn input(
     expected_acceleration: f64,
     displacement: f64,
     acceleration: f64,
+    window_force_cmd: Option<(f64, f64)>,
+    window_expected_velocity: Option<f64>,
 ) -> ControllerInput {
+    let (f1, f2) = window_force_cmd.unwrap_or((force_cmd, force_cmd));
     ControllerInput {
         force_cmd,
         force_cmd_rate,
@@ -911,6 +914,8 @@ fn input(
         displacement,
         velocity,
         acceleration,
+        window_force_cmd: [f1, f2],
+        window_expected_velocity: window_expected_velocity.unwrap_or(expected_velocity),
     }
 }
 
@@ -941,10 +946,10 @@ impl Controller {
     /// load cell `force` (N), the velocity transducer `velocity` (m/s) and, as the
     /// configuration needs them, the command rate (N/s), the expected velocity (m/s) and
     /// acceleration (m/s^2), the LVDT displacement (m) and the accelerometer (m/s^2).
-    #[pyo3(signature = (force_cmd, force, velocity, *, force_cmd_rate=0.0, expected_velocity=0.0, expected_acceleration=0.0, displacement=0.0, acceleration=0.0))]
+    #[pyo3(signature = (force_cmd, force, velocity, *, force_cmd_rate=0.0, expected_velocity=0.0, expected_acceleration=0.0, displacement=0.0, acceleration=0.0, window_force_cmd=None, window_expected_velocity=None))]
     #[allow(clippy::too_many_arguments)]
     fn update(
-        &self,
+        &mut self,
         force_cmd: f64,
         force: f64,
         velocity: f64,
@@ -953,6 +958,8 @@ impl Controller {
         expected_acceleration: f64,
         displacement: f64,
         acceleration: f64,
+        window_force_cmd: Option<(f64, f64)>,
+        window_expected_velocity: Option<f64>,
     ) -> PyControllerOutput {
         let o = self.inner.update(&input(
             force_cmd,
@@ -963,6 +970,8 @@ impl Controller {
             expected_acceleration,
             displacement,
             acceleration,
+            window_force_cmd,
+            window_expected_velocity,
         ));
         PyControllerOutput {
             command_volts: o.command_volts,
@@ -974,10 +983,10 @@ impl Controller {
 
     /// Command and correction volts (Vc, Vvfc): the part a digital controller sends
     /// through a DAC around an analog force loop. Arguments as `update`.
-    #[pyo3(signature = (force_cmd, force, velocity, *, force_cmd_rate=0.0, expected_velocity=0.0, expected_acceleration=0.0, displacement=0.0, acceleration=0.0))]
+    #[pyo3(signature = (force_cmd, force, velocity, *, force_cmd_rate=0.0, expected_velocity=0.0, expected_acceleration=0.0, displacement=0.0, acceleration=0.0, window_force_cmd=None, window_expected_velocity=None))]
     #[allow(clippy::too_many_arguments)]
     fn reference(
-        &self,
+        &mut self,
         force_cmd: f64,
         force: f64,
         velocity: f64,
@@ -986,6 +995,8 @@ impl Controller {
         expected_acceleration: f64,
         displacement: f64,
         acceleration: f64,
+        window_force_cmd: Option<(f64, f64)>,
+        window_expected_velocity: Option<f64>,
     ) -> (f64, f64) {
         self.inner.reference(&input(
             force_cmd,
@@ -996,7 +1007,21 @@ impl Controller {
             expected_acceleration,
             displacement,
             acceleration,
+            window_force_cmd,
+            window_expected_velocity,
         ))
+    }
+
+    /// The window `(s1, s2)` (s after a sample) over which this sample's output acts:
+    /// sample the command there for `window_force_cmd`.
+    #[getter]
+    fn window(&self) -> (f64, f64) {
+        self.inner.window()
+    }
+
+    /// Forget the predictor's history (the polynomial's past samples, the adaptive fit).
+    fn reset(&mut self) {
+        self.inner.reset();
     }
 
     /// Close the force loop around `reference` volts: Ve = reference - CF force.
@@ -1031,7 +1056,8 @@ impl Controller {
                 eft_core::VelocitySource::Precorrected => "precorrected",
             },
         )?;
-        d.set_item("prediction", p.prediction)?;
+        d.set_item("prediction", p.prediction.name())?;
+        d.set_item("force_loop_multiple", p.lead.force_loop_multiple)?;
         d.set_item("feedforward", p.feedforward)?;
         d.set_item("correction_gain", p.correction_gain)?;
         d.set_item("area", p.area)?;
@@ -1041,8 +1067,11 @@ impl Controller {
         d.set_item("kc", p.kc)?;
         d.set_item("supply_pressure", p.supply_pressure)?;
         d.set_item("min_root", p.min_root)?;
-        d.set_item("command_lead", p.command_lead)?;
-        d.set_item("velocity_lead", p.velocity_lead)?;
+        d.set_item("window", p.lead.window())?;
+        d.set_item("velocity_delay", p.lead.velocity_delay)?;
+        d.set_item("model_mass", p.model.mass)?;
+        d.set_item("model_stiffness", p.model.stiffness)?;
+        d.set_item("model_damping", p.model.damping)?;
         Ok(d)
     }
 }

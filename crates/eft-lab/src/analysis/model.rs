@@ -15,6 +15,9 @@ use faer::Mat;
 use crate::config::{LabConfig, core_config};
 use crate::error::LabError;
 
+/// Samples of memory the linearisation looks back over (the polynomial predictor's).
+pub const HISTORY: usize = 3;
+
 /// The command fields the derivative and the controller read, in this order.
 pub const COMMAND_KINDS: [&str; 4] = ["force", "force_rate", "velocity", "acceleration"];
 
@@ -51,6 +54,18 @@ pub struct LinearModel {
     pub c_volts: Mat<f64>,
     /// Sampled controller volts per command field (N x N each).
     pub d_volts: [Mat<f64>; 4],
+    /// Sampled controller volts per state 1, 2 and 3 samples ago (N x 3N each): the
+    /// memory of the polynomial predictor; zero for the others.
+    pub c_past: [Mat<f64>; HISTORY],
+    /// Sampled controller volts per command field at the window's start and end, the
+    /// feedforward's look-ahead (N x N each).
+    pub d_window: [[Mat<f64>; 4]; 2],
+    /// The window `(s1, s2)` (s after a sample) where a sample's output acts.
+    pub window: (f64, f64),
+    /// Force-loop periods per controller period (digital; 1 = no inner loop).
+    pub force_loop_multiple: usize,
+    /// Inner force-loop drive per state (N x 3N): `-CF F` through the load cell's gain.
+    pub inner_feedback: Mat<f64>,
     /// Masses the command is built with, `f_cmd = -m ag` (kg): the controller's assumption.
     pub command_masses: Vec<f64>,
     /// Piston areas A (m^2): `F = A p`.
@@ -142,8 +157,12 @@ fn build_n<const N: usize>(cfg: &LabConfig) -> Result<LinearModel, LabError> {
     let n = 3 * N;
     let zero_cmd = CommandSample::<N>::ZERO;
     let zero_held = [0.0; N];
+    let zero_window = [zero_cmd; 2];
+    let rest = PlantState::<N>::ZERO;
     let mut a = Mat::zeros(n, n);
     let mut c_volts = Mat::zeros(N, n);
+    let mut c_past: [Mat<f64>; HISTORY] = std::array::from_fn(|_| Mat::zeros(N, n));
+    let mut inner_feedback = Mat::zeros(N, n);
     for b in 0..3 {
         let h = STATE_PROBE[b];
         for j in 0..N {
@@ -158,10 +177,29 @@ fn build_n<const N: usize>(cfg: &LabConfig) -> Result<LinearModel, LabError> {
             let (fp, fm): (Vec<f64>, Vec<f64>) = (flatten(&dp).collect(), flatten(&dm).collect());
             difference_into(&mut a, col, &fp, &fm, h);
             let (vp, vm) = (
-                sim.sampled_volts(&sp, &zero_cmd),
-                sim.sampled_volts(&sm, &zero_cmd),
+                sim.sampled_volts(&[], &sp, &zero_cmd, &zero_window),
+                sim.sampled_volts(&[], &sm, &zero_cmd, &zero_window),
             );
             difference_into(&mut c_volts, col, &vp, &vm, h);
+            // The same probe `lag` samples before a sample at rest.
+            for (lag, c) in c_past.iter_mut().enumerate() {
+                let history = |probe: PlantState<N>| {
+                    let mut past = [PlantState::<N>::ZERO; HISTORY];
+                    past[HISTORY - 1 - lag] = probe;
+                    past
+                };
+                let (vp, vm) = (
+                    sim.sampled_volts(&history(sp), &rest, &zero_cmd, &zero_window),
+                    sim.sampled_volts(&history(sm), &rest, &zero_cmd, &zero_window),
+                );
+                difference_into(c, col, &vp, &vm, h);
+            }
+            let zero_ref = [0.0; N];
+            let (ip, im) = (
+                sim.inner_loop_volts(&sp, &zero_ref),
+                sim.inner_loop_volts(&sm, &zero_ref),
+            );
+            difference_into(&mut inner_feedback, col, &ip, &im, h);
         }
     }
     let mut b_held = Mat::zeros(n, N);
@@ -178,7 +216,8 @@ fn build_n<const N: usize>(cfg: &LabConfig) -> Result<LinearModel, LabError> {
     }
     let mut b_cmd: [Mat<f64>; 4] = std::array::from_fn(|_| Mat::zeros(n, N));
     let mut d_volts: [Mat<f64>; 4] = std::array::from_fn(|_| Mat::zeros(N, N));
-    let rest = PlantState::<N>::ZERO;
+    let mut d_window: [[Mat<f64>; 4]; 2] =
+        std::array::from_fn(|_| std::array::from_fn(|_| Mat::zeros(N, N)));
     for k in 0..4 {
         let h = COMMAND_PROBE[k];
         for j in 0..N {
@@ -190,8 +229,21 @@ fn build_n<const N: usize>(cfg: &LabConfig) -> Result<LinearModel, LabError> {
                 flatten(&sim.derivative(&rest, &zero_held, &cm)).collect(),
             );
             difference_into(&mut b_cmd[k], j, &fp, &fm, h);
-            let (vp, vm) = (sim.sampled_volts(&rest, &cp), sim.sampled_volts(&rest, &cm));
+            let (vp, vm) = (
+                sim.sampled_volts(&[], &rest, &cp, &zero_window),
+                sim.sampled_volts(&[], &rest, &cm, &zero_window),
+            );
             difference_into(&mut d_volts[k], j, &vp, &vm, h);
+            for (end, d) in d_window.iter_mut().enumerate() {
+                let (mut wp, mut wm) = (zero_window, zero_window);
+                wp[end] = cp;
+                wm[end] = cm;
+                let (vp, vm) = (
+                    sim.sampled_volts(&[], &rest, &zero_cmd, &wp),
+                    sim.sampled_volts(&[], &rest, &zero_cmd, &wm),
+                );
+                difference_into(&mut d[k], j, &vp, &vm, h);
+            }
         }
     }
     let (m_inv_k, m_inv_c, m_inv) = structure_matrices(&config.plant.structure);
@@ -208,6 +260,11 @@ fn build_n<const N: usize>(cfg: &LabConfig) -> Result<LinearModel, LabError> {
         b_cmd,
         c_volts,
         d_volts,
+        c_past,
+        d_window,
+        window: sim.window(),
+        force_loop_multiple: sim.force_loop_multiple(),
+        inner_feedback,
         command_masses: command_masses.to_vec(),
         areas: config.plant.actuators.iter().map(|a| a.area).collect(),
         m_inv_k,

@@ -129,14 +129,32 @@ pub fn state_response(model: &LinearModel, freq_hz: f64, method: Method) -> Mat<
         }
         Timing::Digital | Timing::Mixed => {
             let t = model.period;
+            let z = (s * t).exp();
             let delay = (-s * (model.delay as f64 * t)).exp();
-            let volts = apply_fields(&model.d_volts, &u);
-            let c = to_complex(&model.c_volts);
+            // The command now and, for the feedforward's look-ahead, at the window's ends.
+            let (s1, s2) = model.window;
+            let mut volts = apply_fields(&model.d_volts, &u);
+            for (d, lead) in model.d_window.iter().zip([s1, s2]) {
+                let ahead = apply_fields(d, &u);
+                let shift = (s * lead).exp();
+                for i in 0..volts.nrows() {
+                    volts[(i, 0)] += shift * ahead[(i, 0)];
+                }
+            }
+            // The volts per state, with the controller's memory of past samples: z^-j.
+            let mut c = to_complex(&model.c_volts);
+            for (lag, past) in model.c_past.iter().enumerate() {
+                let back = z.powi(-(lag as i32 + 1));
+                for i in 0..c.nrows() {
+                    for j in 0..c.ncols() {
+                        c[(i, j)] += back * past[(i, j)];
+                    }
+                }
+            }
             match method {
                 Method::Sampled => {
                     let (phi, gamma) = held_map(model);
                     let (phi, gamma) = (to_complex(&phi), to_complex(&gamma));
-                    let z = (s * t).exp();
                     let gc = &gamma * &c;
                     let lhs = Mat::from_fn(n, n, |i, j| {
                         let v = -phi[(i, j)] - delay * gc[(i, j)];
@@ -152,6 +170,12 @@ pub fn state_response(model: &LinearModel, freq_hz: f64, method: Method) -> Mat<
                     let g = zoh * delay;
                     let b = to_complex(&model.b_held);
                     let bc = &b * &c;
+                    // An inner force loop, continuous in this form: its fundamental.
+                    let a = if model.force_loop_multiple > 1 {
+                        &a + &b * &to_complex(&model.inner_feedback)
+                    } else {
+                        a
+                    };
                     let lhs = Mat::from_fn(n, n, |i, j| {
                         let v = -a[(i, j)] - g * bc[(i, j)];
                         if i == j { v + s } else { v }

@@ -254,10 +254,13 @@ fn run_n<const N: usize>(
         Mode::ControllerOnly => {
             let command =
                 GroundMotion::new(core_record, parts.command_masses).map_err(LabError::core)?;
+            // Exactly the simulation's controllers: the same leads, predictors and
+            // feedforward (`Config::controller` sets them).
             let mut ctrl = Vec::with_capacity(N);
-            for (i, p) in cfg.controllers.iter().enumerate() {
-                ctrl.push(Controller::new(*p, i).map_err(LabError::core)?);
+            for i in 0..N {
+                ctrl.push(cfg.controller(i).map_err(LabError::core)?);
             }
+            let (s1, s2) = ctrl.first().map_or((0.0, 0.0), Controller::window);
             let mut synth = SyntheticMeasurements::<N>::new(&cfg, dt);
             let mut names = vec!["time_s".to_string()];
             for i in 0..N {
@@ -270,9 +273,12 @@ fn run_n<const N: usize>(
                 let t = k as f64 * dt;
                 k += 1;
                 let c = command.sample(t);
+                let window = [command.sample(t + s1), command.sample(t + s2)];
                 out[0] = t;
                 for i in 0..N {
-                    let inp = synth.input(i, &c.force, &c.force_rate);
+                    let inp = synth
+                        .input(i, &c.force, &c.force_rate)
+                        .looking_ahead(&window, i);
                     let o = ctrl[i].update(&inp);
                     let row = &mut out[1 + 3 * i..4 + 3 * i];
                     row[0] = inp.force_cmd;
@@ -329,6 +335,7 @@ impl<const N: usize> SyntheticMeasurements<N> {
             displacement: -0.1 / self.omega * c,
             velocity: 0.1 * s,
             acceleration: 0.1 * self.omega * c,
+            ..ControllerInput::default()
         }
     }
 
