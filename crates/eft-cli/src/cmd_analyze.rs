@@ -42,6 +42,10 @@ pub(crate) struct AnalyzeArgs {
     /// the exact response at the sampling instants.
     #[arg(long)]
     hold_delay: bool,
+    /// Also analyse every velocity predictor with the configured correction and
+    /// feedforward: stability, F/f_cmd at fn, and the stable range of correction gain.
+    #[arg(long)]
+    compensators: bool,
 }
 
 /// Print the eigen table; write the Bode CSV if asked.
@@ -86,6 +90,10 @@ pub(crate) fn run(args: &AnalyzeArgs) -> Result<(), LabError> {
     };
     let analysis = analyse(&cfg, &log_grid(args.fmin, fmax, args.points), method)?;
     print!("{}", analysis.table());
+    if args.compensators {
+        let rows = eft_lab::analysis::compensators::compensators(&cfg)?;
+        print!("\n{}", eft_lab::analysis::compensators::table(&rows));
+    }
     if let Some(path) = &args.out {
         eft_lab::output::write_atomic(path, analysis.bode.to_csv().as_bytes(), args.force)?;
         println!("\nBode data: {}", path.display());

@@ -161,11 +161,12 @@ impl Lead {
     /// [`Lead::window_nodes`].
     fn window_moments(&self, a: f64) -> (f64, f64) {
         let (mut w0, mut w1, mut w2) = (0.0, 0.0, 0.0);
+        // Each cell's own integrals of s and s^2, so a uniform or stepped weight is exact.
         self.window_nodes(a, |start, h, w| {
             let s = start + 0.5 * h;
-            w0 += w;
-            w1 += w * s;
-            w2 += w * s * s;
+            w0 += w * h;
+            w1 += w * h * s;
+            w2 += w * h * (s * s + h * h / 12.0);
         });
         if w0 > 0.0 {
             (w1 / w0, w2 / w0)

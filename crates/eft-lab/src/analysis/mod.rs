@@ -2,6 +2,7 @@
 //! the simulation itself, its eigenvalues and RK4 limits, and frequency responses with the
 //! digital hold and delay in exact form. docs/analysis.md explains the choices.
 
+pub mod compensators;
 pub mod discrete;
 pub mod model;
 pub mod modes;
