@@ -23,11 +23,13 @@ pub(crate) struct RateStudyArgs {
     /// Timing set-ups: digital, mixed.
     #[arg(long, value_delimiter = ',', default_value = "digital,mixed")]
     timings: Vec<String>,
-    /// Cumulative remedies: none, correction, prediction, feedforward.
+    /// Remedies: none, correction, prediction (first order), feedforward (first order +
+    /// feedforward), and feedforward with the second, model, polynomial or adaptive
+    /// predictor.
     #[arg(
         long,
         value_delimiter = ',',
-        default_value = "none,correction,prediction,feedforward"
+        default_value = "none,correction,prediction,feedforward,second,model,polynomial,adaptive"
     )]
     remedies: Vec<String>,
     #[command(flatten)]

@@ -1,6 +1,7 @@
 //! `eft robustness`: tracking error against mismatched parameters and imperfect sensors.
 
 use clap::Args;
+use eft_lab::config::PredictionChoice;
 use eft_lab::error::LabError;
 use eft_lab::studies::{default_factors, robustness};
 
@@ -18,8 +19,19 @@ pub(crate) struct RobustnessArgs {
     /// assumed_damping, velocity_noise_m_per_s, velocity_delay_periods (default: all).
     #[arg(long, value_delimiter = ',')]
     factors: Vec<String>,
+    /// Repeat every factor for each of these velocity predictors: none, first, second,
+    /// model, polynomial, adaptive, or all (default: the configuration's own).
+    #[arg(long, value_delimiter = ',', value_parser = parse_predictions)]
+    predictions: Vec<Vec<PredictionChoice>>,
     #[command(flatten)]
     output: StudyOutput,
+}
+
+fn parse_predictions(s: &str) -> Result<Vec<PredictionChoice>, String> {
+    if s == "all" {
+        return Ok(PredictionChoice::ALL.to_vec());
+    }
+    PredictionChoice::parse(s).map(|p| vec![p])
 }
 
 /// Run the study.
@@ -35,6 +47,7 @@ pub(crate) fn run(args: &RobustnessArgs) -> Result<(), LabError> {
         }
         factors.retain(|f| args.factors.contains(&f.name));
     }
-    let result = robustness(&rec, &cfg, &factors, args.output.threads)?;
+    let predictions: Vec<PredictionChoice> = args.predictions.concat();
+    let result = robustness(&rec, &cfg, &predictions, &factors, args.output.threads)?;
     finish(&result, &args.output)
 }

@@ -204,10 +204,42 @@ impl Lead {
 }
 
 /// The hold ripple (kg): the force's window mean above its ends per unit acceleration.
+///
+/// With `x''` steady over the window the correction holds `v` at the window's weighted
+/// centroid `c`, so the force departs from its ends as `d' = kh x'' (c - s) - loop(d)`,
+/// where the loop is none (digital), `a d` (analog inner loop) or `a d` held from the
+/// last inner sample (an inner loop at M times the rate). Integrated cell by cell.
 fn hold_ripple(lead: &Lead, a: f64, kh: f64) -> f64 {
     let (c, _) = lead.window_moments(a);
     let t = lead.period;
-    kh * (0.5 * c * t - t * t / 6.0)
+    if t <= 0.0 {
+        return 0.0;
+    }
+    let m = match lead.timing {
+        Timing::Digital => lead.force_loop_multiple.max(1),
+        _ => 1,
+    };
+    let cells_per_tick = NODES;
+    let (mut d, mut tick, mut area) = (0.0_f64, 0.0_f64, 0.0_f64);
+    let mut j = 0usize;
+    lead.window_nodes(a, |start, h, _| {
+        if m > 1 && j % cells_per_tick == 0 {
+            tick = d;
+        }
+        j += 1;
+        let source = kh * (c - (start + 0.5 * h));
+        let next = match lead.timing {
+            Timing::Mixed => {
+                let decay = exp(-a * h);
+                d * decay + source * (1.0 - decay) / a
+            }
+            Timing::Digital if m > 1 => d + (source - a * tick) * h,
+            _ => d + source * h,
+        };
+        area += 0.5 * (d + next) * h;
+        d = next;
+    });
+    area / t
 }
 
 /// Quadrature nodes per force-loop period of the window.

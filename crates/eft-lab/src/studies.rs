@@ -2,8 +2,8 @@
 //! turns into figures (they write the same CSV as `eft batch`):
 //!
 //! * the **controller-rate study**: tracking error across controller rates and
-//!   computation delays, for the digital and mixed set-ups, with cumulative remedies
-//!   ([`REMEDIES`]: none, correction, + prediction, + feedforward);
+//!   computation delays, for the digital and mixed set-ups, with the remedies of
+//!   [`REMEDIES`] (none, correction, + prediction, + feedforward, then each predictor);
 //! * the **robustness study**: tracking error when one parameter the controller assumes
 //!   is wrong (correction gain, mass, stiffness, damping) or one sensor is imperfect
 //!   (velocity transducer noise and delay), one factor at a time around the base.
@@ -165,6 +165,10 @@ pub fn rate_study(
                 for &rate in &study.rates_hz {
                     let mut c = b.clone();
                     c.controller.timing = timing.clone();
+                    // An inner force loop belongs to digital timing alone.
+                    if timing != "digital" {
+                        c.controller.force_loop_multiple = 1;
+                    }
                     c.controller.delay_periods = delay;
                     c.controller.rate_hz = rate;
                     let params = BTreeMap::from([
@@ -205,11 +209,11 @@ pub const FACTORS: [(&str, &str); 6] = [
     ),
     (
         "assumed_stiffness",
-        "controller.assumed_stiffness_scale, with the precorrected velocity",
+        "controller.assumed_stiffness_scale: the model-based predictors' structure, or the precorrected velocity's when the prediction needs no model",
     ),
     (
         "assumed_damping",
-        "controller.assumed_damping_scale, with the precorrected velocity",
+        "controller.assumed_damping_scale: as assumed_stiffness, on the dashpots",
     ),
     (
         "velocity_noise_m_per_s",
@@ -249,15 +253,19 @@ pub fn with_factor(base: &LabConfig, name: &str, value: f64) -> Result<LabConfig
     match name {
         "correction_gain" => c.controller.correction_gain = value,
         "assumed_mass" => c.controller.assumed_mass_scale = value,
-        // Stiffness and damping enter only through the expected response, which the
-        // controller uses as its velocity when precorrected.
+        // Stiffness and damping enter through the structure the controller assumes: its
+        // model-based predictions, or else the expected velocity it then corrects with.
         "assumed_stiffness" => {
             c.controller.assumed_stiffness_scale = value;
-            c.controller.velocity_source = "precorrected".into();
+            if !c.controller.prediction.to_core().needs_model() {
+                c.controller.velocity_source = "precorrected".into();
+            }
         }
         "assumed_damping" => {
             c.controller.assumed_damping_scale = value;
-            c.controller.velocity_source = "precorrected".into();
+            if !c.controller.prediction.to_core().needs_model() {
+                c.controller.velocity_source = "precorrected".into();
+            }
         }
         "velocity_noise_m_per_s" => c.sensors.velocity.noise_std = value,
         "velocity_delay_periods" => {
@@ -282,29 +290,47 @@ pub fn with_factor(base: &LabConfig, name: &str, value: f64) -> Result<LabConfig
     Ok(c)
 }
 
-/// Column names of the robustness study.
+/// Column names of the robustness study (and [`PREDICTION_KEY`] first when it sweeps the
+/// predictors).
 pub const ROBUSTNESS_KEYS: [&str; 2] = ["factor", "value"];
 
+/// The column of the predictor in a robustness study over several.
+pub const PREDICTION_KEY: &str = "controller.prediction";
+
 /// The robustness study of `record` around `base`, one factor at a time, rows in the
-/// order of `factors` and their values.
+/// order of `predictions` (none given: the base's own), `factors` and their values.
 pub fn robustness(
     record: &Record,
     base: &LabConfig,
+    predictions: &[PredictionChoice],
     factors: &[Factor],
     threads: usize,
 ) -> Result<StudyResult, LabError> {
+    let own = [base.controller.prediction];
+    let sweep = !predictions.is_empty();
     let mut specs = Vec::new();
-    for f in factors {
-        for &v in &f.values {
-            let params = BTreeMap::from([
-                (ROBUSTNESS_KEYS[0].to_string(), f.name.clone()),
-                (ROBUSTNESS_KEYS[1].to_string(), format!("{v:?}")),
-            ]);
-            specs.push((params, with_factor(base, &f.name, v)?));
+    for &p in if sweep { predictions } else { &own } {
+        let mut b = base.clone();
+        b.controller.prediction = p;
+        for f in factors {
+            for &v in &f.values {
+                let mut params = BTreeMap::from([
+                    (ROBUSTNESS_KEYS[0].to_string(), f.name.clone()),
+                    (ROBUSTNESS_KEYS[1].to_string(), format!("{v:?}")),
+                ]);
+                if sweep {
+                    params.insert(PREDICTION_KEY.to_string(), p.name().to_string());
+                }
+                specs.push((params, with_factor(&b, &f.name, v)?));
+            }
         }
     }
+    let mut keys: Vec<String> = ROBUSTNESS_KEYS.iter().map(|k| k.to_string()).collect();
+    if sweep {
+        keys.insert(0, PREDICTION_KEY.to_string());
+    }
     Ok(StudyResult {
-        keys: ROBUSTNESS_KEYS.iter().map(|k| k.to_string()).collect(),
+        keys,
         rows: run_specs(record, specs, threads)?,
     })
 }

@@ -93,7 +93,7 @@ fn robustness_at_zero_mismatch_is_a_plain_run_and_noise_only_adds_error() {
             values: vec![0.0, 1e-3, 1e-2],
         },
     ];
-    let res = robustness(&rec, &base, &factors, 2).unwrap();
+    let res = robustness(&rec, &base, &[], &factors, 2).unwrap();
     let plain = metric_numbers(&run(&rec, &base, "plain").unwrap().summary);
     for row in &res.rows[..3] {
         assert_eq!(metric_numbers(row.summary.as_ref().unwrap()), plain);
