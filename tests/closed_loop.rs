@@ -1,4 +1,4 @@
-//! The linear closed loop of the paper's SDOF against the analytic F/f_cmd of physics.md
+//! The linear closed loop of the paper's SDOF against the analytic F/f_cmd of docs/model.md
 //! section 2, by steady-state sine runs with the analog controller.
 
 mod common;
@@ -55,7 +55,7 @@ fn measured(hz: f64, correction: Correction, feedforward: bool, integrator: Inte
     C(fa, fb).div(C(ca, cb))
 }
 
-/// The analytic F/f_cmd at `hz` (physics.md section 2); `corrected` gives a / (s + a).
+/// The analytic F/f_cmd at `hz` (docs/model.md); `corrected` gives a / (s + a).
 /// With y = a sin + b cos = Im{(a + ib) e^{iwt}}, the fitted ratio compares to H(iw).
 fn analytic(hz: f64, corrected: bool) -> C {
     let (m, k, c) = (7940.0, 11.8e6, 12.2e3);

@@ -1,4 +1,4 @@
-//! The derived numbers of physics.md section 2 from the paper's Table 2 presets.
+//! The derived numbers of docs/model.md from the paper's Table 2 presets.
 
 use eft_core::hydraulics::{
     Actuator, FlowLaw, PAPER_BULK_MODULUS, Valve, ValveDrive, force_loop_pole,
@@ -42,7 +42,7 @@ fn force_loop_poles_of_the_presets() {
         377.0,
         3e-3,
     );
-    // physics.md: "about 159 /s" (Table 2's rounded q_max = 8.98 L/s gives 158.7).
+    // 158.5 /s (docs/model.md); Table 2's rounded q_max = 8.98 L/s gives 158.7.
     close(
         force_loop_pole(&a, &Valve::gpm90(FlowLaw::Linear), 2.8e-5),
         159.0,

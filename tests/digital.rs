@@ -1,4 +1,4 @@
-//! What a digital controller adds (physics.md section 5): the held, delayed correction
+//! What a digital controller adds (docs/compensation.md): the held, delayed correction
 //! leaves a residual, and prediction and feedforward remove it.
 
 mod common;

@@ -1,6 +1,6 @@
 """eft against its peers on one problem, in one process.
 
-The problem: the linear SDOF of physics.md Table 1 (m = 7940 kg, k = 11.8e6 N/m,
+The problem: the linear SDOF of the paper's Table 1 (docs/model.md; m = 7940 kg, k = 11.8e6 N/m,
 c = 12.2e3 N s/m) from rest under the El Centro record (records/elcentro.csv, in g),
 resampled linearly at dt = 1/1024 s and 1/4096 s. Every solver gets the same resampled
 ground acceleration and returns the relative displacement at the same instants. The

@@ -1,5 +1,5 @@
 //! Helpers shared by the integration tests: the shipped record, runs collected into
-//! vectors, and the tracking metrics of physics.md section 7 written out independently.
+//! vectors, and the tracking metrics of docs/model.md written out independently.
 #![allow(dead_code, unreachable_pub)]
 
 use eft_core::{Command, Config, Sample, Simulation};

@@ -7,7 +7,7 @@ import pathlib
 
 import pytest
 
-eft = pytest.importorskip("eft")
+import eft
 
 ROOT = pathlib.Path(__file__).resolve().parents[2]
 ELCENTRO = str(ROOT / "records" / "elcentro.csv")

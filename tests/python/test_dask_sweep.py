@@ -8,8 +8,8 @@ import pathlib
 
 import pytest
 
-eft = pytest.importorskip("eft")
-distributed = pytest.importorskip("dask.distributed")
+import eft
+import dask.distributed as distributed
 
 ROOT = pathlib.Path(__file__).resolve().parents[2]
 EXAMPLE = ROOT / "crates" / "eft-py" / "examples" / "dask_sweep.py"

@@ -8,8 +8,8 @@ import zlib
 
 import pytest
 
-eft = pytest.importorskip("eft")
-pytest.importorskip("matplotlib")
+import eft
+import matplotlib  # noqa: F401  (the example needs it)
 
 ROOT = pathlib.Path(__file__).resolve().parents[2]
 EXAMPLE = ROOT / "crates" / "eft-py" / "examples" / "paper_figures.py"

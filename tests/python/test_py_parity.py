@@ -12,7 +12,7 @@ import time
 import numpy as np
 import pytest
 
-eft = pytest.importorskip("eft")
+import eft
 
 ROOT = pathlib.Path(__file__).resolve().parents[2]
 EFT = os.environ.get("EFT_BIN", str(ROOT / "target" / "release" / "eft"))

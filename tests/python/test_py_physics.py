@@ -1,6 +1,6 @@
 """Independent checks of the numbers the Python package hands over: the ideal response
 against scipy's lsim, the linear closed-loop transfer function against numpy-evaluated
-physics.md section 2, and an MCAP written from Python read back with the `mcap` reader."""
+docs/model.md, and an MCAP written from Python read back with the `mcap` reader."""
 
 import math
 import pathlib
@@ -10,8 +10,8 @@ import numpy as np
 import pytest
 from mcap.reader import make_reader
 
-eft = pytest.importorskip("eft")
-signal = pytest.importorskip("scipy.signal")
+import eft
+import scipy.signal as signal
 
 ROOT = pathlib.Path(__file__).resolve().parents[2]
 ELCENTRO = str(ROOT / "records" / "elcentro.csv")
@@ -36,7 +36,7 @@ def test_expected_response_matches_lsim_on_the_resampled_record():
 
 
 def loop_pole(cfg):
-    """a = (A / C12) Kv Kc CF from the configuration's numbers (physics.md section 2)."""
+    """a = (A / C12) Kv Kc CF from the configuration's numbers (docs/model.md)."""
     v = cfg["valve"]
     a_area, c12 = cfg["actuator.area_m2"], cfg["actuator.compressibility_m5_per_n"]
     ps = cfg["actuator.supply_pressure_pa"]

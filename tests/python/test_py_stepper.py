@@ -7,8 +7,8 @@ import pathlib
 import numpy as np
 import pytest
 
-eft = pytest.importorskip("eft")
-signal = pytest.importorskip("scipy.signal")
+import eft
+import scipy.signal as signal
 
 ROOT = pathlib.Path(__file__).resolve().parents[2]
 ELCENTRO = str(ROOT / "records" / "elcentro.csv")
@@ -128,7 +128,7 @@ def test_streamed_two_mass_stepper_scalars_sequences_and_run():
 
 def test_streamed_per_actuator_commands_match_scipy_for_the_corrected_analog_loop():
     """Analog timing with the linear correction cancels the actuator's velocity feedback
-    exactly (physics.md section 4), so each actuator force is F_i = a / (s + a) f_cmd_i
+    exactly (docs/model.md), so each actuator force is F_i = a / (s + a) f_cmd_i
     and the building is driven by those forces: a 6-state linear system lsim solves by
     its own method, here with a different command on each actuator."""
     rate = 2048.0

@@ -23,6 +23,11 @@ pub(crate) struct RobustnessArgs {
     /// model, polynomial, adaptive, or all (default: the configuration's own).
     #[arg(long, value_delimiter = ',', value_parser = parse_predictions)]
     predictions: Vec<Vec<PredictionChoice>>,
+    /// Study the configuration as given; by default the study is around the comparison
+    /// set's `best` variant of it (the correction matching the flow law, model-based
+    /// prediction and feedforward).
+    #[arg(long)]
+    as_configured: bool,
     #[command(flatten)]
     output: StudyOutput,
 }
@@ -37,7 +42,12 @@ fn parse_predictions(s: &str) -> Result<Vec<PredictionChoice>, String> {
 /// Run the study.
 pub(crate) fn run(args: &RobustnessArgs) -> Result<(), LabError> {
     let rec = args.record.request().load()?;
-    let cfg = args.config.load()?;
+    let mut cfg = args.config.load()?;
+    if !args.as_configured {
+        if let Some(best) = eft_lab::run::comparison_set(&cfg).pop() {
+            cfg = best.config;
+        }
+    }
     let mut factors = default_factors();
     if !args.factors.is_empty() {
         for name in &args.factors {

@@ -36,13 +36,22 @@ pub(crate) fn finish(result: &StudyResult, out: &StudyOutput) -> Result<(), LabE
     eft_lab::output::write_atomic(&out.out, csv.as_bytes(), out.force)?;
     let mut header: Vec<String> = result.keys.iter().map(|k| short(k).to_string()).collect();
     header.extend(["force norm %", "displ norm %", "F delay ms"].map(String::from));
-    println!(
-        "{}",
-        header
+    // Each column as wide as its widest cell (a factor name is longer than a number).
+    let mut width: Vec<usize> = header.iter().map(|h| h.len().max(13) + 1).collect();
+    for r in &result.rows {
+        for (w, k) in width.iter_mut().zip(&result.keys) {
+            let cell = r.params.get(k).map_or(0, String::len);
+            *w = (*w).max(cell + 1);
+        }
+    }
+    let line = |cells: &[String]| -> String {
+        cells
             .iter()
-            .map(|h| format!("{h:>14}"))
-            .collect::<String>()
-    );
+            .zip(width.iter().chain(std::iter::repeat(&14)))
+            .map(|(c, w)| format!("{c:>w$}"))
+            .collect()
+    };
+    println!("{}", line(&header));
     for r in &result.rows {
         let mut cells: Vec<String> = result
             .keys
@@ -56,10 +65,7 @@ pub(crate) fn finish(result: &StudyResult, out: &StudyOutput) -> Result<(), LabE
             }
             (None, e) => cells.push(format!("failed: {}", e.as_deref().unwrap_or(""))),
         }
-        println!(
-            "{}",
-            cells.iter().map(|c| format!("{c:>14}")).collect::<String>()
-        );
+        println!("{}", line(&cells));
     }
     println!("{} runs -> {}", result.rows.len(), out.out.display());
     if let Some(html) = &out.report {

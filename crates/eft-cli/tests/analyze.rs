@@ -1,5 +1,5 @@
 //! `eft analyze` through the real binary: the Bode CSV against the closed form of
-//! physics.md section 2, and the output rules.
+//! docs/model.md, and the output rules.
 
 use std::path::Path;
 use std::process::{Command, Output};

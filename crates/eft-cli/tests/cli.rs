@@ -295,7 +295,7 @@ fn presets_and_config_dump() {
     for p in ["paper", "15gpm", "30gpm", "90gpm"] {
         assert!(text.contains(p), "{text}");
     }
-    // The force-loop poles of physics.md: about 377 /s (30 gpm) and 159 /s (90 gpm).
+    // The force-loop poles of docs/model.md: about 377 /s (30 gpm) and 159 /s (90 gpm).
     assert!(
         text.contains("a = 377 /s") && text.contains("a = 158 /s"),
         "{text}"

@@ -303,18 +303,29 @@ impl Feedforward {
     /// The force the command volts stand for: `f` itself or `f` led through the loop's
     /// inverse, from the command now (`f`, `rate`) and at the window ends (`window`).
     /// `acc` and `jerk`: the measured acceleration and the model's jerk, which carry the
-    /// acceleration of the hold ripple to the window's ends.
+    /// acceleration of the hold ripple to the window's ends. `slow`: how much slower the
+    /// loop is than its linear pole (`1 / sqrt(1 - sgn(alpha) p / ps)` for nonlinear
+    /// flow), on the terms that move the force.
     #[inline]
-    pub(crate) fn force(&self, f: f64, rate: f64, window: [f64; 2], acc: f64, jerk: f64) -> f64 {
+    pub(crate) fn force(
+        &self,
+        f: f64,
+        rate: f64,
+        window: [f64; 2],
+        acc: f64,
+        jerk: f64,
+        slow: f64,
+    ) -> f64 {
+        let gain = self.gain * slow;
         let r = self.ripple;
         let (s1, s2) = self.window;
         let f1 = window[0] - r * (acc + s1 * jerk);
         let f2 = window[1] - r * (acc + s2 * jerk);
         match self.kind {
             FeedforwardKind::Off => f,
-            FeedforwardKind::Analog => f + self.gain * rate,
-            FeedforwardKind::RateOnly => f - r * acc + self.gain * (f2 - f1),
-            FeedforwardKind::WholeCommand => f1 + self.gain * (f2 - f1),
+            FeedforwardKind::Analog => f + gain * rate,
+            FeedforwardKind::RateOnly => f - r * acc + gain * (f2 - f1),
+            FeedforwardKind::WholeCommand => f1 + gain * (f2 - f1),
         }
     }
 }
@@ -370,6 +381,39 @@ impl Linear3 {
     #[inline]
     fn apply(&self, v: f64, a: f64, rate: f64) -> f64 {
         self.cv * v + self.ca * a + self.cf * rate
+    }
+
+    /// This prediction applied to the velocity `first` gives (a and the rate unchanged).
+    fn after(&self, first: &Linear3) -> Linear3 {
+        Linear3 {
+            cv: self.cv * first.cv,
+            ca: self.cv * first.ca + self.ca,
+            cf: self.cv * first.cf + self.cf,
+        }
+    }
+}
+
+/// The velocity now from a reading `delay` old and the accelerometer now:
+/// `v + delay a - delay^2 / 2 j` (the jerk term from the model, for order 2 and the model).
+fn catch_up(kind: Prediction, delay: f64, model: &MassModel) -> Linear3 {
+    if delay <= 0.0 {
+        return Linear3::IDENTITY;
+    }
+    let half = 0.5 * delay * delay;
+    match kind {
+        Prediction::Second | Prediction::Model | Prediction::Adaptive if model.mass > 0.0 => {
+            let (m, k, c) = (model.mass, model.stiffness, model.damping);
+            Linear3 {
+                cv: 1.0 + half * k / m,
+                ca: delay + half * c / m,
+                cf: -half / m,
+            }
+        }
+        _ => Linear3 {
+            cv: 1.0,
+            ca: delay,
+            cf: 0.0,
+        },
     }
 }
 
@@ -549,7 +593,22 @@ pub(crate) struct Predictor {
 impl Predictor {
     /// `a`: the controller's force-loop pole, which weighs the window.
     pub(crate) fn new(kind: Prediction, lead: &Lead, model: &MassModel, a: f64, kh: f64) -> Self {
-        let mut linear = linear_coefficients(kind, lead, model, a);
+        let mut linear = match kind {
+            // A delayed velocity channel: bring the reading up to the sample with the
+            // (undelayed) accelerometer, then predict across the window from there.
+            Prediction::First | Prediction::Second | Prediction::Model | Prediction::Adaptive => {
+                let fresh = Lead {
+                    velocity_delay: 0.0,
+                    ..*lead
+                };
+                linear_coefficients(kind, &fresh, model, a).after(&catch_up(
+                    kind,
+                    lead.velocity_delay,
+                    model,
+                ))
+            }
+            _ => linear_coefficients(kind, lead, model, a),
+        };
         if model.mass > 0.0 {
             // The accelerometer is read where the hold ripple is zero, at the window's
             // ends; the structure moves with the window mean, higher by ripple / m.
@@ -603,11 +662,8 @@ impl Predictor {
                 self.linear.apply(v, a, rate)
             }
             Prediction::Polynomial => {
+                // Before the start the samples are at rest (zero).
                 self.past = [v, self.past[0], self.past[1], self.past[2]];
-                if self.samples < 3 {
-                    // Too few samples for the cubic: the ones before the start are at rest.
-                    self.samples += 1;
-                }
                 let p = &self.poly;
                 p[0] * self.past[0]
                     + p[1] * self.past[1]

@@ -331,26 +331,31 @@ impl Controller {
     #[inline]
     pub fn reference_at(&self, inp: &ControllerInput, v: f64) -> (f64, f64) {
         let cf = self.params.cf;
-        let u = self.feedforward.force(
-            inp.force_cmd,
-            inp.force_cmd_rate,
-            inp.window_force_cmd,
-            inp.acceleration,
-            self.jerk(inp),
-        );
-        let vc = cf * u;
-        let vvfc = match self.params.correction {
-            Correction::None => 0.0,
-            Correction::Linear => self.linear_gain * v,
+        let jerk = self.jerk(inp);
+        let command = |slow: f64| {
+            cf * self.feedforward.force(
+                inp.force_cmd,
+                inp.force_cmd_rate,
+                inp.window_force_cmd,
+                inp.acceleration,
+                jerk,
+                slow,
+            )
+        };
+        match self.params.correction {
+            Correction::None => (command(1.0), 0.0),
+            Correction::Linear => (command(1.0), self.linear_gain * v),
             Correction::Nonlinear => {
                 // The sign of alpha is taken from the linearly corrected drive, which does
                 // not depend on the root being computed.
-                let s = sgn(vc - cf * inp.force + self.linear_gain * v);
+                let s = sgn(command(1.0) - cf * inp.force + self.linear_gain * v);
                 let arg = 1.0 - s * inp.force * self.inv_area * self.inv_ps;
-                self.nonlinear_gain * v / sqrt(arg.max(self.min_root_sq))
+                let root = sqrt(arg.max(self.min_root_sq));
+                // Eq. 13's root slows the force loop as it slows the flow: the
+                // feedforward's lead grows by the same factor the correction does.
+                (command(1.0 / root), self.nonlinear_gain * v / root)
             }
-        };
-        (vc, vvfc)
+        }
     }
 
     /// Command and correction volts of one sample: the part a digital controller may send

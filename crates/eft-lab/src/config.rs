@@ -168,7 +168,7 @@ impl ActuatorConfig {
     }
 }
 
-/// The servovalve and its drive chain (block c of Fig. 8, physics.md section 2).
+/// The servovalve and its drive chain (block c of Fig. 8, docs/model.md).
 #[derive(Clone, Debug, PartialEq, Serialize, Deserialize)]
 #[serde(deny_unknown_fields, default)]
 pub struct ValveConfig {

@@ -3,7 +3,7 @@
 //! Before a test one asks whether the hydraulic system can deliver the power the motion
 //! demands. For each actuator `i` the demand is the curve `(f_cmd_i(t), v_i(t))`: the
 //! effective force `f_cmd_i = -m_i ag(t)` it must apply while its piston moves with the
-//! expected velocity `v_i(t)` of the base-excited structure (physics.md, section 1). A valve
+//! expected velocity `v_i(t)` of the base-excited structure (docs/model.md). A valve
 //! is adequate when every point of that curve lies inside the actuator's force-velocity
 //! envelope.
 //!
@@ -80,7 +80,7 @@ use crate::record::Record;
 /// The paper's conservative largest spool opening (80 %).
 pub const DEFAULT_ALPHA: f64 = 0.8;
 
-/// The valve presets of the catalogue (physics.md, section 3), smallest first.
+/// The valve presets of the catalogue (docs/model.md), smallest first.
 pub const CATALOGUE: [&str; 3] = ["15gpm", "30gpm", "90gpm"];
 
 /// The demand grid is at least this fine (Hz): its step is at most 1/4096 s.

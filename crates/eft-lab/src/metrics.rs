@@ -1,4 +1,4 @@
-//! Tracking metrics (physics.md section 7, after the real-time hybrid simulation benchmark)
+//! Tracking metrics (docs/model.md, after the real-time hybrid simulation benchmark)
 //! and the Fourier amplitude ratio around the natural frequency.
 
 use serde::{Deserialize, Serialize};

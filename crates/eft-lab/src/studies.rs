@@ -209,11 +209,11 @@ pub const FACTORS: [(&str, &str); 6] = [
     ),
     (
         "assumed_stiffness",
-        "controller.assumed_stiffness_scale: the model-based predictors' structure, or the precorrected velocity's when the prediction needs no model",
+        "controller.assumed_stiffness_scale: the structure of the model-based predictors and of the precorrected velocity",
     ),
     (
         "assumed_damping",
-        "controller.assumed_damping_scale: as assumed_stiffness, on the dashpots",
+        "controller.assumed_damping_scale: as assumed_stiffness, on the story dashpots",
     ),
     (
         "velocity_noise_m_per_s",
@@ -254,19 +254,9 @@ pub fn with_factor(base: &LabConfig, name: &str, value: f64) -> Result<LabConfig
         "correction_gain" => c.controller.correction_gain = value,
         "assumed_mass" => c.controller.assumed_mass_scale = value,
         // Stiffness and damping enter through the structure the controller assumes: its
-        // model-based predictions, or else the expected velocity it then corrects with.
-        "assumed_stiffness" => {
-            c.controller.assumed_stiffness_scale = value;
-            if !c.controller.prediction.to_core().needs_model() {
-                c.controller.velocity_source = "precorrected".into();
-            }
-        }
-        "assumed_damping" => {
-            c.controller.assumed_damping_scale = value;
-            if !c.controller.prediction.to_core().needs_model() {
-                c.controller.velocity_source = "precorrected".into();
-            }
-        }
+        // model-based predictions and its expected (precorrected) velocity.
+        "assumed_stiffness" => c.controller.assumed_stiffness_scale = value,
+        "assumed_damping" => c.controller.assumed_damping_scale = value,
         "velocity_noise_m_per_s" => c.sensors.velocity.noise_std = value,
         "velocity_delay_periods" => {
             if !(value >= 0.0 && value.fract() == 0.0) {

@@ -1,4 +1,4 @@
-//! Linear analysis against independent numbers: the closed forms of physics.md section 2,
+//! Linear analysis against independent numbers: the closed forms of docs/model.md,
 //! Vieta's relations of the SDOF characteristic cubic, the uniform-building frequencies,
 //! the RK4 region's known crossings, and the time-domain simulation's sine steady state.
 

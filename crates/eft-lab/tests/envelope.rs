@@ -1,5 +1,5 @@
 //! The Fig. 5 servovalve sizing analysis against independent numbers: the catalogue of
-//! physics.md section 3 recomputed here from the ratings, hand-computed points of eq. 5,
+//! docs/model.md recomputed here from the ratings, hand-computed points of eq. 5,
 //! the published facts of records/README.md (peak relative velocity 0.233 m/s, PGA
 //! 0.31882 g) and the paper's statements about the first 2 s of El Centro.
 
@@ -180,7 +180,7 @@ impl ExactDemand {
 
 #[test]
 fn catalogue_matches_physics_md_table() {
-    // physics.md section 3: q_max 1.49, 2.99, 8.98 L/s; A ps = 299 kN.
+    // docs/model.md: q_max 1.49, 2.99, 8.98 L/s; A ps = 299 kN.
     let names: Vec<String> = catalogue().into_iter().map(|v| v.preset).collect();
     assert_eq!(names, CATALOGUE);
     let act = paper_config().actuator;

@@ -105,7 +105,7 @@ fn robustness_at_zero_mismatch_is_a_plain_run_and_noise_only_adds_error() {
 #[test]
 fn the_force_delivered_at_fn_with_a_scaled_correction_matches_the_closed_form() {
     // Analog loop, linear flow, a sine of the ground at the specimen's fn. A correction
-    // scaled by g leaves (1 - g) of the A x' flow, so (physics.md section 2)
+    // scaled by g leaves (1 - g) of the A x' flow, so (docs/model.md)
     //   F / f_cmd = a Z / ((s + a) Z + (1 - g) kh s),   Z = m s^2 + c s + k,
     // and at s = i wn, Z = i wn c.
     let mut base = LabConfig::default();

@@ -6,7 +6,7 @@
 //! (time, then each per-actuator field for actuators 0..N) so the Python side never needs
 //! to know N at compile time.
 
-use std::cell::Cell;
+use std::cell::{Cell, RefCell};
 use std::sync::Mutex;
 
 use numpy::{PyArray1, PyArray2, PyArrayDyn, PyArrayMethods, PyUntypedArrayMethods};
@@ -43,17 +43,18 @@ pub(crate) const STEP_FIELDS: [&str; 14] = [
 /// The per-actuator (per-mass) fields: `STEP_FIELDS[1..=PER_ACTUATOR]`.
 const PER_ACTUATOR: usize = 12;
 
-/// The ground acceleration handed over by Python, one controller period at a time:
-/// linear over the period from `start` (at `t0`) to `end` (at `t0 + period`), like a
-/// record between two samples; `f_cmd_i = -m_i ag_i` on the controller's assumed masses
-/// (every `ag_i` equal when Python passes one ground acceleration).
+/// The ground acceleration handed over by Python, one controller period at a time: the
+/// samples `ahead` at `t0, t0 + T, t0 + 2 T, ..` (at least two: the period's start and
+/// end; more when Python handed more, which the feedforward's look-ahead reads), linear
+/// between them like a record and extrapolated linearly past the last;
+/// `f_cmd_i = -m_i ag_i` on the controller's assumed masses (every `ag_i` equal when
+/// Python passes one ground acceleration).
 #[derive(Debug)]
 struct StreamCommand<const N: usize> {
     mass: [f64; N],
     period: f64,
     t0: Cell<f64>,
-    start: Cell<[f64; N]>,
-    end: Cell<[f64; N]>,
+    ahead: RefCell<Vec<[f64; N]>>,
     /// Set only for `Controller`, whose caller hands the expected response to `update`
     /// itself, so the precorrected velocity source is allowed there.
     caller_supplies_expected: bool,
@@ -61,11 +62,23 @@ struct StreamCommand<const N: usize> {
 
 impl<const N: usize> Command<N> for StreamCommand<N> {
     fn sample(&self, t: f64) -> CommandSample<N> {
-        let (a0, a1) = (self.start.get(), self.end.get());
+        let ahead = self.ahead.borrow();
         let theta = (t - self.t0.get()) / self.period;
+        // The segment holding t, or the last one to extrapolate.
+        let last = ahead.len().saturating_sub(2);
+        let k = if theta > 0.0 {
+            (theta as usize).min(last)
+        } else {
+            0
+        };
+        let (a0, a1) = match (ahead.get(k), ahead.get(k + 1)) {
+            (Some(a), Some(b)) => (*a, *b),
+            _ => ([0.0; N], [0.0; N]),
+        };
+        let frac = theta - k as f64;
         let mut s = CommandSample::ZERO;
         for i in 0..N {
-            let ag = a0[i] + theta * (a1[i] - a0[i]);
+            let ag = a0[i] + frac * (a1[i] - a0[i]);
             let dag = (a1[i] - a0[i]) / self.period;
             s.force[i] = -self.mass[i] * ag;
             s.force_rate[i] = -self.mass[i] * dag;
@@ -152,14 +165,13 @@ fn row_len(masses: usize) -> usize {
 
 /// The object-safe face of `Simulation<N, LoopCommand<N>>` for any N.
 trait Loop: Send {
-    /// One step. `ground` is the ground acceleration per actuator at the start and end of
-    /// the period (each of length N) for a streamed command, `None` for a record. Writes
-    /// `row` (length `row_len(N)`) and returns whether an interlock has tripped.
-    fn step_row(
-        &mut self,
-        ground: Option<(&[f64], &[f64])>,
-        row: &mut [f64],
-    ) -> Result<bool, LabError>;
+    /// One step. `ground` is, for a streamed command, the ground acceleration per actuator
+    /// (N values a sample) at the period's start and the samples after it (at least the
+    /// period's end; the rest feed the look-ahead), `None` for a record. Writes `row`
+    /// (length `row_len(N)`) and returns whether an interlock has tripped.
+    fn step_row(&mut self, ground: Option<&[f64]>, row: &mut [f64]) -> Result<bool, LabError>;
+    /// Samples after a period's start the look-ahead reads (the window's end, rounded up).
+    fn samples_ahead(&self) -> usize;
     // The rest forward to the `Simulation` methods of the same names.
     fn period(&self) -> f64;
     fn time(&self) -> f64;
@@ -173,19 +185,16 @@ trait Loop: Send {
 }
 
 impl<const N: usize> Loop for Simulation<N, LoopCommand<N>> {
-    fn step_row(
-        &mut self,
-        ground: Option<(&[f64], &[f64])>,
-        row: &mut [f64],
-    ) -> Result<bool, LabError> {
-        if let (LoopCommand::Stream(c), Some((a0, a1))) = (self.command(), ground) {
-            let mut start = [0.0; N];
-            let mut end = [0.0; N];
-            start.copy_from_slice(a0);
-            end.copy_from_slice(a1);
+    fn step_row(&mut self, ground: Option<&[f64]>, row: &mut [f64]) -> Result<bool, LabError> {
+        if let (LoopCommand::Stream(c), Some(samples)) = (self.command(), ground) {
+            let mut ahead = c.ahead.borrow_mut();
+            ahead.clear();
+            for chunk in samples.chunks_exact(N) {
+                let mut a = [0.0; N];
+                a.copy_from_slice(chunk);
+                ahead.push(a);
+            }
             c.t0.set(self.time());
-            c.start.set(start);
-            c.end.set(end);
         }
         let s: Sample<N> = self.step().map_err(LabError::core)?;
         row[0] = s.time;
@@ -210,6 +219,10 @@ impl<const N: usize> Loop for Simulation<N, LoopCommand<N>> {
     }
     fn period(&self) -> f64 {
         Simulation::period(self)
+    }
+    fn samples_ahead(&self) -> usize {
+        let period = Simulation::period(self);
+        ((Simulation::window(self).1 / period).ceil() as usize).max(1)
     }
     fn time(&self) -> f64 {
         Simulation::time(self)
@@ -258,8 +271,7 @@ fn build<const N: usize>(
             mass,
             period,
             t0: Cell::new(0.0),
-            start: Cell::new([0.0; N]),
-            end: Cell::new([0.0; N]),
+            ahead: RefCell::new(Vec::with_capacity(eft_core::DELAY_CAPACITY + 2)),
             caller_supplies_expected: controller_only,
         }),
         Source::Record(record) => {
@@ -648,8 +660,10 @@ impl Stepper {
             };
             let mut row = vec![0.0; row_len(n)];
             let mut sim = self.lock()?;
-            let g = ground.as_ref().map(|(a, b)| (a.as_slice(), b.as_slice()));
-            let tripped = sim.step_row(g, &mut row).map_err(lab_err)?;
+            let samples: Option<Vec<f64>> = ground.map(|(a, b)| [a, b].concat());
+            let tripped = sim
+                .step_row(samples.as_deref(), &mut row)
+                .map_err(lab_err)?;
             Ok(StepResult::of_row(&row, tripped, n))
         })
     }
@@ -740,13 +754,19 @@ impl Stepper {
             }
             let mut guard = self.lock()?;
             let sim: &mut Box<dyn Loop> = &mut guard;
+            // The rows from each period's start to the look-ahead's end, `next_ag` after
+            // the last row: what the simulation of a whole record would see.
+            let ahead = sim.samples_ahead();
+            let ground = ground.map(|(mut rows, last)| {
+                rows.extend_from_slice(&last);
+                rows
+            });
             py.detach(|| {
                 let mut row = vec![0.0; row_len(masses)];
                 for k in 0..n {
-                    let g = ground.as_ref().map(|(rows, last)| {
-                        let start = &rows[k * masses..(k + 1) * masses];
-                        let end = rows.get((k + 1) * masses..(k + 2) * masses).unwrap_or(last);
-                        (start, end)
+                    let g = ground.as_ref().map(|rows| {
+                        let end = ((k + 1 + ahead) * masses).min(rows.len());
+                        &rows[k * masses..end]
                     });
                     let tripped = sim.step_row(g, &mut row)?;
                     for t in times.iter_mut() {

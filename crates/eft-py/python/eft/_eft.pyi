@@ -290,8 +290,10 @@ class Controller:
         expected_acceleration: float = 0.0,
         displacement: float = 0.0,
         acceleration: float = 0.0,
+        window_force_cmd: tuple[float, float] | None = None,
+        window_expected_velocity: float | None = None,
     ) -> ControllerOutput:
-        """The whole controller: command, correction and force loop."""
+        """The whole controller at one sample: command, correction and force loop."""
     def reference(
         self,
         force_cmd: float,
@@ -303,8 +305,15 @@ class Controller:
         expected_acceleration: float = 0.0,
         displacement: float = 0.0,
         acceleration: float = 0.0,
+        window_force_cmd: tuple[float, float] | None = None,
+        window_expected_velocity: float | None = None,
     ) -> tuple[float, float]:
         """Command and correction volts (Vc, Vvfc)."""
+    @property
+    def window(self) -> tuple[float, float]:
+        """Offsets (s1, s2) after a sample over which its output acts."""
+    def reset(self) -> None:
+        """Forget the predictor's history."""
     def force_loop(self, reference: float, force: float) -> float:
         """Ve = reference - CF force."""
     @property
