@@ -316,23 +316,31 @@ fn analog_sine_steady_state_matches_the_frequency_response_within_1_percent() {
 #[test]
 fn digital_sine_samples_match_the_exact_sampled_response() {
     // The paper config: digital at 4096 Hz, one period of delay; slower controllers and
-    // two periods of delay, where the hold and delay matter more.
-    for (rate, delay, correction, pred, ff) in [
-        (4096.0, 1, "linear", false, false),
-        (4096.0, 1, "linear", true, true),
-        (2048.0, 2, "linear", true, false),
-        (1024.0, 1, "none", false, false),
+    // two periods of delay, where the hold and delay matter more; every fixed predictor
+    // with the look-ahead feedforward (the adaptive one changes as it runs, so it has no
+    // one transfer function), and an inner force loop at 4 times the rate.
+    use PredictionChoice as P;
+    for (rate, delay, correction, pred, ff, inner) in [
+        (4096.0, 1, "linear", P::None, false, 1),
+        (4096.0, 1, "linear", P::First, true, 1),
+        (2048.0, 2, "linear", P::First, false, 1),
+        (1024.0, 1, "none", P::None, false, 1),
+        (1024.0, 1, "linear", P::Second, true, 1),
+        (1024.0, 1, "linear", P::Model, true, 1),
+        (1024.0, 1, "linear", P::Polynomial, true, 1),
+        (1024.0, 1, "linear", P::Model, true, 4),
     ] {
         for timing in ["digital", "mixed"] {
+            if inner > 1 && timing == "mixed" {
+                continue;
+            }
             let mut cfg = analog(correction, ff);
             cfg.controller.timing = timing.into();
             cfg.controller.rate_hz = rate;
             cfg.controller.delay_periods = delay;
-            cfg.controller.prediction = if pred {
-                PredictionChoice::First
-            } else {
-                PredictionChoice::None
-            };
+            cfg.controller.prediction = pred;
+            cfg.controller.force_loop_multiple = inner;
+            cfg.controller.substeps = 4 * inner;
             let model = LinearModel::build(&cfg).unwrap();
             let m = modes(&model).unwrap();
             assert!(m.stable, "{timing} {rate} Hz delay {delay}");
@@ -342,7 +350,7 @@ fn digital_sine_samples_match_the_exact_sampled_response() {
                 let (lf, lx) = actuator_response(&model, f, Method::Sampled)[0];
                 let (af, _) = actuator_response(&model, f, Method::HoldDelay)[0];
                 eprintln!(
-                    "{timing} {rate} Hz d={delay} {correction} pred={pred} ff={ff} {f} Hz: \
+                    "{timing} {rate} Hz d={delay} x{inner} {correction} {pred:?} ff={ff} {f} Hz: \
                      |F/f| sim {:.5} exact {:.5} hold-delay {:.5}; rel diff exact {:.2e}, hold-delay {:.2e}",
                     sf.norm(),
                     lf.norm(),
