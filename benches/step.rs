@@ -85,6 +85,50 @@ fn sdof_linear_flow_digital(b: Bencher, corr: Correction) {
     );
 }
 
+/// One period with each velocity predictor (linear correction, look-ahead feedforward):
+/// what the compensation costs on the step path, `None` the baseline of the same run.
+#[divan::bench(args = eft_core::Prediction::ALL)]
+fn sdof_predictor_digital(b: Bencher, prediction: eft_core::Prediction) {
+    let mut cfg = sdof(
+        FlowLaw::Linear,
+        Correction::Linear,
+        Timing::Digital,
+        Integrator::Auto,
+    );
+    cfg.controllers[0].prediction = prediction;
+    bench_steps(b, cfg);
+}
+
+/// The controller alone, one `update` per sample, with each predictor: the cost a lab's
+/// real-time loop pays per actuator.
+#[divan::bench(args = eft_core::Prediction::ALL)]
+fn controller_update(b: Bencher, prediction: eft_core::Prediction) {
+    let mut cfg = sdof(
+        FlowLaw::Linear,
+        Correction::Linear,
+        Timing::Digital,
+        Integrator::Auto,
+    );
+    cfg.controllers[0].prediction = prediction;
+    let mut ctrl = cfg.controller(0).unwrap();
+    let mut k = 0u32;
+    b.bench_local(|| {
+        k = k.wrapping_add(1);
+        let phase = f64::from(k % 4096) * 1e-3;
+        let inp = eft_core::ControllerInput {
+            force_cmd: 1e4 * phase,
+            force_cmd_rate: 1e4,
+            force: 1e4 * phase,
+            displacement: 1e-3 * phase,
+            velocity: 0.1 * phase,
+            acceleration: 1.0 - phase,
+            window_force_cmd: [1e4 * phase + 2.0, 1e4 * phase + 4.0],
+            ..eft_core::ControllerInput::default()
+        };
+        black_box(ctrl.update(black_box(&inp)).drive_volts)
+    });
+}
+
 /// The same with plain RK4 instead of the propagator.
 #[divan::bench(args = [Correction::None, Correction::Linear])]
 fn sdof_linear_flow_digital_rk4(b: Bencher, corr: Correction) {

@@ -209,6 +209,10 @@ pub struct Controller {
     predictor: Predictor,
     /// Whether the output is sampled and held (it then acts over a window ahead).
     sampled: bool,
+    /// `1 / s2`, the window end's reciprocal (0 in analog timing).
+    inv_horizon: f64,
+    /// `(1, k, c) / m` of the controller's model (zeros without one), for the jerk.
+    jerk_coeffs: [f64; 3],
     /// Linear correction gain `gain A / (Kv Kc)` (V per m/s).
     linear_gain: f64,
     /// Nonlinear correction gain at zero pressure `gain A / (q_max Kc)` (V per m/s).
@@ -252,6 +256,13 @@ impl Controller {
                 params.area * params.area / params.compressibility,
             ),
             sampled,
+            inv_horizon: if sampled { 1.0 / s2 } else { 0.0 },
+            jerk_coeffs: if params.model.mass > 0.0 {
+                let m = &params.model;
+                [1.0 / m.mass, m.stiffness / m.mass, m.damping / m.mass]
+            } else {
+                [0.0; 3]
+            },
             linear_gain: params.correction_gain * params.area / (params.flow_gain * params.kc),
             nonlinear_gain: params.correction_gain * params.area / (params.q_max * params.kc),
             min_root_sq: params.min_root * params.min_root,
@@ -286,9 +297,8 @@ impl Controller {
     /// the window's end (the rate itself in analog timing).
     #[inline]
     fn horizon_rate(&self, inp: &ControllerInput) -> f64 {
-        let (_, s2) = self.params.lead.window();
-        if s2 > 0.0 {
-            (inp.window_force_cmd[1] - inp.force_cmd) / s2
+        if self.sampled {
+            (inp.window_force_cmd[1] - inp.force_cmd) * self.inv_horizon
         } else {
             inp.force_cmd_rate
         }
@@ -298,13 +308,8 @@ impl Controller {
     /// `(f' - k v - c a) / m`; zero without a model.
     #[inline]
     fn jerk(&self, inp: &ControllerInput) -> f64 {
-        let m = &self.params.model;
-        if m.mass > 0.0 {
-            (self.horizon_rate(inp) - m.stiffness * inp.velocity - m.damping * inp.acceleration)
-                / m.mass
-        } else {
-            0.0
-        }
+        let [inv_m, k, c] = self.jerk_coeffs;
+        self.horizon_rate(inp) * inv_m - k * inp.velocity - c * inp.acceleration
     }
 
     /// The velocity the correction acts on at this sample: predicted across the lead by
