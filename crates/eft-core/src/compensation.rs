@@ -568,9 +568,10 @@ pub(crate) struct Predictor {
     past: [f64; 4],
     /// Adaptive: coefficients on the scaled regressors `(v, tau a, w f' / m)`.
     theta: [f64; 3],
-    /// Its start, and the box it stays within (start +- `bound`), so a fit fed bad data
-    /// cannot move the loop far from the model's prediction.
+    /// Its start, and the box `[lo, hi]` it stays within, so a fit fed bad data cannot
+    /// move the loop far from the model's prediction nor over-correct it.
     theta0: [f64; 3],
+    theta_box: ([f64; 3], [f64; 3]),
     /// Inverse-information matrix of the fit.
     cov: [[f64; 3]; 3],
     /// Regressor scales `(1, tau, w / m)`.
@@ -633,6 +634,7 @@ impl Predictor {
             past: [0.0; 4],
             theta: theta0,
             theta0,
+            theta_box: adaptive_box(theta0, model, a, kh),
             cov: diagonal(COV_START),
             scale,
             regressors: [[0.0; 3]; HISTORY],
@@ -704,11 +706,10 @@ impl Predictor {
         if !(denom.is_finite() && denom > 0.0 && err.is_finite()) {
             return;
         }
+        let (lo, hi) = self.theta_box;
         for j in 0..3 {
             let g = pphi[j] / denom;
-            let lo = self.theta0[j] - THETA_BOUND * self.theta0[j].abs().max(1.0);
-            let hi = self.theta0[j] + THETA_BOUND * self.theta0[j].abs().max(1.0);
-            self.theta[j] = (self.theta[j] + g * err).clamp(lo, hi);
+            self.theta[j] = (self.theta[j] + g * err).clamp(lo[j], hi[j]);
         }
         let mut next = [[0.0; 3]; 3];
         for (i, row) in next.iter_mut().enumerate() {
@@ -748,14 +749,54 @@ impl Predictor {
     pub(crate) fn coefficients(&self) -> [f64; 3] {
         self.theta
     }
+
+    /// The box the adaptive fit stays in.
+    pub(crate) fn coefficient_box(&self) -> ([f64; 3], [f64; 3]) {
+        self.theta_box
+    }
+
+    /// Set the adaptive fit's coefficients (clamped to its box); for analysis.
+    pub(crate) fn set_coefficients(&mut self, theta: [f64; 3]) {
+        let (lo, hi) = self.theta_box;
+        for j in 0..3 {
+            self.theta[j] = theta[j].clamp(lo[j], hi[j]);
+        }
+    }
 }
 
 /// Starting covariance of the fit, in (m/s)^-2: the regressors are velocities.
 const COV_START: f64 = 1.0;
 /// Cap on the covariance's trace.
 const COV_CAP: f64 = 1e3;
-/// How far each adaptive coefficient may move from its start, relative to it.
-const THETA_BOUND: f64 = 0.5;
+/// How far the adaptive coefficients on the acceleration and the command rate may move
+/// from their start, relative to it.
+const THETA_BOUND: f64 = 0.25;
+
+/// The box of the adaptive fit. The coefficient on the velocity is the correction's own
+/// gain: over-correcting by `(g - 1)` leaves a negative damping of about `(g - 1) kh / a`
+/// (the force loop integrates the flow left over), so it may rise by at most half the
+/// model's damping margin `c a / kh` and fall by half (under-correction stays stable).
+/// The other two move the prediction's timing and the command's share by at most 50 %.
+fn adaptive_box(theta0: [f64; 3], model: &MassModel, a: f64, kh: f64) -> ([f64; 3], [f64; 3]) {
+    let margin = if kh > 0.0 && a > 0.0 {
+        0.5 * model.damping * a / kh
+    } else {
+        0.0
+    };
+    let width = |t: f64| THETA_BOUND * t.abs().max(1.0);
+    (
+        [
+            theta0[0] - 0.5 * theta0[0].abs(),
+            theta0[1] - width(theta0[1]),
+            theta0[2] - width(theta0[2]),
+        ],
+        [
+            theta0[0] + margin,
+            theta0[1] + width(theta0[1]),
+            theta0[2] + width(theta0[2]),
+        ],
+    )
+}
 
 fn diagonal(d: f64) -> [[f64; 3]; 3] {
     [[d, 0.0, 0.0], [0.0, d, 0.0], [0.0, 0.0, d]]

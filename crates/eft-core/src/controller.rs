@@ -287,10 +287,22 @@ impl Controller {
         self.predictor.reset();
     }
 
-    /// The adaptive predictor's coefficients on `(v, tau a, w f' / m)`; (1, 1, 1) with a
-    /// matched model and no delay error. Other predictors report their fixed start.
+    /// The adaptive predictor's coefficients on `(v, tau a, w f' / m)` (about 1, 1, 1 at
+    /// its start from a matched model). Other predictors report that start, unused.
     pub fn adaptive_coefficients(&self) -> [f64; 3] {
         self.predictor.coefficients()
+    }
+
+    /// The box `(low, high)` the adaptive coefficients stay in (see
+    /// `docs/compensation.md`).
+    pub fn adaptive_box(&self) -> ([f64; 3], [f64; 3]) {
+        self.predictor.coefficient_box()
+    }
+
+    /// Set the adaptive coefficients, clamped to their box: for analysing the loop at any
+    /// point the fit may reach.
+    pub fn set_adaptive_coefficients(&mut self, theta: [f64; 3]) {
+        self.predictor.set_coefficients(theta);
     }
 
     /// The command rate the predictors use: the secant of the known command from now to

@@ -702,6 +702,11 @@ impl<const N: usize, C: Command<N>> Simulation<N, C> {
         self.model.controllers.get(i)
     }
 
+    /// Controller `i`, to change its adaptive state (analysis, tests).
+    pub fn controller_mut(&mut self, i: usize) -> Option<&mut Controller> {
+        self.model.controllers.get_mut(i)
+    }
+
     /// The derivative RK4 integrates at `state` under held volts `held` and command `cmd`,
     /// in the timing's own mode (not tripped). Off the step path: it lets eft-lab linearise
     /// the very model the simulation runs.

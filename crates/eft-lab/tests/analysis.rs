@@ -383,3 +383,37 @@ fn precorrected_force_response_is_its_closed_form() {
     }
     assert!(force_zeros(&model, 0).unwrap().is_none());
 }
+
+#[test]
+fn the_stable_correction_gain_is_the_routh_hurwitz_bound_and_the_adaptive_box_stays_inside() {
+    // Analog loop, correction scaled by g: m s^3 + (c + a m) s^2 + (k + a c + (1 - g) kh) s
+    // + a k = 0, stable while (c + a m)(k + a c + (1 - g) kh) > m a k (Routh-Hurwitz), so
+    // g < 1 + (k + a c - m a k / (c + a m)) / kh: an over-correction of 1.3 % is enough.
+    let (a, kh) = loop_constants();
+    let g_max = 1.0 + (K + a * C - M * a * K / (C + a * M)) / kh;
+    let mut cfg = analog("linear", true);
+    let rows = eft_lab::analysis::compensators::compensators(&cfg).unwrap();
+    for r in &rows {
+        assert!(r.stable, "{:?}", r.prediction);
+        assert!(
+            (r.gain_margin.1 - g_max).abs() < 2e-4 && r.gain_margin.0 == 0.0,
+            "{:?}: stable up to {} against {g_max}",
+            r.prediction,
+            r.gain_margin.1
+        );
+    }
+    // The adaptive fit may roam its whole box without destabilising the sampled loop at
+    // the lab's rates (docs/compensation.md).
+    for (timing, rate) in [
+        ("digital", 1024.0),
+        ("digital", 2048.0),
+        ("digital", 4096.0),
+        ("mixed", 1024.0),
+    ] {
+        cfg.controller.timing = timing.into();
+        cfg.controller.rate_hz = rate;
+        let rows = eft_lab::analysis::compensators::compensators(&cfg).unwrap();
+        let adaptive = rows.iter().find(|r| r.box_stable.is_some()).unwrap();
+        assert_eq!(adaptive.box_stable, Some(true), "{timing} {rate} Hz");
+    }
+}

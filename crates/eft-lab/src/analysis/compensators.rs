@@ -2,7 +2,8 @@
 //! its sampled-data `F/f_cmd` at the specimen's natural frequency, how far its slowest
 //! closed-loop pole is from the stability boundary, and the range of correction gain over
 //! which the loop stays stable (the margin the compensator leaves). The adaptive predictor
-//! is analysed at its starting fit (the order-2 model's).
+//! is analysed at its starting fit (the order-2 model's), and its loop is checked at every
+//! corner of the box its fit stays in.
 
 use super::model::LinearModel;
 use super::modes::modes;
@@ -28,6 +29,8 @@ pub struct CompensatorRow {
     /// Correction-gain factors `(low, high)` between which the loop is stable (1 = as
     /// configured); `high` is [`GAIN_SEARCH_MAX`] when it stays stable that far.
     pub gain_margin: (f64, f64),
+    /// Adaptive: whether the loop is stable at all eight corners of the fit's box.
+    pub box_stable: Option<bool>,
 }
 
 /// Analyse every predictor with `cfg`'s correction and feedforward.
@@ -76,12 +79,27 @@ fn compensator(cfg: &LabConfig) -> Result<CompensatorRow, LabError> {
     } else {
         boundary(1.0, 0.0, &stable_at)?
     };
+    let box_stable = if cfg.controller.prediction == PredictionChoice::Adaptive {
+        let mut all = true;
+        for corner in 0..8u32 {
+            let set = |c: &mut eft_core::Controller| {
+                let (lo, hi) = c.adaptive_box();
+                let pick = |j: usize| if corner >> j & 1 == 1 { hi[j] } else { lo[j] };
+                c.set_adaptive_coefficients([pick(0), pick(1), pick(2)]);
+            };
+            all &= modes(&LinearModel::build_with(cfg, &set)?)?.stable;
+        }
+        Some(all)
+    } else {
+        None
+    };
     Ok(CompensatorRow {
         prediction: cfg.controller.prediction,
         stable: m.stable,
         spectral_radius,
         force_ratio_at_fn,
         gain_margin: if m.stable { (low, high) } else { (1.0, 1.0) },
+        box_stable,
     })
 }
 
@@ -108,7 +126,15 @@ pub fn table(rows: &[CompensatorRow]) -> String {
         "compensators (correction and feedforward as configured; adaptive at its starting fit)\n\
          prediction   stable   max |z|     |F/f_cmd| at fn   phase deg   stable correction gain\n",
     );
+    let mut notes = String::new();
     for r in rows {
+        if let Some(ok) = r.box_stable {
+            notes.push_str(&format!(
+                "{}: stable at every corner of its coefficient box: {}\n",
+                r.prediction.name(),
+                if ok { "yes" } else { "NO" }
+            ));
+        }
         let ratio = r.force_ratio_at_fn;
         out.push_str(&format!(
             "{:<12} {:<8} {:<11.6} {:<17.5} {:<11.3} {:.3} .. {}{:.3}\n",
@@ -126,5 +152,6 @@ pub fn table(rows: &[CompensatorRow]) -> String {
             r.gain_margin.1,
         ));
     }
+    out.push_str(&notes);
     out
 }

@@ -99,7 +99,16 @@ impl<const N: usize> Command<N> for Rest {
 impl LinearModel {
     /// Linearise `cfg` around rest.
     pub fn build(cfg: &LabConfig) -> Result<Self, LabError> {
-        crate::dispatch::with_masses!(cfg.masses(), build_n(cfg))
+        Self::build_with(cfg, &|_| {})
+    }
+
+    /// Linearise `cfg` around rest with each controller changed by `adjust` first (to put
+    /// the adaptive predictor anywhere in its box).
+    pub fn build_with(
+        cfg: &LabConfig,
+        adjust: &(dyn Fn(&mut eft_core::Controller) + Sync),
+    ) -> Result<Self, LabError> {
+        crate::dispatch::with_masses!(cfg.masses(), build_n(cfg, adjust))
     }
 
     /// State size 3N.
@@ -141,7 +150,10 @@ fn difference_into(out: &mut Mat<f64>, col: usize, plus: &[f64], minus: &[f64], 
     }
 }
 
-fn build_n<const N: usize>(cfg: &LabConfig) -> Result<LinearModel, LabError> {
+fn build_n<const N: usize>(
+    cfg: &LabConfig,
+    adjust: &(dyn Fn(&mut eft_core::Controller) + Sync),
+) -> Result<LinearModel, LabError> {
     let (mut config, command_masses) = core_config::<N>(cfg)?;
     // The initial-stiffness structure: hysteretic stories linearised at rest.
     for story in config.plant.structure.stories.iter_mut() {
@@ -153,7 +165,12 @@ fn build_n<const N: usize>(cfg: &LabConfig) -> Result<LinearModel, LabError> {
     config.integrator = Integrator::Rk4;
     let clock = config.clock;
     config.clock.substeps = clock.substeps.max(1).saturating_mul(1 << 16);
-    let sim = Simulation::new(&config, Rest).map_err(LabError::Numerical)?;
+    let mut sim = Simulation::new(&config, Rest).map_err(LabError::Numerical)?;
+    for i in 0..N {
+        if let Some(c) = sim.controller_mut(i) {
+            adjust(c);
+        }
+    }
     let n = 3 * N;
     let zero_cmd = CommandSample::<N>::ZERO;
     let zero_held = [0.0; N];
