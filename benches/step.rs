@@ -89,6 +89,11 @@ fn sdof_linear_flow_digital(b: Bencher, corr: Correction) {
 /// what the compensation costs on the step path, `None` the baseline of the same run.
 #[divan::bench(args = eft_core::Prediction::ALL)]
 fn sdof_predictor_digital(b: Bencher, prediction: eft_core::Prediction) {
+    bench_steps(b, with_predictor(prediction));
+}
+
+/// The linear SDOF, digital, linear correction and feedforward, with `prediction`.
+fn with_predictor(prediction: eft_core::Prediction) -> Config<1> {
     let mut cfg = sdof(
         FlowLaw::Linear,
         Correction::Linear,
@@ -96,21 +101,14 @@ fn sdof_predictor_digital(b: Bencher, prediction: eft_core::Prediction) {
         Integrator::Auto,
     );
     cfg.controllers[0].prediction = prediction;
-    bench_steps(b, cfg);
+    cfg
 }
 
 /// The controller alone, one `update` per sample, with each predictor: the cost a lab's
 /// real-time loop pays per actuator.
 #[divan::bench(args = eft_core::Prediction::ALL)]
 fn controller_update(b: Bencher, prediction: eft_core::Prediction) {
-    let mut cfg = sdof(
-        FlowLaw::Linear,
-        Correction::Linear,
-        Timing::Digital,
-        Integrator::Auto,
-    );
-    cfg.controllers[0].prediction = prediction;
-    let mut ctrl = cfg.controller(0).unwrap();
+    let mut ctrl = with_predictor(prediction).controller(0).unwrap();
     let mut k = 0u32;
     b.bench_local(|| {
         k = k.wrapping_add(1);

@@ -316,6 +316,29 @@ fn look_ahead_feedforward_makes_the_sampled_force_the_command() {
     }
 }
 
+/// The paper specimen's base-excited response to `accel` (interval `dt`) at `rate`, by
+/// offline RK4 with `substeps` per period: x, v and a for `steps` periods.
+fn ideal(dt: f64, accel: &[f64], rate: f64, substeps: usize, steps: usize) -> Trajectory {
+    let (mut x, mut v, mut a) = (
+        vec![[0.0; 1]; steps],
+        vec![[0.0; 1]; steps],
+        vec![[0.0; 1]; steps],
+    );
+    eft_core::offline::expected_response(
+        &Structure::paper_specimen(),
+        &Record { dt, samples: accel },
+        1.0 / rate,
+        substeps,
+        &mut x,
+        &mut v,
+        &mut a,
+    )
+    .unwrap();
+    (x, v, a)
+}
+
+type Trajectory = (Vec<[f64; 1]>, Vec<[f64; 1]>, Vec<[f64; 1]>);
+
 /// El Centro on the paper's specimen and 90 gpm valve, with the expected response of the
 /// controller's structure attached, at 1024 Hz.
 struct Loop {
@@ -330,24 +353,7 @@ impl Loop {
         let (dt, mut accel) = common::elcentro();
         accel.truncate((seconds / dt) as usize + 1);
         let steps = (seconds * rate) as usize + 4;
-        let (mut x, mut v, mut a) = (
-            vec![[0.0; 1]; steps],
-            vec![[0.0; 1]; steps],
-            vec![[0.0; 1]; steps],
-        );
-        eft_core::offline::expected_response(
-            &Structure::paper_specimen(),
-            &Record {
-                dt,
-                samples: &accel,
-            },
-            1.0 / rate,
-            4,
-            &mut x,
-            &mut v,
-            &mut a,
-        )
-        .unwrap();
+        let (_, v, a) = ideal(dt, &accel, rate, 4, steps);
         Loop {
             dt,
             accel,
@@ -455,24 +461,7 @@ fn displacement_error(
     // The ideal response by the closed-form SDOF route of tests/sdof_exact.rs is the
     // reference there; here the offline RK4 at 64 substeps per period, an independent
     // integration of the base-excited specimen (no actuator, no controller).
-    let (mut x, mut v, mut a) = (
-        vec![[0.0; 1]; steps],
-        vec![[0.0; 1]; steps],
-        vec![[0.0; 1]; steps],
-    );
-    eft_core::offline::expected_response(
-        &Structure::paper_specimen(),
-        &Record {
-            dt: lp.dt,
-            samples: &lp.accel,
-        },
-        1.0 / rate,
-        64,
-        &mut x,
-        &mut v,
-        &mut a,
-    )
-    .unwrap();
+    let (x, _, _) = ideal(lp.dt, &lp.accel, rate, 64, steps);
     let got: Vec<f64> = samples.iter().map(|s| s.x[0]).collect();
     let want: Vec<f64> = x.iter().map(|x| x[0]).collect();
     common::normalised_error(&got, &want)

@@ -36,7 +36,7 @@ fn parse_predictions(s: &str) -> Result<Vec<PredictionChoice>, String> {
     if s == "all" {
         return Ok(PredictionChoice::ALL.to_vec());
     }
-    PredictionChoice::parse(s).map(|p| vec![p])
+    eft_lab::config::parse_prediction(s).map(|p| vec![p])
 }
 
 /// Run the study.

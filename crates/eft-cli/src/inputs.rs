@@ -110,7 +110,7 @@ pub(crate) struct ConfigArgs {
 }
 
 fn parse_prediction(s: &str) -> Result<PredictionChoice, String> {
-    PredictionChoice::parse(s)
+    eft_lab::config::parse_prediction(s)
 }
 
 impl ConfigArgs {

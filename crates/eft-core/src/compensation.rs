@@ -45,6 +45,14 @@ impl Prediction {
         Prediction::Adaptive,
     ];
 
+    /// The best measured choice for every timing (docs/compensation.md).
+    pub const BEST: Prediction = Prediction::Model;
+
+    /// The choice called `name` ([`Prediction::name`]).
+    pub fn from_name(name: &str) -> Option<Self> {
+        Self::ALL.into_iter().find(|p| p.name() == name)
+    }
+
     /// The name used in configs and tables.
     pub const fn name(self) -> &'static str {
         match self {

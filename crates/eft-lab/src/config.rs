@@ -303,87 +303,47 @@ impl ValveConfig {
 }
 
 /// How the controller carries the measured velocity across its hold and delay
-/// (`controller.prediction`): a name, or `true` (the best, [`PredictionChoice::BEST`]) and
-/// `false` (none).
-#[derive(Clone, Copy, Debug, PartialEq, Eq, Default, Serialize, Deserialize)]
-#[serde(rename_all = "lowercase", try_from = "PredictionValue")]
-pub enum PredictionChoice {
-    /// Order 0: the measured velocity.
-    #[default]
-    None,
-    /// Order 1: `v + tau a`.
-    First,
-    /// Order 2: `v + tau a + w j`, the jerk from the controller's structure model.
-    Second,
-    /// The controller's structure model propagated exactly over the window.
-    Model,
-    /// Cubic extrapolation of the last four velocity samples (Horiuchi et al. 1999).
-    Polynomial,
-    /// Order 2 with coefficients fitted online by least squares (after Chae et al. 2013).
-    Adaptive,
+/// (`controller.prediction`): the core's choice, written in a config as its name, or
+/// `true` (the best, [`eft_core::Prediction::BEST`]) and `false` (none).
+pub type PredictionChoice = eft_core::Prediction;
+
+/// The choice called `name`, or a message listing the names.
+pub fn parse_prediction(name: &str) -> Result<PredictionChoice, String> {
+    PredictionChoice::from_name(name).ok_or_else(|| {
+        let names: Vec<String> = PredictionChoice::ALL
+            .iter()
+            .map(|c| format!("\"{}\"", c.name()))
+            .collect();
+        format!(
+            "\"{name}\" is not true, false or one of {}",
+            names.join(", ")
+        )
+    })
 }
 
-/// What `controller.prediction` may be written as.
-#[derive(Deserialize)]
-#[serde(untagged)]
-enum PredictionValue {
-    Flag(bool),
-    Name(String),
-}
+/// `controller.prediction` in TOML: a name (written back as one), `true` or `false`.
+mod prediction_serde {
+    use super::{PredictionChoice, parse_prediction};
+    use serde::{Deserialize, Deserializer, Serializer};
 
-impl TryFrom<PredictionValue> for PredictionChoice {
-    type Error = String;
-    fn try_from(v: PredictionValue) -> Result<Self, String> {
-        match v {
-            PredictionValue::Flag(true) => Ok(PredictionChoice::BEST),
-            PredictionValue::Flag(false) => Ok(PredictionChoice::None),
-            PredictionValue::Name(n) => PredictionChoice::parse(&n),
-        }
-    }
-}
-
-impl PredictionChoice {
-    /// Every choice, in the order tables list them.
-    pub const ALL: [PredictionChoice; 6] = [
-        PredictionChoice::None,
-        PredictionChoice::First,
-        PredictionChoice::Second,
-        PredictionChoice::Model,
-        PredictionChoice::Polynomial,
-        PredictionChoice::Adaptive,
-    ];
-
-    /// The best measured choice (docs/compensation.md), which `true` selects.
-    pub const BEST: PredictionChoice = PredictionChoice::Model;
-
-    /// Its name in configs.
-    pub fn name(self) -> &'static str {
-        self.to_core().name()
+    #[derive(Deserialize)]
+    #[serde(untagged)]
+    enum Value {
+        Flag(bool),
+        Name(String),
     }
 
-    /// The choice named `n`, or a message listing the names.
-    pub fn parse(n: &str) -> Result<Self, String> {
-        Self::ALL
-            .into_iter()
-            .find(|c| c.name() == n)
-            .ok_or_else(|| {
-                let names: Vec<String> = Self::ALL
-                    .iter()
-                    .map(|c| format!("\"{}\"", c.name()))
-                    .collect();
-                format!("\"{n}\" is not true, false or one of {}", names.join(", "))
-            })
+    pub(super) fn serialize<S: Serializer>(p: &PredictionChoice, s: S) -> Result<S::Ok, S::Error> {
+        s.serialize_str(p.name())
     }
 
-    /// The core's choice.
-    pub fn to_core(self) -> eft_core::Prediction {
-        match self {
-            PredictionChoice::None => eft_core::Prediction::None,
-            PredictionChoice::First => eft_core::Prediction::First,
-            PredictionChoice::Second => eft_core::Prediction::Second,
-            PredictionChoice::Model => eft_core::Prediction::Model,
-            PredictionChoice::Polynomial => eft_core::Prediction::Polynomial,
-            PredictionChoice::Adaptive => eft_core::Prediction::Adaptive,
+    pub(super) fn deserialize<'de, D: Deserializer<'de>>(
+        d: D,
+    ) -> Result<PredictionChoice, D::Error> {
+        match Value::deserialize(d)? {
+            Value::Flag(true) => Ok(PredictionChoice::BEST),
+            Value::Flag(false) => Ok(PredictionChoice::None),
+            Value::Name(n) => parse_prediction(&n).map_err(serde::de::Error::custom),
         }
     }
 }
@@ -405,6 +365,7 @@ pub struct ControllerConfig {
     /// Velocity of the correction: "measured" or "precorrected".
     pub velocity_source: String,
     /// How the velocity is predicted across the hold and delay.
+    #[serde(with = "prediction_serde")]
     pub prediction: PredictionChoice,
     /// Feed the command forward through the inverse force loop, looking ahead over the
     /// window where each output acts.
@@ -841,7 +802,7 @@ impl LabConfig {
                 ("precorrected", eft_core::VelocitySource::Precorrected),
             ],
         )?;
-        ctrl.prediction = c.prediction.to_core();
+        ctrl.prediction = c.prediction;
         ctrl.feedforward = c.feedforward;
         ctrl.correction_gain = c.correction_gain;
         ctrl.min_root = c.min_root;

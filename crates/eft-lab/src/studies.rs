@@ -76,7 +76,7 @@ pub fn with_remedy(base: &LabConfig, remedy: &str) -> Result<LabConfig, LabError
     c.controller.prediction = match remedy {
         "none" | "correction" => PredictionChoice::None,
         "prediction" | "feedforward" => PredictionChoice::First,
-        name => PredictionChoice::parse(name).map_err(|e| LabError::field("remedy", e))?,
+        name => crate::config::parse_prediction(name).map_err(|e| LabError::field("remedy", e))?,
     };
     c.controller.feedforward = level >= 3;
     Ok(c)
