@@ -493,3 +493,28 @@ fn model_prediction_with_look_ahead_feedforward_meets_the_sampled_data_targets()
         assert!(e1 < 3.0 && e4 < 0.2, "model k x{scale}: {e1} %, {e4} %");
     }
 }
+
+#[test]
+fn an_inner_force_loop_needs_digital_timing_a_bounded_multiple_and_whole_substeps() {
+    let lp = Loop::new(0.1, 1024.0);
+    for (timing, inner, substeps, expected) in [
+        (Timing::Mixed, 2, 4, "unless the timing is digital"),
+        (Timing::Digital, 0, 4, "from 1 to 64"),
+        (Timing::Digital, 65, 65, "from 1 to 64"),
+        (
+            Timing::Digital,
+            3,
+            4,
+            "a multiple of the force-loop multiple",
+        ),
+    ] {
+        let mut cfg = Config::paper(Valve::gpm90(FlowLaw::Linear), Correction::Linear);
+        cfg.clock.timing = timing;
+        cfg.clock.force_loop_multiple = inner;
+        cfg.clock.substeps = substeps;
+        let e = Simulation::new(&cfg, lp.command(1024.0))
+            .unwrap_err()
+            .to_string();
+        assert!(e.contains(expected), "{timing:?} x{inner}: {e}");
+    }
+}

@@ -80,6 +80,10 @@ pub const PROPAGATOR_MAX_N: usize = 24;
 /// period, and RK4 catches up near N = 8.
 pub const PROPAGATOR_MAX_N_ANALOG: usize = 6;
 
+/// Most force-loop periods per controller period (an inner loop at 64 x 4096 Hz is 262 kHz,
+/// beyond any servo-controller).
+pub const MAX_FORCE_LOOP_MULTIPLE: usize = 64;
+
 /// The four sensor channels of one actuator and its mass.
 #[derive(Clone, Copy, Debug, PartialEq)]
 pub struct SensorSet {
@@ -533,12 +537,20 @@ impl<const N: usize, C: Command<N>> Simulation<N, C> {
             ));
         }
         let inner = clock.force_loop_multiple;
-        if inner == 0 || (inner > 1 && clock.timing != Timing::Digital) {
+        if inner == 0 || inner > MAX_FORCE_LOOP_MULTIPLE {
             return Err(invalid(
                 Field::Rate,
                 0,
                 inner as f64,
-                "a force-loop multiple of 1, or more with digital timing",
+                "a force-loop multiple from 1 to 64",
+            ));
+        }
+        if inner > 1 && clock.timing != Timing::Digital {
+            return Err(invalid(
+                Field::Rate,
+                0,
+                inner as f64,
+                "a force-loop multiple of 1 unless the timing is digital",
             ));
         }
         if clock.substeps % inner != 0 {
