@@ -121,6 +121,13 @@ CONFIG_ROWS = [
      ["specimen.story_stiffness_n_per_m"]),
     ("R39", '[valve]\npreset = "45gpm"\n', ["45gpm"]),
     ("R40", "[specimen]\nrayleigh_zeta = 1.5\n", ["specimen.rayleigh_zeta"]),
+    ("R60", '[controller]\nprediction = "cubic"\n', ["line 2", '"cubic" is not true, false']),
+    ("R61", '[controller]\ntiming = "mixed"\nforce_loop_multiple = 2\n',
+     ["controller.force_loop_multiple", "unless the timing is digital"]),
+    ("R62", "[controller]\nforce_loop_multiple = 65\nsubsteps = 65\n",
+     ["controller.force_loop_multiple", "from 1 to 64"]),
+    ("R63", "[controller]\nforce_loop_multiple = 3\nsubsteps = 4\n",
+     ["controller.substeps", "a multiple of the force-loop multiple"]),
 ]
 
 

@@ -798,3 +798,47 @@ fn r59_stream_that_diverges_leaves_no_file() {
         &["c.toml"],
     );
 }
+
+// ---- digital compensation ------------------------------------------------------------
+
+#[test]
+fn r60_unknown_prediction_names_file_line_and_choices() {
+    run_config(
+        "[controller]\nprediction = \"cubic\"\n",
+        &[
+            "c.toml",
+            "line 2",
+            "\"cubic\" is not true, false or one of \"none\"",
+        ],
+    );
+}
+
+#[test]
+fn r61_inner_force_loop_needs_digital_timing() {
+    run_config(
+        "[controller]\ntiming = \"mixed\"\nforce_loop_multiple = 2\n",
+        &[
+            "controller.force_loop_multiple",
+            "unless the timing is digital",
+        ],
+    );
+}
+
+#[test]
+fn r62_force_loop_multiple_is_bounded() {
+    run_config(
+        "[controller]\nforce_loop_multiple = 65\nsubsteps = 65\n",
+        &["controller.force_loop_multiple", "from 1 to 64"],
+    );
+}
+
+#[test]
+fn r63_substeps_must_split_into_the_inner_loop() {
+    run_config(
+        "[controller]\nforce_loop_multiple = 3\nsubsteps = 4\n",
+        &[
+            "controller.substeps",
+            "a multiple of the force-loop multiple",
+        ],
+    );
+}

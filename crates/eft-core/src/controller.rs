@@ -114,7 +114,7 @@ impl ControllerParams {
         non_negative(Field::Sensor, i, l.velocity_delay)?;
         if l.force_loop_multiple == 0 {
             return Err(Error::Invalid {
-                field: Field::Rate,
+                field: Field::ForceLoop,
                 index: i,
                 value: 0.0,
                 expected: "at least one force-loop period per controller period",

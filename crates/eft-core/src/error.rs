@@ -39,6 +39,8 @@ pub enum Field {
     Substeps,
     /// Computation delay (controller periods).
     Delay,
+    /// Force-loop periods per controller period (the inner force loop).
+    ForceLoop,
     /// A sensor parameter (gain, noise, bits, range, delay).
     Sensor,
     /// An interlock limit.
@@ -70,6 +72,7 @@ impl Field {
             Field::Rate => "controller rate",
             Field::Substeps => "substeps",
             Field::Delay => "computation delay",
+            Field::ForceLoop => "force-loop multiple",
             Field::Sensor => "sensor parameter",
             Field::Interlock => "interlock limit",
             Field::Record => "record sample",

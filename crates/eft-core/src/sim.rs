@@ -539,7 +539,7 @@ impl<const N: usize, C: Command<N>> Simulation<N, C> {
         let inner = clock.force_loop_multiple;
         if inner == 0 || inner > MAX_FORCE_LOOP_MULTIPLE {
             return Err(invalid(
-                Field::Rate,
+                Field::ForceLoop,
                 0,
                 inner as f64,
                 "a force-loop multiple from 1 to 64",
@@ -547,7 +547,7 @@ impl<const N: usize, C: Command<N>> Simulation<N, C> {
         }
         if inner > 1 && clock.timing != Timing::Digital {
             return Err(invalid(
-                Field::Rate,
+                Field::ForceLoop,
                 0,
                 inner as f64,
                 "a force-loop multiple of 1 unless the timing is digital",

@@ -143,6 +143,7 @@ fn config_key(field: eft_core::Field) -> &'static str {
         F::Rate => "controller.rate_hz",
         F::Substeps => "controller.substeps",
         F::Delay => "controller.delay_periods",
+        F::ForceLoop => "controller.force_loop_multiple",
         F::Sensor => "sensors",
         F::Interlock => "interlocks",
         F::Record => "record",
