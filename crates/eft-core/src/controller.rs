@@ -282,6 +282,19 @@ impl Controller {
         self.params.lead.window()
     }
 
+    /// Whether it reads the command's look-ahead ([`ControllerInput::window_force_cmd`] and
+    /// the window's expected velocity): with the feedforward, a predictor that uses the
+    /// command's rate, or a predicted precorrected velocity. A caller may skip sampling the
+    /// command ahead when it does not.
+    pub fn uses_look_ahead(&self) -> bool {
+        let p = &self.params;
+        self.sampled
+            && (p.feedforward
+                || p.prediction.needs_model()
+                || (p.velocity_source == VelocitySource::Precorrected
+                    && p.prediction != Prediction::None))
+    }
+
     /// Forget the predictor's history (the adaptive fit starts again from the model).
     pub fn reset(&mut self) {
         self.predictor.reset();

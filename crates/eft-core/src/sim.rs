@@ -504,6 +504,8 @@ pub struct Simulation<const N: usize, C> {
     fastest_eigenvalue: f64,
     /// Offsets `(s1, s2)` of the window where a sample's output acts.
     window: (f64, f64),
+    /// Whether any controller reads the command at the window's ends.
+    look_ahead: bool,
     /// Force-loop periods per controller period (digital timing).
     inner: usize,
 }
@@ -660,6 +662,7 @@ impl<const N: usize, C: Command<N>> Simulation<N, C> {
             propagator,
             fastest_eigenvalue: fastest,
             window: Lead::of(&clock, 0).window(),
+            look_ahead: model.controllers.iter().any(Controller::uses_look_ahead),
             inner,
         })
     }
@@ -841,7 +844,7 @@ impl<const N: usize, C: Command<N>> Simulation<N, C> {
         };
         // The command where this sample's output will act, known before the test.
         let (s1, s2) = self.window;
-        let window = if s2 > 0.0 {
+        let window = if self.look_ahead {
             [self.command.sample(t + s1), self.command.sample(t + s2)]
         } else {
             [cmd, cmd]
