@@ -1,8 +1,6 @@
 //! The derived numbers of docs/model.md from the paper's Table 2 presets.
 
-use eft_core::hydraulics::{
-    Actuator, FlowLaw, PAPER_BULK_MODULUS, Valve, ValveDrive, force_loop_pole,
-};
+use eft_core::hydraulics::{Actuator, FlowLaw, Valve, ValveDrive, force_loop_pole};
 
 fn close(got: f64, want: f64, rel: f64) {
     assert!(
@@ -30,7 +28,7 @@ fn rated_flows_match_table_2() {
 fn actuator_derived_numbers() {
     let a = Actuator::paper();
     close(a.hydraulic_stiffness(), 1.569e8, 1e-3);
-    close(a.stroke(PAPER_BULK_MODULUS), 0.304, 2e-3);
+    close(a.stroke(), 0.304, 2e-3);
     close(a.force_capacity(), 299e3, 2e-3);
 }
 

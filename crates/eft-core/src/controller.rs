@@ -131,7 +131,13 @@ impl ControllerParams {
 
     /// The assumed force-loop pole `a = (A / C12) Kv Kc CF` (1/s).
     pub fn loop_pole(&self) -> f64 {
-        self.area / self.compressibility * self.flow_gain * self.kc * self.cf
+        crate::hydraulics::loop_pole(
+            self.area,
+            self.compressibility,
+            self.flow_gain,
+            self.kc,
+            self.cf,
+        )
     }
 }
 

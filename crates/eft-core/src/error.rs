@@ -23,6 +23,8 @@ pub enum Field {
     Leakage,
     /// Hydraulic supply pressure (Pa).
     SupplyPressure,
+    /// Oil bulk modulus (Pa).
+    BulkModulus,
     /// Valve drive chain gain (Kd, Gain1, Gain2, Ksp, R).
     ValveDrive,
     /// Valve flow gain Kv or maximum flow q_max (m^3/s).
@@ -64,6 +66,7 @@ impl Field {
             Field::Compressibility => "oil compressibility C12",
             Field::Leakage => "actuator leakage",
             Field::SupplyPressure => "supply pressure",
+            Field::BulkModulus => "oil bulk modulus",
             Field::ValveDrive => "valve drive gain",
             Field::ValveFlow => "valve flow gain",
             Field::ValvePressureCoefficient => "valve flow-pressure coefficient",

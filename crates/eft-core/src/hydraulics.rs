@@ -183,26 +183,6 @@ impl Valve {
         positive(Field::ValveFlow, i, self.flow_gain)?;
         non_negative(Field::ValvePressureCoefficient, i, self.pressure_coeff)
     }
-
-    /// Spool opening for error volts `ve`: `Kc ve`, saturated at +-1 for the nonlinear law.
-    #[inline]
-    pub fn opening(&self, ve: f64) -> f64 {
-        let alpha = self.drive.kc() * ve;
-        match self.law {
-            FlowLaw::Linear => alpha,
-            FlowLaw::Nonlinear => alpha.clamp(-1.0, 1.0),
-        }
-    }
-
-    /// Flow into the actuator (m^3/s) at opening `alpha` and load pressure `p` (Pa), for
-    /// supply pressure `ps`. Finite for every finite input.
-    #[inline]
-    pub fn flow(&self, alpha: f64, p: f64, ps: f64) -> f64 {
-        match self.law {
-            FlowLaw::Linear => self.flow_gain * alpha - self.pressure_coeff * p,
-            FlowLaw::Nonlinear => self.q_max * alpha * signed_root(1.0 - sgn(alpha) * p / ps),
-        }
-    }
 }
 
 /// `sgn(d) sqrt(|d|)`, straight through zero within `FLOW_ROOT_REGULARISATION`.
@@ -228,17 +208,20 @@ pub struct Actuator {
     pub leakage: f64,
     /// Hydraulic supply pressure ps (Pa).
     pub supply_pressure: f64,
+    /// Oil bulk modulus beta (Pa): with C12 = V / (4 beta) it gives the stroke.
+    pub bulk_modulus: f64,
 }
 
 impl Actuator {
     /// The paper's 340 kN actuator (Table 2): A = 0.0174 m^2, C12 = 1.93e-12 m^5/N, G = 0,
-    /// ps = 17.2 MPa.
+    /// ps = 17.2 MPa, beta = 686 MPa.
     pub const fn paper() -> Self {
         Actuator {
             area: 0.0174,
             compressibility: 1.93e-12,
             leakage: 0.0,
             supply_pressure: PAPER_SUPPLY_PRESSURE,
+            bulk_modulus: PAPER_BULK_MODULUS,
         }
     }
 
@@ -247,7 +230,8 @@ impl Actuator {
         positive(Field::Area, i, self.area)?;
         positive(Field::Compressibility, i, self.compressibility)?;
         non_negative(Field::Leakage, i, self.leakage)?;
-        positive(Field::SupplyPressure, i, self.supply_pressure)
+        positive(Field::SupplyPressure, i, self.supply_pressure)?;
+        positive(Field::BulkModulus, i, self.bulk_modulus)
     }
 
     /// Hydraulic stiffness kh = A^2 / C12 (N/m).
@@ -255,24 +239,144 @@ impl Actuator {
         self.area * self.area / self.compressibility
     }
 
-    /// Stroke V / A = 4 beta C12 / A (m) for bulk modulus `beta` (Pa), with V = A x stroke.
-    pub fn stroke(&self, beta: f64) -> f64 {
-        4.0 * beta * self.compressibility / self.area
+    /// Stroke V / A = 4 beta C12 / A (m), with V = A x stroke.
+    pub fn stroke(&self) -> f64 {
+        4.0 * self.bulk_modulus * self.compressibility / self.area
     }
 
     /// Force capacity A ps (N).
     pub fn force_capacity(&self) -> f64 {
         self.area * self.supply_pressure
     }
-
-    /// Load-pressure rate (Pa/s) of eq. 16: `C12 p' = q - G p - A v`.
-    #[inline]
-    pub fn pressure_rate(&self, q: f64, p: f64, v: f64) -> f64 {
-        (q - self.leakage * p - self.area * v) / self.compressibility
-    }
 }
 
-/// Force-loop pole `a = (A / C12) Kv Kc CF` (1/s) of the linearised loop.
+/// Force-loop pole `a = (A / C12) Kv Kc CF` (1/s) of the linearised loop, from piston area
+/// A, compressibility C12, flow gain Kv, valve drive gain Kc and force feedback gain CF.
+pub fn loop_pole(area: f64, compressibility: f64, flow_gain: f64, kc: f64, cf: f64) -> f64 {
+    area / compressibility * flow_gain * kc * cf
+}
+
+/// [`loop_pole`] of `actuator` driven by `valve` with force feedback gain `cf` (V/N).
 pub fn force_loop_pole(actuator: &Actuator, valve: &Valve, cf: f64) -> f64 {
-    actuator.area / actuator.compressibility * valve.flow_gain * valve.drive.kc() * cf
+    loop_pole(
+        actuator.area,
+        actuator.compressibility,
+        valve.flow_gain,
+        valve.drive.kc(),
+        cf,
+    )
+}
+
+/// One actuator's hydraulics with its constants derived once: the spool opening, the flow
+/// laws (eqs. 13-14) and the oil column (eq. 16). The one implementation of these equations:
+/// the step path, the offline helpers, the analysis and the tests all call it, and it does
+/// no division and no drive-chain arithmetic.
+#[derive(Clone, Copy, Debug, PartialEq)]
+pub struct Hydraulics {
+    /// Piston area A (m^2).
+    area: f64,
+    /// Valve drive gain Kc (1/V).
+    kc: f64,
+    /// Linear-law flow gain Kv and flow-pressure coefficient Gv.
+    flow_gain: f64,
+    pressure_coeff: f64,
+    /// Nonlinear-law maximum flow q_max (m^3/s).
+    q_max: f64,
+    /// `1 / ps` (1/Pa).
+    inv_supply: f64,
+    /// Leakage G (m^5/(N s)).
+    leakage: f64,
+    /// `1 / C12` (N/m^5).
+    inv_compressibility: f64,
+    /// `G / C12` and `A / C12`, the nonlinear law's pressure-rate coefficients.
+    leakage_rate: f64,
+    area_rate: f64,
+    /// The valve follows the nonlinear law.
+    nonlinear: bool,
+}
+
+impl Hydraulics {
+    /// The hydraulics of `actuator` driven by `valve`.
+    pub fn new(actuator: &Actuator, valve: &Valve) -> Self {
+        Hydraulics {
+            area: actuator.area,
+            kc: valve.drive.kc(),
+            flow_gain: valve.flow_gain,
+            pressure_coeff: valve.pressure_coeff,
+            q_max: valve.q_max,
+            inv_supply: 1.0 / actuator.supply_pressure,
+            leakage: actuator.leakage,
+            inv_compressibility: 1.0 / actuator.compressibility,
+            leakage_rate: actuator.leakage / actuator.compressibility,
+            area_rate: actuator.area / actuator.compressibility,
+            nonlinear: valve.law == FlowLaw::Nonlinear,
+        }
+    }
+
+    /// Whether the valve follows the nonlinear law (eq. 13).
+    #[inline(always)]
+    pub fn is_nonlinear(&self) -> bool {
+        self.nonlinear
+    }
+
+    /// Piston force `A p` (N) at load pressure `p` (Pa).
+    #[inline(always)]
+    pub fn force(&self, p: f64) -> f64 {
+        self.area * p
+    }
+
+    /// Spool opening for error volts `ve`: `Kc ve`, saturated at +-1 for the nonlinear law.
+    #[inline(always)]
+    pub fn opening(&self, ve: f64) -> f64 {
+        let alpha = self.kc * ve;
+        if self.nonlinear {
+            alpha.clamp(-1.0, 1.0)
+        } else {
+            alpha
+        }
+    }
+
+    /// Flow into the actuator (m^3/s) at opening `alpha` and load pressure `p` (Pa): eq. 14
+    /// `Kv alpha - Gv p` or eq. 13 `q_max alpha sqrt(1 - sgn(alpha) p / ps)` (through zero and
+    /// reversing where `sgn(alpha) p` exceeds `ps`). Finite for every finite input.
+    #[inline(always)]
+    pub fn flow(&self, alpha: f64, p: f64) -> f64 {
+        if self.nonlinear {
+            // `p * (sgn(alpha) / ps)` equals `(sgn(alpha) p) / ps` with the division
+            // cached, keeping the scaling by +-1 off the pressure's dependency chain.
+            self.q_max * alpha * signed_root(1.0 - p * (sgn(alpha) * self.inv_supply))
+        } else {
+            self.flow_gain * alpha - self.pressure_coeff * p
+        }
+    }
+
+    /// Spool opening and flow under error volts `ve` at load pressure `p`.
+    #[inline(always)]
+    pub fn valve(&self, ve: f64, p: f64) -> (f64, f64) {
+        let alpha = self.opening(ve);
+        (alpha, self.flow(alpha, p))
+    }
+
+    /// Load-pressure rate (Pa/s) of eq. 16, `C12 p' = q - G p - A v`, under error volts `ve`
+    /// at load pressure `p` and piston velocity `v`.
+    #[inline(always)]
+    pub fn pressure_rate(&self, ve: f64, p: f64, v: f64) -> f64 {
+        if self.nonlinear {
+            // Eq. 13 scaled by 1 / C12 before the root, so only a multiply and a
+            // subtraction follow the square root on the pressure's dependency chain.
+            let alpha = (self.kc * ve).clamp(-1.0, 1.0);
+            let scaled_q = self.q_max * alpha * self.inv_compressibility;
+            let root = signed_root(1.0 - p * (sgn(alpha) * self.inv_supply));
+            scaled_q * root - (self.leakage_rate * p + self.area_rate * v)
+        } else {
+            self.linear_pressure_rate(ve, p, v)
+        }
+    }
+
+    /// [`Hydraulics::pressure_rate`] of a valve known to follow the linear law (eq. 14).
+    #[inline(always)]
+    pub fn linear_pressure_rate(&self, ve: f64, p: f64, v: f64) -> f64 {
+        let q = self.flow_gain * (self.kc * ve) - self.pressure_coeff * p;
+        (q - self.leakage * p - self.area * v) * self.inv_compressibility
+    }
 }

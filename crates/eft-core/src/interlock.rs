@@ -1,7 +1,7 @@
 //! Interlocks: limits on force, stroke, velocity, spool and pressure, and the trip record.
 
 use crate::error::{Error, Field};
-use crate::hydraulics::{Actuator, PAPER_BULK_MODULUS, Valve};
+use crate::hydraulics::{Actuator, Valve};
 
 /// The quantity whose limit tripped.
 #[derive(Clone, Copy, Debug, PartialEq, Eq)]
@@ -57,12 +57,12 @@ impl Limits {
     };
 
     /// The physical limits of an actuator and valve: force A ps, half the stroke
-    /// (4 beta C12 / A, beta = 686 MPa), no-load velocity q_max / A, full spool opening,
+    /// (4 beta C12 / A), no-load velocity q_max / A, full spool opening,
     /// supply pressure.
     pub fn physical(actuator: &Actuator, valve: &Valve) -> Self {
         Limits {
             force: actuator.force_capacity(),
-            stroke: 0.5 * actuator.stroke(PAPER_BULK_MODULUS),
+            stroke: 0.5 * actuator.stroke(),
             velocity: valve.q_max / actuator.area,
             spool: 1.0,
             pressure: actuator.supply_pressure,

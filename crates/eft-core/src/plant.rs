@@ -1,7 +1,7 @@
 //! The plant: the structure with one servovalve-driven actuator on each mass.
 
 use crate::error::Error;
-use crate::hydraulics::{Actuator, FlowLaw, Valve};
+use crate::hydraulics::{Actuator, FlowLaw, Hydraulics, Valve};
 use crate::state::PlantState;
 use crate::structure::Structure;
 
@@ -42,26 +42,9 @@ impl<const N: usize> Plant<N> {
         f
     }
 
-    /// Mechanical part of the derivative: `x' = v`, `v'`, `z'`; returns the forces used.
-    #[inline]
-    pub fn mechanics(&self, s: &PlantState<N>, out: &mut PlantState<N>) -> [f64; N] {
-        let f = self.forces(s);
-        out.x = s.v;
-        self.structure
-            .accelerations(&s.x, &s.v, &s.z, &f, &mut out.v, &mut out.z);
-        f
-    }
-
-    /// Spool opening and flow of actuator `i`'s valve under error volts `ve`.
-    #[inline]
-    pub fn valve_flow(&self, i: usize, ve: f64, p: f64) -> (f64, f64) {
-        match (self.valves.get(i), self.actuators.get(i)) {
-            (Some(valve), Some(act)) => {
-                let alpha = valve.opening(ve);
-                (alpha, valve.flow(alpha, p, act.supply_pressure))
-            }
-            _ => (0.0, 0.0),
-        }
+    /// The hydraulics of each actuator with its valve.
+    pub fn hydraulics(&self) -> [Hydraulics; N] {
+        core::array::from_fn(|i| Hydraulics::new(&self.actuators[i], &self.valves[i]))
     }
 
     /// Project hysteretic states back onto their yield surfaces after a step.

@@ -15,13 +15,13 @@ use crate::controller::{
     Controller, ControllerInput, ControllerOutput, ControllerParams, Correction, VelocitySource,
 };
 use crate::error::{Error, Field};
-use crate::hydraulics::{Actuator, FLOW_ROOT_REGULARISATION, FlowLaw, Valve, signed_root};
+use crate::hydraulics::{Actuator, FLOW_ROOT_REGULARISATION, FlowLaw, Hydraulics, Valve};
 use crate::integrate::{
     Derivative, HeldPropagator, Propagator, RK4_CHECK_RADIUS, StepInputs, fastest_eigenvalue,
     rk4_step_with,
 };
 use crate::interlock::{Limits, Trip};
-use crate::math::{sgn, sqrt};
+use crate::math::sqrt;
 use crate::plant::Plant;
 use crate::sensors::{DELAY_CAPACITY, DelayLine, Sensor, SensorParams};
 use crate::state::{PlantState, StateBounds};
@@ -214,39 +214,126 @@ pub struct Sample<const N: usize> {
     pub tripped: bool,
 }
 
-/// Derivative modes, one monomorphised derivative each: volts held over the period
-/// (digital timing, and every timing once tripped, with zero volts), the mixed analog
-/// force loop around held volts, and the analog controller.
-const HELD: u8 = 0;
-const MIXED: u8 = 1;
-const ANALOG: u8 = 2;
+/// How the derivative forms the valve drive: one zero-sized type per mode, so each mode is
+/// its own monomorphised derivative and no mode falls through to another.
+trait DriveMode {
+    /// Whether the derivative reads the command, which then changes within the period.
+    const READS_COMMAND: bool;
+    /// The drive volts of valve `i`.
+    fn volts<const N: usize>(
+        model: &Model<N>,
+        i: usize,
+        held: &[f64; N],
+        s: &PlantState<N>,
+        acc: &[f64; N],
+        force: &[f64; N],
+        cmd: &CommandSample<N>,
+    ) -> f64;
+}
 
-/// Constants of the derivative derived once from the plant, so the step path does no
-/// division and no drive-chain arithmetic (`ValveDrive::kc`).
+/// Volts held over the period: digital timing, and every timing once tripped (zero volts).
+struct Held;
+/// The mixed timing's analog force loop around held volts.
+struct Mixed;
+/// The analog controller, evaluated continuously.
+struct Analog;
+
+impl DriveMode for Held {
+    const READS_COMMAND: bool = false;
+    #[inline(always)]
+    fn volts<const N: usize>(
+        _: &Model<N>,
+        i: usize,
+        held: &[f64; N],
+        _: &PlantState<N>,
+        _: &[f64; N],
+        _: &[f64; N],
+        _: &CommandSample<N>,
+    ) -> f64 {
+        held[i]
+    }
+}
+
+impl DriveMode for Mixed {
+    const READS_COMMAND: bool = false;
+    #[inline(always)]
+    fn volts<const N: usize>(
+        model: &Model<N>,
+        i: usize,
+        held: &[f64; N],
+        _: &PlantState<N>,
+        _: &[f64; N],
+        force: &[f64; N],
+        _: &CommandSample<N>,
+    ) -> f64 {
+        model.controllers[i].force_loop(held[i], model.sensors[i].force.gain * force[i])
+    }
+}
+
+impl DriveMode for Analog {
+    const READS_COMMAND: bool = true;
+    #[inline(always)]
+    fn volts<const N: usize>(
+        model: &Model<N>,
+        i: usize,
+        _: &[f64; N],
+        s: &PlantState<N>,
+        acc: &[f64; N],
+        force: &[f64; N],
+        cmd: &CommandSample<N>,
+    ) -> f64 {
+        let inp = model.analog_input(i, s, acc, force, cmd);
+        model.controllers[i].continuous(&inp).drive_volts
+    }
+}
+
+/// The drive mode chosen at run time.
+#[derive(Clone, Copy, Debug, PartialEq, Eq)]
+enum Mode {
+    Held,
+    Mixed,
+    Analog,
+}
+
+impl Mode {
+    /// The mode of `timing`, or [`Mode::Held`] (zero volts) once tripped.
+    const fn of(timing: Timing, safe: bool) -> Mode {
+        match (safe, timing) {
+            (true, _) | (false, Timing::Digital) => Mode::Held,
+            (false, Timing::Mixed) => Mode::Mixed,
+            (false, Timing::Analog) => Mode::Analog,
+        }
+    }
+}
+
+/// `$recv.$f::<mode, LS, LF>($args)` for the mode and model flags chosen at run time: the
+/// one place the twelve monomorphised derivatives are enumerated.
+macro_rules! dispatch {
+    ($mode:expr, $ls:expr, $lf:expr, $recv:ident.$f:ident($($arg:expr),*)) => {
+        match ($mode, $ls, $lf) {
+            (Mode::Held, true, true) => $recv.$f::<Held, true, true>($($arg),*),
+            (Mode::Held, true, false) => $recv.$f::<Held, true, false>($($arg),*),
+            (Mode::Held, false, true) => $recv.$f::<Held, false, true>($($arg),*),
+            (Mode::Held, false, false) => $recv.$f::<Held, false, false>($($arg),*),
+            (Mode::Mixed, true, true) => $recv.$f::<Mixed, true, true>($($arg),*),
+            (Mode::Mixed, true, false) => $recv.$f::<Mixed, true, false>($($arg),*),
+            (Mode::Mixed, false, true) => $recv.$f::<Mixed, false, true>($($arg),*),
+            (Mode::Mixed, false, false) => $recv.$f::<Mixed, false, false>($($arg),*),
+            (Mode::Analog, true, true) => $recv.$f::<Analog, true, true>($($arg),*),
+            (Mode::Analog, true, false) => $recv.$f::<Analog, true, false>($($arg),*),
+            (Mode::Analog, false, true) => $recv.$f::<Analog, false, true>($($arg),*),
+            (Mode::Analog, false, false) => $recv.$f::<Analog, false, false>($($arg),*),
+        }
+    };
+}
+
+/// Constants of the derivative derived once from the plant.
 #[derive(Clone, Copy, Debug)]
 struct Derived<const N: usize> {
     /// The structure's force constants.
     story: StoryForces<N>,
-    /// Piston area A (m^2).
-    area: [f64; N],
-    /// Valve drive gain Kc (1/V).
-    kc: [f64; N],
-    /// Linear-law flow gain Kv and flow-pressure coefficient Gv.
-    flow_gain: [f64; N],
-    pressure_coeff: [f64; N],
-    /// Nonlinear-law maximum flow q_max (m^3/s).
-    q_max: [f64; N],
-    /// `1 / ps` (1/Pa).
-    inv_supply: [f64; N],
-    /// Leakage G (m^5/(N s)).
-    leakage: [f64; N],
-    /// `1 / C12` (N/m^5).
-    inv_compressibility: [f64; N],
-    /// `G / C12` and `A / C12`, the nonlinear law's pressure-rate coefficients.
-    leakage_rate: [f64; N],
-    area_rate: [f64; N],
-    /// Valves following the nonlinear law.
-    nonlinear: [bool; N],
+    /// Each actuator's hydraulics (eqs. 13, 14 and 16).
+    hyd: [Hydraulics; N],
     /// Every story linear: no hysteretic state.
     linear_structure: bool,
     /// Every valve linear.
@@ -255,38 +342,12 @@ struct Derived<const N: usize> {
 
 impl<const N: usize> Derived<N> {
     fn new(plant: &Plant<N>) -> Self {
-        let st = &plant.structure;
-        let mut d = Derived {
-            story: StoryForces::new(st),
-            area: [0.0; N],
-            kc: [0.0; N],
-            flow_gain: [0.0; N],
-            pressure_coeff: [0.0; N],
-            q_max: [0.0; N],
-            inv_supply: [0.0; N],
-            leakage: [0.0; N],
-            inv_compressibility: [0.0; N],
-            leakage_rate: [0.0; N],
-            area_rate: [0.0; N],
-            nonlinear: [false; N],
-            linear_structure: st.is_linear(),
+        Derived {
+            story: StoryForces::new(&plant.structure),
+            hyd: plant.hydraulics(),
+            linear_structure: plant.structure.is_linear(),
             linear_flow: plant.valves.iter().all(|v| v.law == FlowLaw::Linear),
-        };
-        for i in 0..N {
-            let (act, valve) = (&plant.actuators[i], &plant.valves[i]);
-            d.area[i] = act.area;
-            d.kc[i] = valve.drive.kc();
-            d.flow_gain[i] = valve.flow_gain;
-            d.pressure_coeff[i] = valve.pressure_coeff;
-            d.q_max[i] = valve.q_max;
-            d.inv_supply[i] = 1.0 / act.supply_pressure;
-            d.leakage[i] = act.leakage;
-            d.inv_compressibility[i] = 1.0 / act.compressibility;
-            d.leakage_rate[i] = act.leakage / act.compressibility;
-            d.area_rate[i] = act.area / act.compressibility;
-            d.nonlinear[i] = valve.law == FlowLaw::Nonlinear;
         }
-        d
     }
 }
 
@@ -341,15 +402,14 @@ impl<const N: usize> Model<N> {
         }
     }
 
-    /// Mechanical part of the derivative, as [`Plant::mechanics`] with the constants
-    /// derived once: `x' = v`, `v'` and `z'` (left untouched for a linear structure, `LS`);
-    /// returns the actuator forces.
+    /// Mechanical part of the derivative: `x' = v`, `v'` and `z'` (left untouched for a
+    /// linear structure, `LS`); returns the actuator forces.
     #[inline(always)]
     fn mechanics<const LS: bool>(&self, s: &PlantState<N>, out: &mut PlantState<N>) -> [f64; N] {
         let k = &self.k;
         let mut f = [0.0; N];
         for i in 0..N {
-            f[i] = k.area[i] * s.p[i];
+            f[i] = k.hyd[i].force(s.p[i]);
         }
         out.x = s.v;
         k.story.accelerations::<LS>(
@@ -364,27 +424,10 @@ impl<const N: usize> Model<N> {
         f
     }
 
-    /// Spool opening and flow of valve `i` under error volts `ve` at load pressure `p`, as
-    /// [`Plant::valve_flow`]; `LF` when every valve is linear.
+    /// The derivative of the closed loop in drive mode `M`, for a linear structure (`LS`)
+    /// and linear valves (`LF`) or not.
     #[inline(always)]
-    fn valve_flow<const LF: bool>(&self, i: usize, ve: f64, p: f64) -> (f64, f64) {
-        let k = &self.k;
-        let alpha = k.kc[i] * ve;
-        if LF || !k.nonlinear[i] {
-            (alpha, k.flow_gain[i] * alpha - k.pressure_coeff[i] * p)
-        } else {
-            let alpha = alpha.clamp(-1.0, 1.0);
-            // `p * (sgn(alpha) / ps)` equals `(sgn(alpha) p) / ps` with the division
-            // cached, keeping the scaling by +-1 off the pressure's dependency chain.
-            let q = k.q_max[i] * alpha * signed_root(1.0 - p * (sgn(alpha) * k.inv_supply[i]));
-            (alpha, q)
-        }
-    }
-
-    /// The derivative of the closed loop in mode `M` (see [`HELD`]), for a linear
-    /// structure (`LS`) and linear valves (`LF`) or not.
-    #[inline(always)]
-    fn derivative<const M: u8, const LS: bool, const LF: bool>(
+    fn derivative<M: DriveMode, const LS: bool, const LF: bool>(
         &self,
         s: &PlantState<N>,
         held: &[f64; N],
@@ -392,31 +435,14 @@ impl<const N: usize> Model<N> {
         out: &mut PlantState<N>,
     ) {
         let force = self.mechanics::<LS>(s, out);
-        let k = &self.k;
         for i in 0..N {
-            let ve = match M {
-                HELD => held[i],
-                MIXED => {
-                    self.controllers[i].force_loop(held[i], self.sensors[i].force.gain * force[i])
-                }
-                _ => {
-                    let inp = self.analog_input(i, s, &out.v, &force, cmd);
-                    self.controllers[i].continuous(&inp).drive_volts
-                }
-            };
-            // Eq. 16: C12 p' = q - G p - A v.
-            if LF || !k.nonlinear[i] {
-                let (_, q) = self.valve_flow::<true>(i, ve, s.p[i]);
-                out.p[i] =
-                    (q - k.leakage[i] * s.p[i] - k.area[i] * s.v[i]) * k.inv_compressibility[i];
+            let ve = M::volts(self, i, held, s, &out.v, &force, cmd);
+            let h = &self.k.hyd[i];
+            out.p[i] = if LF {
+                h.linear_pressure_rate(ve, s.p[i], s.v[i])
             } else {
-                // Eq. 13 scaled by 1 / C12 before the root, so only a multiply and a
-                // subtraction follow the square root on the pressure's dependency chain.
-                let alpha = (k.kc[i] * ve).clamp(-1.0, 1.0);
-                let scaled_q = k.q_max[i] * alpha * k.inv_compressibility[i];
-                let root = signed_root(1.0 - s.p[i] * (sgn(alpha) * k.inv_supply[i]));
-                out.p[i] = scaled_q * root - (k.leakage_rate[i] * s.p[i] + k.area_rate[i] * s.v[i]);
-            }
+                h.pressure_rate(ve, s.p[i], s.v[i])
+            };
         }
     }
 
@@ -431,45 +457,29 @@ impl<const N: usize> Model<N> {
     ) {
         let zero = [0.0; N];
         let held = if safe { &zero } else { held };
-        let mode = if safe { HELD } else { mode_of(self.timing) };
-        match (mode, self.k.linear_structure, self.k.linear_flow) {
-            (HELD, true, true) => self.derivative::<HELD, true, true>(s, held, cmd, out),
-            (HELD, true, false) => self.derivative::<HELD, true, false>(s, held, cmd, out),
-            (HELD, false, true) => self.derivative::<HELD, false, true>(s, held, cmd, out),
-            (HELD, false, false) => self.derivative::<HELD, false, false>(s, held, cmd, out),
-            (MIXED, true, true) => self.derivative::<MIXED, true, true>(s, held, cmd, out),
-            (MIXED, true, false) => self.derivative::<MIXED, true, false>(s, held, cmd, out),
-            (MIXED, false, true) => self.derivative::<MIXED, false, true>(s, held, cmd, out),
-            (MIXED, false, false) => self.derivative::<MIXED, false, false>(s, held, cmd, out),
-            (_, true, true) => self.derivative::<ANALOG, true, true>(s, held, cmd, out),
-            (_, true, false) => self.derivative::<ANALOG, true, false>(s, held, cmd, out),
-            (_, false, true) => self.derivative::<ANALOG, false, true>(s, held, cmd, out),
-            (_, false, false) => self.derivative::<ANALOG, false, false>(s, held, cmd, out),
-        }
+        let (ls, lf) = (self.k.linear_structure, self.k.linear_flow);
+        dispatch!(
+            Mode::of(self.timing, safe),
+            ls,
+            lf,
+            self.derivative(s, held, cmd, out)
+        )
     }
 }
 
 /// [`Model::derivative`] in one mode, with its held volts, for [`rk4_step_with`].
-struct Stage<'a, const N: usize, const M: u8, const LS: bool, const LF: bool> {
+struct Stage<'a, const N: usize, M, const LS: bool, const LF: bool> {
     model: &'a Model<N>,
     held: &'a [f64; N],
+    mode: core::marker::PhantomData<M>,
 }
 
-impl<const N: usize, const M: u8, const LS: bool, const LF: bool> Derivative<N>
+impl<const N: usize, M: DriveMode, const LS: bool, const LF: bool> Derivative<N>
     for Stage<'_, N, M, LS, LF>
 {
     #[inline(always)]
     fn eval(&self, s: &PlantState<N>, cmd: &CommandSample<N>, out: &mut PlantState<N>) {
         self.model.derivative::<M, LS, LF>(s, self.held, cmd, out);
-    }
-}
-
-/// The derivative mode of a timing (when not tripped).
-const fn mode_of(timing: Timing) -> u8 {
-    match timing {
-        Timing::Digital => HELD,
-        Timing::Mixed => MIXED,
-        Timing::Analog => ANALOG,
     }
 }
 
@@ -806,7 +816,7 @@ impl<const N: usize, C: Command<N>> Simulation<N, C> {
     pub fn inner_loop_volts(&self, state: &PlantState<N>, reference: &[f64; N]) -> [f64; N] {
         let mut drive = [0.0; N];
         for (i, d) in drive.iter_mut().enumerate() {
-            let force = self.model.sensors[i].force.gain * self.model.k.area[i] * state.p[i];
+            let force = self.model.sensors[i].force.gain * self.model.k.hyd[i].force(state.p[i]);
             *d = self.model.controllers[i].force_loop(reference[i], force);
         }
         drive
@@ -883,7 +893,7 @@ impl<const N: usize, C: Command<N>> Simulation<N, C> {
             out.correction_volts[i] = c.correction_volts;
             out.feedback_volts[i] = c.feedback_volts;
             out.drive_volts[i] = drive;
-            let (alpha, q) = self.model.valve_flow::<false>(i, drive, s.p[i]);
+            let (alpha, q) = self.model.k.hyd[i].valve(drive, s.p[i]);
             out.spool[i] = alpha;
             out.flow[i] = q;
             if self.trip.is_none() {
@@ -906,7 +916,7 @@ impl<const N: usize, C: Command<N>> Simulation<N, C> {
             out.tripped = true;
             for i in 0..N {
                 out.drive_volts[i] = 0.0;
-                let (alpha, q) = self.model.valve_flow::<false>(i, 0.0, s.p[i]);
+                let (alpha, q) = self.model.k.hyd[i].valve(0.0, s.p[i]);
                 out.spool[i] = alpha;
                 out.flow[i] = q;
             }
@@ -994,27 +1004,15 @@ impl<const N: usize, C: Command<N>> Simulation<N, C> {
             }
         }
         let zero = [0.0; N];
-        let (held, mode) = if safe {
-            (&zero, HELD)
-        } else {
-            (held, mode_of(self.model.timing))
-        };
+        let held = if safe { &zero } else { held };
+        let (ls, lf) = (self.model.k.linear_structure, self.model.k.linear_flow);
         let n = self.substeps;
-        match (
-            mode,
-            self.model.k.linear_structure,
-            self.model.k.linear_flow,
-        ) {
-            (HELD, _, _) => self.rk4_held(held, self.substeps),
-            (MIXED, true, true) => self.rk4_period::<MIXED, true, true>(t, cmd, held, n),
-            (MIXED, true, false) => self.rk4_period::<MIXED, true, false>(t, cmd, held, n),
-            (MIXED, false, true) => self.rk4_period::<MIXED, false, true>(t, cmd, held, n),
-            (MIXED, false, false) => self.rk4_period::<MIXED, false, false>(t, cmd, held, n),
-            (_, true, true) => self.rk4_period::<ANALOG, true, true>(t, cmd, held, n),
-            (_, true, false) => self.rk4_period::<ANALOG, true, false>(t, cmd, held, n),
-            (_, false, true) => self.rk4_period::<ANALOG, false, true>(t, cmd, held, n),
-            (_, false, false) => self.rk4_period::<ANALOG, false, false>(t, cmd, held, n),
-        }
+        dispatch!(
+            Mode::of(self.model.timing, safe),
+            ls,
+            lf,
+            self.rk4_period(t, cmd, held, n)
+        )
     }
 
     /// The inner force loop of digital timing: `inner` periods, each sampling the load
@@ -1034,18 +1032,14 @@ impl<const N: usize, C: Command<N>> Simulation<N, C> {
     fn rk4_held(&mut self, held: &[f64; N], substeps: usize) {
         let t = self.time();
         let none = CommandSample::ZERO;
-        match (self.model.k.linear_structure, self.model.k.linear_flow) {
-            (true, true) => self.rk4_period::<HELD, true, true>(t, none, held, substeps),
-            (true, false) => self.rk4_period::<HELD, true, false>(t, none, held, substeps),
-            (false, true) => self.rk4_period::<HELD, false, true>(t, none, held, substeps),
-            (false, false) => self.rk4_period::<HELD, false, false>(t, none, held, substeps),
-        }
+        let (ls, lf) = (self.model.k.linear_structure, self.model.k.linear_flow);
+        dispatch!(Mode::Held, ls, lf, self.rk4_period(t, none, held, substeps))
     }
 
-    /// RK4 over `n` substeps in derivative mode `M` (see [`HELD`]); the command is sampled
-    /// at every substep end only in analog mode, where the derivative reads it.
+    /// RK4 over `n` substeps in drive mode `M`; the command is sampled at every substep end
+    /// only where the derivative reads it (analog mode).
     #[inline(always)]
-    fn rk4_period<const M: u8, const LS: bool, const LF: bool>(
+    fn rk4_period<M: DriveMode, const LS: bool, const LF: bool>(
         &mut self,
         t: f64,
         cmd: CommandSample<N>,
@@ -1060,8 +1054,12 @@ impl<const N: usize, C: Command<N>> Simulation<N, C> {
             ..
         } = self;
         let h = *substep;
-        let deriv = Stage::<N, M, LS, LF> { model, held };
-        if M == ANALOG {
+        let deriv = Stage::<N, M, LS, LF> {
+            model,
+            held,
+            mode: core::marker::PhantomData,
+        };
+        if M::READS_COMMAND {
             let mut start = cmd;
             for j in 0..n {
                 let end = command.sample(t + (j + 1) as f64 * h);

@@ -164,6 +164,7 @@ impl ActuatorConfig {
             compressibility: self.compressibility_m5_per_n,
             leakage: self.leakage_m5_per_n_s,
             supply_pressure: self.supply_pressure_pa,
+            bulk_modulus: self.bulk_modulus_pa,
         }
     }
 }
@@ -831,11 +832,7 @@ impl LabConfig {
             velocity: self.sensors.velocity.to_core(),
             acceleration: self.sensors.accelerometer.to_core(),
         };
-        let physical = eft_core::Limits {
-            stroke: 0.5 * 4.0 * self.actuator.bulk_modulus_pa * actuator.compressibility
-                / actuator.area,
-            ..eft_core::Limits::physical(&actuator, &valve)
-        };
+        let physical = eft_core::Limits::physical(&actuator, &valve);
         let il = &self.interlocks;
         let pick = |v: f64, phys: f64| {
             if !il.enabled || v < 0.0 {

@@ -135,6 +135,7 @@ fn config_key(field: eft_core::Field) -> &'static str {
         F::Compressibility => "actuator.compressibility_m5_per_n",
         F::Leakage => "actuator.leakage_m5_per_n_s",
         F::SupplyPressure => "actuator.supply_pressure_pa",
+        F::BulkModulus => "actuator.bulk_modulus_pa",
         F::ValveDrive => "valve (kd_per_a, gain1, gain2, ksp_per_v, r_ohm)",
         F::ValveFlow => "valve.rated_flow_gpm",
         F::ValvePressureCoefficient => "valve.pressure_coeff_m5_per_n_s",
