@@ -160,13 +160,18 @@ fn building<const N: usize>(integrator: Integrator) -> Config<N> {
     let mut ctrl = ControllerParams::matched(&a, &v, Correction::Linear);
     ctrl.prediction = eft_core::Prediction::Model;
     ctrl.feedforward = true;
+    let structure = Structure::uniform(7940.0, 11.8e6, 12.2e3);
     Config {
         plant: Plant {
-            structure: Structure::uniform(7940.0, 11.8e6, 12.2e3),
+            structure,
             actuators: [a; N],
             valves: [v; N],
         },
-        controllers: [ctrl; N],
+        // Each controller's model is its own mass of the building.
+        controllers: core::array::from_fn(|i| ControllerParams {
+            model: eft_core::MassModel::of(&structure, i),
+            ..ctrl
+        }),
         sensors: [SensorSet::IDEAL; N],
         limits: [Limits::NONE; N],
         clock: Clock {

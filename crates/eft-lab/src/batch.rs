@@ -209,7 +209,7 @@ impl Sweep {
 
     /// The configuration and record scale of one run.
     pub fn config_of(&self, spec: &RunSpec) -> Result<(LabConfig, f64), LabError> {
-        let mut table = toml::Table::try_from(&self.base).map_err(LabError::internal)?;
+        let mut cfg = self.base.clone();
         let mut scale = 1.0;
         for (key, value) in &spec.params {
             if key == "record.scale" {
@@ -221,59 +221,14 @@ impl Sweep {
                     })?;
                 continue;
             }
-            let (section, field) = key.split_once('.').ok_or_else(|| {
-                LabError::field(&format!("sweep.{key}"), "is not `section.key`".into())
+            cfg.set(key, value.clone()).map_err(|e| match e {
+                LabError::Field { key, message } => LabError::Field {
+                    key: format!("sweep.{key} (run {})", spec.id),
+                    message,
+                },
+                other => other,
             })?;
-            let sec = table
-                .get_mut(section)
-                .and_then(|s| s.as_table_mut())
-                .ok_or_else(|| {
-                    LabError::field(&format!("sweep.{key}"), format!("no section [{section}]"))
-                })?;
-            if field == "preset" {
-                let name = value.as_str().unwrap_or_default();
-                let preset = match section {
-                    "valve" => crate::config::ValveConfig::preset(name)
-                        .map(|mut v| {
-                            v.flow = self.base.valve.flow.clone();
-                            toml::Table::try_from(v)
-                        })
-                        .transpose()
-                        .map_err(LabError::internal)?,
-                    _ => None,
-                };
-                match preset {
-                    Some(p) => *sec = p,
-                    None => {
-                        return Err(LabError::field(
-                            &format!("sweep.{key}"),
-                            format!("unknown preset {value}"),
-                        ));
-                    }
-                }
-                continue;
-            }
-            if !sec.contains_key(field) {
-                return Err(LabError::field(
-                    &format!("sweep.{key}"),
-                    "is not a configuration key".into(),
-                ));
-            }
-            // Integers are accepted where the config has floats (rate_hz = [1024, 4096]).
-            let v = match (sec.get(field), value) {
-                (Some(toml::Value::Float(_)), toml::Value::Integer(i)) => {
-                    toml::Value::Float(*i as f64)
-                }
-                _ => value.clone(),
-            };
-            sec.insert(field.into(), v);
         }
-        let cfg: LabConfig =
-            toml::Value::Table(table)
-                .try_into()
-                .map_err(|e: toml::de::Error| {
-                    LabError::field(&format!("sweep (run {})", spec.id), e.message().into())
-                })?;
         Ok((cfg, scale))
     }
 

@@ -92,43 +92,33 @@ impl Overrides {
     /// Apply to `cfg`; a valve preset replaces the whole valve section (keeping its flow law
     /// unless `flow` is given too).
     pub fn apply(&self, cfg: &mut LabConfig) -> Result<(), LabError> {
-        if let Some(name) = &self.valve {
-            let flow = cfg.valve.flow.clone();
-            cfg.valve = crate::config::ValveConfig::preset(name).ok_or_else(|| {
-                LabError::field(
-                    "valve.preset",
-                    format!("\"{name}\" is unknown; see `eft presets`"),
-                )
-            })?;
-            cfg.valve.flow = flow;
-        }
-        let c = &mut cfg.controller;
-        if let Some(v) = &self.flow {
-            cfg.valve.flow = v.clone();
-        }
-        if let Some(v) = &self.timing {
-            c.timing = v.clone();
-        }
-        if let Some(v) = self.rate_hz {
-            c.rate_hz = v;
-        }
-        if let Some(v) = self.delay_periods {
-            c.delay_periods = v;
-        }
-        if let Some(v) = self.substeps {
-            c.substeps = v;
-        }
-        if let Some(v) = &self.correction {
-            c.correction = v.clone();
-        }
-        if let Some(v) = self.prediction {
-            c.prediction = v;
-        }
-        if let Some(v) = self.feedforward {
-            c.feedforward = v;
-        }
-        if let Some(v) = self.force_loop_multiple {
-            c.force_loop_multiple = v;
+        use toml::Value as V;
+        let int = |n: usize| V::Integer(i64::try_from(n).unwrap_or(i64::MAX));
+        let pairs = [
+            ("valve.preset", self.valve.clone().map(V::from)),
+            ("valve.flow", self.flow.clone().map(V::from)),
+            ("controller.timing", self.timing.clone().map(V::from)),
+            ("controller.rate_hz", self.rate_hz.map(V::Float)),
+            ("controller.delay_periods", self.delay_periods.map(int)),
+            ("controller.substeps", self.substeps.map(int)),
+            (
+                "controller.correction",
+                self.correction.clone().map(V::from),
+            ),
+            (
+                "controller.prediction",
+                self.prediction.map(|p| V::from(p.name())),
+            ),
+            ("controller.feedforward", self.feedforward.map(V::Boolean)),
+            (
+                "controller.force_loop_multiple",
+                self.force_loop_multiple.map(int),
+            ),
+        ];
+        for (key, value) in pairs {
+            if let Some(v) = value {
+                cfg.set(key, v)?;
+            }
         }
         Ok(())
     }

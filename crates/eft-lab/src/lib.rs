@@ -37,6 +37,7 @@ pub mod record;
 pub mod report;
 pub mod report_html;
 pub mod run;
+pub mod setup;
 pub mod spectra;
 pub mod stack;
 pub mod stream;

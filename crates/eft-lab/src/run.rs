@@ -7,7 +7,7 @@ use crate::config::{LabConfig, PredictionChoice};
 use crate::error::LabError;
 use crate::metrics::{RthsCriteria, Tracking, band_amplitude_ratio, tracking};
 use crate::record::Record;
-use eft_core::{Command, ExpectedResponse, GroundMotion, Signal, Simulation};
+use crate::setup::Setup;
 
 /// Masses the std layer can simulate (the core is generic over a compile-time N).
 pub const SUPPORTED_MASSES: &[usize] = &[
@@ -224,60 +224,6 @@ pub fn run_all(record: &Record, variants: &[Variant]) -> Result<Vec<RunOutput>, 
         .collect()
 }
 
-/// `1 / rate`: the controller period (s), refusing a rate that is not a positive number.
-pub fn controller_period(rate: f64) -> Result<f64, LabError> {
-    if rate.is_finite() && rate > 0.0 {
-        return Ok(1.0 / rate);
-    }
-    Err(LabError::core(eft_core::Error::Invalid {
-        field: eft_core::Field::Rate,
-        index: 0,
-        value: rate,
-        expected: "a rate > 0 Hz",
-    }))
-}
-
-/// The structure behind the controller's expected response: the true one with the
-/// configured `assumed_*_scale`s, or `None` when both are exact.
-pub fn assumed_structure<const N: usize>(
-    config: &LabConfig,
-    structure: &eft_core::Structure<N>,
-) -> Option<eft_core::Structure<N>> {
-    let c = &config.controller;
-    if c.assumed_stiffness_scale == 1.0 && c.assumed_damping_scale == 1.0 {
-        return None;
-    }
-    let mut s = *structure;
-    for story in s.stories.iter_mut() {
-        story.stiffness *= c.assumed_stiffness_scale;
-        story.damping *= c.assumed_damping_scale;
-    }
-    Some(s)
-}
-
-/// Displacement, velocity and acceleration per controller period.
-pub type Trajectory<const N: usize> = (Vec<[f64; N]>, Vec<[f64; N]>, Vec<[f64; N]>);
-
-/// The expected (base-excited) response of `structure` to `record` over `periods`
-/// controller periods of `dt`: what the command and the precorrected velocity need before
-/// the run starts.
-pub fn expected_at_rate<const N: usize>(
-    structure: &eft_core::Structure<N>,
-    record: &eft_core::Record<'_>,
-    dt: f64,
-    substeps: usize,
-    periods: usize,
-) -> Result<Trajectory<N>, LabError> {
-    let (mut x, mut v, mut a) = (
-        vec![[0.0; N]; periods],
-        vec![[0.0; N]; periods],
-        vec![[0.0; N]; periods],
-    );
-    eft_core::offline::expected_response(structure, record, dt, substeps, &mut x, &mut v, &mut a)
-        .map_err(LabError::core)?;
-    Ok((x, v, a))
-}
-
 /// Run `config` on `record` for the record's duration.
 pub fn run(record: &Record, config: &LabConfig, variant: &str) -> Result<RunOutput, LabError> {
     crate::dispatch::with_masses!(config.masses(), run_n(record, config, variant))
@@ -288,37 +234,14 @@ fn run_n<const N: usize>(
     config: &LabConfig,
     variant: &str,
 ) -> Result<RunOutput, LabError> {
-    let parts = config.to_core::<N>()?;
-    let cfg = parts.config;
+    let setup = Setup::<N>::new(config, record)?.with_expected()?;
+    let (cfg, dt, steps) = (&setup.config, setup.period, setup.periods);
     let rate = cfg.clock.rate;
-    let dt = controller_period(rate)?;
-    let steps = (record.duration() * rate).floor() as usize + 1;
-    let core_record = eft_core::Record {
-        dt: record.dt(),
-        samples: record.accel(),
-    };
-    // The expected (base-excited) response at the controller rate, computed before the run.
-    let substeps = cfg.clock.substeps.max(1);
-    let (x_exp, v_exp, a_exp) =
-        expected_at_rate(&cfg.plant.structure, &core_record, dt, substeps, steps)?;
-    // The controller's own expected response comes from the structure it assumes; the
-    // metrics keep comparing with the true one.
-    let assumed = match assumed_structure(config, &cfg.plant.structure) {
-        Some(s) => {
-            let (_, v, a) = expected_at_rate(&s, &core_record, dt, substeps, steps)?;
-            Some((v, a))
-        }
-        None => None,
-    };
-    let (v_ctl, a_ctl) = assumed.as_ref().map_or((&v_exp, &a_exp), |(v, a)| (v, a));
-    let expected = ExpectedResponse {
-        velocity: Signal { dt, samples: v_ctl },
-        acceleration: Signal { dt, samples: a_ctl },
-    };
-    let command = GroundMotion::new(core_record, parts.command_masses)
-        .and_then(|c| c.with_expected(expected))
-        .map_err(LabError::core)?;
-    let mut sim = Simulation::new(&cfg, command).map_err(LabError::core)?;
+    let core_record = setup.record();
+    // The metrics compare with the true structure's expected response.
+    let truth = setup.true_response()?;
+    let (x_exp, v_exp, _) = &*truth;
+    let mut sim = setup.simulation()?;
     let mut sig = Signals {
         dt,
         time: Vec::with_capacity(steps),
@@ -405,7 +328,6 @@ fn run_n<const N: usize>(
         value: t.value,
         threshold: t.threshold,
     });
-    let _ = sim.command().has_expected_response();
     Ok(RunOutput {
         summary: RunSummary {
             variant: variant.into(),

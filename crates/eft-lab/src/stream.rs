@@ -97,15 +97,12 @@ fn run_n<const N: usize>(
             "a streamed run is written uncompressed; use --decimate to shrink it".into(),
         ));
     }
-    let parts = config.to_core::<N>()?;
-    let cfg = parts.config;
+    // Streamed: the metrics' expected response is stepped alongside, not stored, so the
+    // command carries none (a precorrected velocity source is refused by the core).
+    let setup = crate::setup::Setup::<N>::new(config, record)?;
+    let (cfg, dt, steps) = (&setup.config, setup.period, setup.periods);
     let rate = cfg.clock.rate;
-    let dt = crate::run::controller_period(rate)?;
-    let steps = (record.duration() * rate).floor() as usize + 1;
-    let core_record = eft_core::Record {
-        dt: record.dt(),
-        samples: record.accel(),
-    };
+    let core_record = setup.record();
     let mut expected = eft_core::offline::ExpectedStepper::new(
         &cfg.plant.structure,
         core_record,
@@ -113,9 +110,7 @@ fn run_n<const N: usize>(
         cfg.clock.substeps.max(1),
     )
     .map_err(LabError::core)?;
-    let command =
-        eft_core::GroundMotion::new(core_record, parts.command_masses).map_err(LabError::core)?;
-    let mut sim = eft_core::Simulation::new(&cfg, command).map_err(LabError::core)?;
+    let mut sim = setup.simulation()?;
 
     let out = crate::output::AtomicFile::create(path, options.overwrite)?;
     let err = |e| mcap_error(path, e);

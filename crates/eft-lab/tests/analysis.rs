@@ -8,7 +8,8 @@ use eft_core::{Command, FlowLaw, SineForce, Valve};
 use eft_lab::analysis::{
     LinearModel, Method, ModeKind, actuator_response, c64, force_zeros, modes, rk4::ray_radius,
 };
-use eft_lab::config::{LabConfig, PredictionChoice, core_config};
+use eft_lab::config::{LabConfig, PredictionChoice};
+use eft_lab::setup::Setup;
 
 const M: f64 = 7940.0;
 const K: f64 = 11.8e6;
@@ -254,7 +255,7 @@ fn sine_fit(t: &[f64], y: &[f64], omega: f64) -> c64 {
 
 /// The simulated steady state of F / f_cmd and x / f_cmd at `freq` Hz (SDOF).
 fn simulated(cfg: &LabConfig, freq: f64, settle_s: f64) -> (c64, c64) {
-    let (config, _) = core_config::<1>(cfg).unwrap();
+    let config = Setup::<1>::without_record(cfg).unwrap().config;
     let amp = 1.0e4;
     let omega = 2.0 * std::f64::consts::PI * freq;
     let cmd = SineForce {

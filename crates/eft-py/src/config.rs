@@ -24,21 +24,6 @@ pub(crate) struct PyConfig {
     pub(crate) inner: LabConfig,
 }
 
-fn table_of(cfg: &LabConfig) -> PyResult<toml::Table> {
-    toml::Table::try_from(cfg).map_err(|e| lab_err(LabError::Internal(e.to_string())))
-}
-
-fn from_table(table: toml::Table, key: &str) -> PyResult<LabConfig> {
-    toml::Value::Table(table)
-        .try_into()
-        .map_err(|e: toml::de::Error| lab_err(LabError::field(key, e.message().to_string())))
-}
-
-fn split_key(key: &str) -> PyResult<(&str, &str)> {
-    key.split_once('.')
-        .ok_or_else(|| lab_err(LabError::field(key, "is not `section.key`".into())))
-}
-
 /// `obj` as a TOML value (via serde).
 fn to_toml_value(obj: &Bound<'_, PyAny>) -> PyResult<toml::Value> {
     pythonize::depythonize::<toml::Value>(obj)
@@ -113,29 +98,7 @@ impl PyConfig {
 
     /// Every key, as "section.key".
     fn keys(&self) -> PyResult<Vec<String>> {
-        guard(|| {
-            let table = table_of(&self.inner)?;
-            let mut out = Vec::new();
-            for (section, value) in &table {
-                match value.as_table() {
-                    Some(t) => {
-                        for (k, v) in t {
-                            // Sensor channels are tables of their own.
-                            match v.as_table() {
-                                Some(inner) => {
-                                    for k2 in inner.keys() {
-                                        out.push(format!("{section}.{k}.{k2}"));
-                                    }
-                                }
-                                None => out.push(format!("{section}.{k}")),
-                            }
-                        }
-                    }
-                    None => out.push(section.clone()),
-                }
-            }
-            Ok(out)
-        })
+        guard(|| self.inner.keys().map_err(lab_err))
     }
 
     /// Number of masses of the specimen.
@@ -151,88 +114,18 @@ impl PyConfig {
 
     fn __getitem__<'py>(&self, py: Python<'py>, key: &str) -> PyResult<Bound<'py, PyAny>> {
         guard(|| {
-            let table = table_of(&self.inner)?;
-            let mut node = toml::Value::Table(table);
-            for part in key.split('.') {
-                node = match node {
-                    toml::Value::Table(mut t) => t
-                        .remove(part)
-                        .ok_or_else(|| pyo3::exceptions::PyKeyError::new_err(key.to_string()))?,
-                    _ => return Err(pyo3::exceptions::PyKeyError::new_err(key.to_string())),
-                };
-            }
+            let node = self
+                .inner
+                .get(key)
+                .map_err(|_| pyo3::exceptions::PyKeyError::new_err(key.to_string()))?;
             Ok(pythonize::pythonize(py, &node)?)
         })
     }
 
     fn __setitem__(&mut self, key: &str, value: &Bound<'_, PyAny>) -> PyResult<()> {
         guard(|| {
-            let (section, field) = split_key(key)?;
-            let new = to_toml_value(value)?;
-            if field == "preset" && new.as_str().is_some_and(|p| p != "custom") {
-                let name = new.as_str().unwrap_or_default();
-                let text = format!("[{section}]\npreset = {}\n", toml::Value::from(name));
-                let preset =
-                    eft_lab::config::parse_config(&text, &format!("<{key}>")).map_err(lab_err)?;
-                let mut table = table_of(&self.inner)?;
-                let mut from = table_of(&preset)?;
-                let mut sec = from.remove(section).ok_or_else(|| {
-                    lab_err(LabError::field(key, format!("no section [{section}]")))
-                })?;
-                if section == "valve" {
-                    if let (Some(t), Some(flow)) = (
-                        sec.as_table_mut(),
-                        table.get("valve").and_then(|v| v.get("flow")).cloned(),
-                    ) {
-                        t.insert("flow".into(), flow);
-                    }
-                }
-                table.insert(section.into(), sec);
-                self.inner = from_table(table, key)?;
-                return Ok(());
-            }
-            let mut table = table_of(&self.inner)?;
-            let mut node = table
-                .get_mut(section)
-                .ok_or_else(|| lab_err(LabError::field(key, format!("no section [{section}]"))))?;
-            let mut parts: Vec<&str> = field.split('.').collect();
-            let last = parts.pop().unwrap_or_default();
-            for part in parts {
-                node = node.get_mut(part).ok_or_else(|| {
-                    lab_err(LabError::field(key, "is not a configuration key".into()))
-                })?;
-            }
-            let slot = node.as_table_mut().ok_or_else(|| {
-                lab_err(LabError::field(key, "is not a configuration key".into()))
-            })?;
-            if !slot.contains_key(last) && last != "hysteresis" {
-                return Err(lab_err(LabError::field(
-                    key,
-                    "is not a configuration key".into(),
-                )));
-            }
-            // Integers are accepted where the config has floats (rate_hz = 2048).
-            let new = match (slot.get(last), new) {
-                (Some(toml::Value::Float(_)), toml::Value::Integer(i)) => {
-                    toml::Value::Float(i as f64)
-                }
-                (Some(toml::Value::Array(a)), toml::Value::Array(b))
-                    if a.first().is_some_and(|x| x.is_float()) =>
-                {
-                    toml::Value::Array(
-                        b.into_iter()
-                            .map(|x| match x {
-                                toml::Value::Integer(i) => toml::Value::Float(i as f64),
-                                other => other,
-                            })
-                            .collect(),
-                    )
-                }
-                (_, new) => new,
-            };
-            slot.insert(last.into(), new);
-            self.inner = from_table(table, key)?;
-            Ok(())
+            let value = to_toml_value(value)?;
+            self.inner.set(key, value).map_err(lab_err)
         })
     }
 

@@ -17,6 +17,7 @@ use pyo3::types::{PyDict, PyTuple};
 use eft_core::{Command, CommandSample, ControllerInput, Sample, Signal, Simulation};
 use eft_lab::config::LabConfig;
 use eft_lab::error::LabError;
+use eft_lab::setup::Setup;
 
 use crate::config::PyConfig;
 use crate::record::PyRecord;
@@ -263,62 +264,36 @@ fn build<const N: usize>(
     config: &LabConfig,
     source: Source<'_>,
 ) -> Result<Box<dyn Loop>, LabError> {
-    let (cfg, mass) = eft_lab::config::core_config::<N>(config)?;
-    let rate = cfg.clock.rate;
-    let period = eft_lab::run::controller_period(rate)?;
-    let command = match source {
-        Source::Stream { controller_only } => LoopCommand::Stream(StreamCommand {
-            mass,
-            period,
-            t0: Cell::new(0.0),
-            ahead: RefCell::new(Vec::with_capacity(eft_core::DELAY_CAPACITY + 2)),
-            caller_supplies_expected: controller_only,
-        }),
+    match source {
+        Source::Stream { controller_only } => {
+            let setup = Setup::<N>::without_record(config)?;
+            let command = LoopCommand::Stream(StreamCommand {
+                mass: setup.command_masses,
+                period: setup.period,
+                t0: Cell::new(0.0),
+                ahead: RefCell::new(Vec::with_capacity(eft_core::DELAY_CAPACITY + 2)),
+                caller_supplies_expected: controller_only,
+            });
+            Ok(Box::new(setup.simulation_with(command)?))
+        }
         Source::Record(record) => {
-            // The same periods and expected response as `eft_lab::run::run`.
-            let steps = (record.duration() * rate).floor() as usize + 1;
-            let core_record = eft_core::Record {
-                dt: record.dt(),
-                samples: record.accel(),
-            };
-            // The controller's expected response comes from the structure it assumes
-            // (controller.assumed_*_scale), as in `run`.
-            let structure = eft_lab::run::assumed_structure(config, &cfg.plant.structure)
-                .unwrap_or(cfg.plant.structure);
-            let (_, velocity, acceleration) = eft_lab::run::expected_at_rate(
-                &structure,
-                &core_record,
-                period,
-                cfg.clock.substeps.max(1),
-                steps,
-            )?;
-            // Built only to validate the record, masses and expected response as `run` does.
-            let expected = eft_core::ExpectedResponse {
-                velocity: Signal {
-                    dt: period,
-                    samples: &velocity,
-                },
-                acceleration: Signal {
-                    dt: period,
-                    samples: &acceleration,
-                },
-            };
-            eft_core::GroundMotion::new(core_record, mass)
-                .and_then(|c| c.with_expected(expected))
-                .map_err(LabError::core)?;
-            LoopCommand::Record(RecordCommand {
-                mass,
+            // The same periods and expected response as `eft_lab::run::run`; the command
+            // built once to check the record, masses and expected response as it does.
+            let mut setup = Setup::<N>::new(config, record)?.with_expected()?;
+            setup.command()?;
+            let (velocity, acceleration) = setup.take_expected().unwrap_or_default();
+            let command = LoopCommand::Record(RecordCommand {
+                mass: setup.command_masses,
                 accel: record.accel().to_vec(),
                 dt: record.dt(),
-                expected_dt: period,
+                expected_dt: setup.period,
                 velocity,
                 acceleration,
-                periods: steps as u64,
-            })
+                periods: setup.periods as u64,
+            });
+            Ok(Box::new(setup.simulation_with(command)?))
         }
-    };
-    let sim = Simulation::new(&cfg, command).map_err(LabError::core)?;
-    Ok(Box::new(sim))
+    }
 }
 
 /// `build::<N>` for the configuration's mass count, through eft-lab's own dispatch (the

@@ -7,12 +7,10 @@
 //! models the differences are exact to rounding, and for the nonlinear flow law and the
 //! nonlinear correction they give the linearisation at p = 0, alpha = 0.
 
-use eft_core::{
-    Command, CommandSample, Integrator, PlantState, Simulation, StoryLaw, Structure, Timing,
-};
+use eft_core::{Command, CommandSample, Integrator, PlantState, StoryLaw, Structure, Timing};
 use faer::Mat;
 
-use crate::config::{LabConfig, core_config};
+use crate::config::LabConfig;
 use crate::error::LabError;
 
 /// Samples of memory the linearisation looks back over (the polynomial predictor's).
@@ -154,7 +152,9 @@ fn build_n<const N: usize>(
     cfg: &LabConfig,
     adjust: &(dyn Fn(&mut eft_core::Controller) + Sync),
 ) -> Result<LinearModel, LabError> {
-    let (mut config, command_masses) = core_config::<N>(cfg)?;
+    let mut setup = crate::setup::Setup::<N>::without_record(cfg)?;
+    let command_masses = setup.command_masses;
+    let config = &mut setup.config;
     // The initial-stiffness structure: hysteretic stories linearised at rest.
     for story in config.plant.structure.stories.iter_mut() {
         story.law = StoryLaw::Linear;
@@ -165,7 +165,8 @@ fn build_n<const N: usize>(
     config.integrator = Integrator::Rk4;
     let clock = config.clock;
     config.clock.substeps = clock.substeps.max(1).saturating_mul(1 << 16);
-    let mut sim = Simulation::new(&config, Rest).map_err(LabError::Numerical)?;
+    let mut sim = setup.simulation_with(Rest)?;
+    let config = &setup.config;
     for i in 0..N {
         if let Some(c) = sim.controller_mut(i) {
             adjust(c);

@@ -23,9 +23,8 @@ use crate::config::LabConfig;
 use crate::error::LabError;
 use crate::output::AtomicFile;
 use crate::record::Record;
-use eft_core::{
-    Command, Controller, ControllerInput, ExpectedResponse, GroundMotion, Signal, Simulation,
-};
+use crate::setup::Setup;
+use eft_core::{Command, Controller, ControllerInput};
 use stats::Percentiles;
 
 /// What runs in each period.
@@ -176,9 +175,7 @@ fn run_n<const N: usize>(
     config: &LabConfig,
     options: &RtOptions,
 ) -> Result<RtReport, LabError> {
-    let parts = config.to_core::<N>()?;
-    let cfg = parts.config;
-    let rate = cfg.clock.rate;
+    let rate = config.controller.rate_hz;
     let duration = options.duration_s;
     if !(duration.is_finite() && duration > 0.0) {
         return Err(LabError::field(
@@ -199,37 +196,14 @@ fn run_n<const N: usize>(
             format!("{duration} s is shorter than one period at {rate} Hz"),
         ));
     }
-    let core_record = eft_core::Record {
-        dt: record.dt(),
-        samples: record.accel(),
-    };
-    let dt = 1.0 / rate;
+    let setup = Setup::<N>::with_periods(config, record, periods + 1)?;
+    let (cfg, dt) = (setup.config, setup.period);
     match options.mode {
         Mode::Simulation => {
             // As `run::run`: the expected response at the controller rate, computed before
             // the test, covering every period paced.
-            let assumed = crate::run::assumed_structure(config, &cfg.plant.structure);
-            let (_, v_exp, a_exp) = crate::run::expected_at_rate(
-                &assumed.unwrap_or(cfg.plant.structure),
-                &core_record,
-                dt,
-                cfg.clock.substeps.max(1),
-                periods + 1,
-            )?;
-            let expected = ExpectedResponse {
-                velocity: Signal {
-                    dt,
-                    samples: &v_exp,
-                },
-                acceleration: Signal {
-                    dt,
-                    samples: &a_exp,
-                },
-            };
-            let command = GroundMotion::new(core_record, parts.command_masses)
-                .and_then(|c| c.with_expected(expected))
-                .map_err(LabError::core)?;
-            let mut sim = Simulation::new(&cfg, command).map_err(LabError::core)?;
+            let setup = setup.with_expected()?;
+            let mut sim = setup.simulation()?;
             let mut names = vec!["time_s".to_string()];
             for i in 0..N {
                 for name in ["force_cmd", "force", "x", "v", "error_volts"] {
@@ -252,8 +226,7 @@ fn run_n<const N: usize>(
             pace(options, N, rate, periods, &names, body)
         }
         Mode::ControllerOnly => {
-            let command =
-                GroundMotion::new(core_record, parts.command_masses).map_err(LabError::core)?;
+            let command = setup.command()?;
             // Exactly the simulation's controllers: the same leads, predictors and
             // feedforward (`Config::controller` sets them).
             let mut ctrl = Vec::with_capacity(N);

@@ -4,6 +4,8 @@
 //! gives every key of the section and the file overrides any of them. Unknown keys are
 //! errors that name the file, line and key.
 
+mod keys;
+
 use std::collections::BTreeMap;
 
 use eft_core::hydraulics::{GPM, PAPER_BULK_MODULUS, PSI, q_max_from_rating};
@@ -873,7 +875,7 @@ impl LabConfig {
             *m *= c.assumed_mass_scale;
         }
         // The structure the controller's predictions assume.
-        let mut assumed = crate::run::assumed_structure(self, &structure).unwrap_or(structure);
+        let mut assumed = crate::setup::assumed_structure(self, &structure).unwrap_or(structure);
         assumed.mass = command_masses;
         Ok(CoreParts {
             config: eft_core::Config {
@@ -901,23 +903,6 @@ impl LabConfig {
             command_masses,
         })
     }
-}
-
-/// The core configuration for exactly `N` masses and the masses the command is built with
-/// (the controller's assumption, `assumed_mass_scale` applied), for front ends that drive
-/// [`eft_core::Simulation`] themselves (the Python stepping object). Errors as [`validate`]
-/// for bad values; `specimen.masses_kg` when the config does not have `N` masses.
-pub fn core_config<const N: usize>(
-    cfg: &LabConfig,
-) -> Result<(eft_core::Config<N>, [f64; N]), LabError> {
-    if cfg.masses() != N {
-        return Err(LabError::field(
-            "specimen.masses_kg",
-            format!("{} masses; this front end supports {N}", cfg.masses()),
-        ));
-    }
-    let parts = cfg.to_core::<N>()?;
-    Ok((parts.config, parts.command_masses))
 }
 
 /// Names and one-line descriptions of the built-in presets.
@@ -967,36 +952,4 @@ pub fn to_toml(cfg: &LabConfig) -> Result<String, LabError> {
     toml::to_string(cfg).map_err(LabError::internal)
 }
 
-/// Check a configuration completely: every value, and that RK4 can integrate its loop.
-pub fn validate(cfg: &LabConfig) -> Result<(), LabError> {
-    crate::dispatch::with_masses!(cfg.masses(), validate_n(cfg))
-}
-
-fn validate_n<const N: usize>(cfg: &LabConfig) -> Result<(), LabError> {
-    let parts = cfg.to_core::<N>()?;
-    let zeros = [0.0; 2];
-    let expected = [[0.0; N]; 2];
-    let dt = 1.0;
-    let command = eft_core::GroundMotion::new(
-        eft_core::Record {
-            dt,
-            samples: &zeros,
-        },
-        parts.command_masses,
-    )
-    .and_then(|c| {
-        c.with_expected(eft_core::ExpectedResponse {
-            velocity: eft_core::Signal {
-                dt,
-                samples: &expected,
-            },
-            acceleration: eft_core::Signal {
-                dt,
-                samples: &expected,
-            },
-        })
-    })
-    .map_err(LabError::core)?;
-    eft_core::Simulation::new(&parts.config, command).map_err(LabError::core)?;
-    Ok(())
-}
+pub use crate::setup::validate;

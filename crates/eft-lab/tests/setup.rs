@@ -1,0 +1,127 @@
+//! The one construction path (`Setup`) and the one dotted-key setter (`LabConfig::set`).
+
+use eft_lab::config::LabConfig;
+use eft_lab::error::LabError;
+use eft_lab::setup::{MAX_PERIODS, Setup};
+use eft_lab::{Record, Units};
+
+fn record(dt: f64, n: usize) -> Record {
+    let accel = (0..n).map(|k| (k as f64 * 0.37).sin()).collect();
+    Record::from_samples(dt, accel, "test", Units::MPerS2).unwrap()
+}
+
+fn field_key(e: LabError) -> String {
+    match e {
+        LabError::Field { key, .. } => key,
+        other => panic!("expected a field error, got {other}"),
+    }
+}
+
+#[test]
+fn a_record_of_one_second_takes_rate_plus_one_periods() {
+    // 101 samples at 10 ms span exactly 1 s: samples at t = 0, T, ..., 1 s.
+    let rec = record(0.01, 101);
+    for rate in [512.0, 1024.0, 4096.0] {
+        let mut cfg = LabConfig::default();
+        cfg.controller.rate_hz = rate;
+        let setup = Setup::<1>::new(&cfg, &rec).unwrap();
+        assert_eq!(setup.periods, rate as usize + 1);
+        assert_eq!(setup.period, 1.0 / rate);
+    }
+}
+
+#[test]
+fn the_expected_response_is_the_static_one_under_a_constant_acceleration() {
+    // Constant ground acceleration ag on an SDOF: x settles at -m ag / k (relative).
+    let accel = vec![1.0; 20_001];
+    let rec = Record::from_samples(1e-3, accel, "step", Units::MPerS2).unwrap();
+    let cfg = LabConfig::default();
+    let setup = Setup::<1>::new(&cfg, &rec)
+        .unwrap()
+        .with_expected()
+        .unwrap();
+    let truth = setup.true_response().unwrap();
+    let (m, k) = (
+        cfg.specimen.masses_kg[0],
+        cfg.specimen.story_stiffness_n_per_m[0],
+    );
+    let settled = truth.0.last().unwrap()[0];
+    assert!(
+        (settled - (-m / k)).abs() < 1e-3 * m / k,
+        "{settled} vs {}",
+        -m / k
+    );
+}
+
+#[test]
+fn periods_beyond_the_limit_are_refused_before_anything_is_allocated() {
+    // Two samples 1e10 s apart at 4096 Hz would be 4e13 periods (hundreds of terabytes).
+    let rec = record(1e10, 2);
+    let e = Setup::<1>::new(&LabConfig::default(), &rec).unwrap_err();
+    assert_eq!(field_key(e), "controller.rate_hz");
+    let e = Setup::<1>::with_periods(&LabConfig::default(), &rec, MAX_PERIODS + 1).unwrap_err();
+    assert_eq!(field_key(e), "duration");
+}
+
+#[test]
+fn set_coerces_integers_where_the_key_holds_floats() {
+    let mut cfg = LabConfig::default();
+    cfg.set("controller.rate_hz", toml::Value::Integer(2048))
+        .unwrap();
+    assert_eq!(cfg.controller.rate_hz, 2048.0);
+    cfg.set(
+        "specimen.masses_kg",
+        toml::Value::Array(vec![1000.into(), 2000.into()]),
+    )
+    .unwrap();
+    assert_eq!(cfg.specimen.masses_kg, vec![1000.0, 2000.0]);
+    cfg.set("sensors.lvdt.noise_std", toml::Value::Float(1e-5))
+        .unwrap();
+    assert_eq!(cfg.sensors.lvdt.noise_std, 1e-5);
+    assert_eq!(
+        cfg.get("sensors.lvdt.noise_std").unwrap(),
+        toml::Value::Float(1e-5)
+    );
+}
+
+#[test]
+fn a_valve_preset_replaces_the_section_and_keeps_the_flow_law() {
+    let mut cfg = LabConfig::default();
+    cfg.set("valve.flow", "nonlinear".into()).unwrap();
+    cfg.set("valve.preset", "30gpm".into()).unwrap();
+    assert_eq!(cfg.valve.rated_flow_gpm, 30.0);
+    assert_eq!(cfg.valve.stages, "two");
+    assert_eq!(cfg.valve.flow, "nonlinear");
+}
+
+#[test]
+fn bad_keys_and_values_name_the_key_and_change_nothing() {
+    let mut cfg = LabConfig::default();
+    let before = cfg.clone();
+    for (key, value) in [
+        ("controller.no_such_key", toml::Value::Float(1.0)),
+        ("no_section.rate_hz", toml::Value::Float(1.0)),
+        ("controller", toml::Value::Float(1.0)),
+        ("controller.rate_hz", toml::Value::from("fast")),
+        ("valve.preset", toml::Value::from("7gpm")),
+    ] {
+        let e = cfg.set(key, value).unwrap_err();
+        assert_eq!(field_key(e), key);
+        assert_eq!(cfg, before, "{key} changed the configuration");
+    }
+    assert!(cfg.get("controller.no_such_key").is_err());
+}
+
+#[test]
+fn every_listed_key_reads_back_and_sets_to_itself() {
+    let cfg = LabConfig::default();
+    let keys = cfg.keys().unwrap();
+    assert!(keys.contains(&"controller.rate_hz".to_string()));
+    assert!(keys.contains(&"sensors.load_cell.bits".to_string()));
+    for key in keys {
+        let mut c = cfg.clone();
+        let v = c.get(&key).unwrap();
+        c.set(&key, v).unwrap_or_else(|e| panic!("{key}: {e}"));
+        assert_eq!(c, cfg, "{key}");
+    }
+}
