@@ -31,7 +31,7 @@ fn elcentro() -> Record {
 fn config(rate: f64) -> LabConfig {
     let mut c = LabConfig::default();
     c.controller.rate_hz = rate;
-    c.controller.correction = "linear".into();
+    c.controller.correction = eft_core::Correction::Linear;
     c.controller.prediction = eft_lab::config::PredictionChoice::BEST;
     c.controller.feedforward = true;
     c

@@ -6,6 +6,7 @@
 //! `GroundMotion`, the command of a real test: `SineForce` would spend most of its time in
 //! libm's sin and cos.
 
+use eft_core::Choice;
 use std::sync::OnceLock;
 
 use divan::{AllocProfiler, Bencher, black_box};

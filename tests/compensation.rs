@@ -6,6 +6,7 @@
 
 mod common;
 
+use eft_core::Choice;
 use eft_core::{
     Clock, Command, CommandSample, Config, Controller, ControllerInput, ControllerParams,
     Correction, ExpectedResponse, FlowLaw, GroundMotion, Lead, MassModel, Prediction, Record,
@@ -390,7 +391,7 @@ impl Loop {
 #[test]
 fn the_controller_alone_is_the_simulated_loops_controller_sample_for_sample() {
     let lp = Loop::new(3.0, 1024.0);
-    for prediction in Prediction::ALL {
+    for &prediction in Prediction::ALL {
         for (timing, inner) in [
             (Timing::Digital, 1),
             (Timing::Mixed, 1),

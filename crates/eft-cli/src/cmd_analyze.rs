@@ -68,7 +68,7 @@ pub(crate) fn run(args: &AnalyzeArgs) -> Result<(), LabError> {
             });
         }
     }
-    let nyquist = if cfg.controller.timing == "analog" {
+    let nyquist = if cfg.controller.timing == eft_core::Timing::Analog {
         200.0
     } else {
         0.5 * cfg.controller.rate_hz

@@ -20,9 +20,9 @@ pub(crate) struct RateStudyArgs {
     /// Computation delays (controller periods).
     #[arg(long, value_delimiter = ',', default_value = "0,1,2")]
     delays: Vec<usize>,
-    /// Timing set-ups: digital, mixed.
-    #[arg(long, value_delimiter = ',', default_value = "digital,mixed")]
-    timings: Vec<String>,
+    /// Timing set-ups.
+    #[arg(long, value_delimiter = ',', default_value = "digital,mixed", value_parser = crate::inputs::choice::<eft_core::Timing>())]
+    timings: Vec<eft_core::Timing>,
     /// Remedies: none, correction, prediction (first order), feedforward (first order +
     /// feedforward), and feedforward with the second, model, polynomial or adaptive
     /// predictor.

@@ -34,7 +34,7 @@ pub(crate) struct RobustnessArgs {
 
 fn parse_predictions(s: &str) -> Result<Vec<PredictionChoice>, String> {
     if s == "all" {
-        return Ok(PredictionChoice::ALL.to_vec());
+        return Ok(<PredictionChoice as eft_core::Choice>::ALL.to_vec());
     }
     eft_lab::config::parse_prediction(s).map(|p| vec![p])
 }

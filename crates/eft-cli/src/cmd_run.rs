@@ -122,10 +122,7 @@ fn stream(args: &RunArgs, rec: &Record, cfg: &LabConfig) -> Result<(), LabError>
             .iter()
             .copied()
             .fold(0.0, f64::max),
-        summary
-            .interlock
-            .as_ref()
-            .map_or("ok", |t| t.limit.as_str())
+        summary.interlock.as_ref().map_or("ok", |t| t.limit.name())
     );
     if let Some(path) = &args.summary {
         let json = serde_json::to_string_pretty(&summary)

@@ -1,5 +1,7 @@
 //! Flags shared by subcommands that read a record and a configuration.
 
+use clap::builder::TypedValueParser;
+use eft_core::{Choice, Correction, FlowLaw, Timing};
 use std::path::PathBuf;
 
 use clap::Args;
@@ -78,12 +80,12 @@ pub(crate) struct ConfigArgs {
     /// Valve preset: 15gpm, 30gpm or 90gpm.
     #[arg(long)]
     pub(crate) valve: Option<String>,
-    /// Flow law: linear or nonlinear.
-    #[arg(long)]
-    pub(crate) flow: Option<String>,
-    /// Controller timing: analog, digital or mixed.
-    #[arg(long)]
-    pub(crate) timing: Option<String>,
+    /// Flow law.
+    #[arg(long, value_parser = choice::<FlowLaw>())]
+    pub(crate) flow: Option<FlowLaw>,
+    /// Controller timing.
+    #[arg(long, value_parser = choice::<Timing>())]
+    pub(crate) timing: Option<Timing>,
     /// Controller rate (Hz).
     #[arg(long, value_name = "HZ")]
     pub(crate) rate: Option<f64>,
@@ -93,9 +95,9 @@ pub(crate) struct ConfigArgs {
     /// RK4 substeps per controller period.
     #[arg(long)]
     pub(crate) substeps: Option<usize>,
-    /// Velocity feedback correction: none, linear or nonlinear (with --single).
-    #[arg(long)]
-    pub(crate) correction: Option<String>,
+    /// Velocity feedback correction (with --single).
+    #[arg(long, value_parser = choice::<Correction>())]
+    pub(crate) correction: Option<Correction>,
     /// Predict the velocity across the hold and delay (with --single): none, first,
     /// second, model, polynomial or adaptive; the flag alone picks the best (model).
     #[arg(long, value_name = "KIND", num_args = 0..=1, default_missing_value = "model", value_parser = parse_prediction)]
@@ -107,6 +109,14 @@ pub(crate) struct ConfigArgs {
     /// Feed the command forward through the inverse force-loop lag (with --single).
     #[arg(long)]
     pub(crate) feedforward: bool,
+}
+
+/// A clap parser for a core [`Choice`]: its names are the possible values, listed in
+/// `--help` and in the error for any other value.
+pub(crate) fn choice<T: Choice + Clone + Send + Sync>() -> impl TypedValueParser<Value = T> {
+    let names: Vec<&'static str> = T::ALL.iter().map(|c| c.name()).collect();
+    clap::builder::PossibleValuesParser::new(names)
+        .try_map(|s: String| T::from_name(&s).ok_or_else(|| format!("no choice {s:?}")))
 }
 
 fn parse_prediction(s: &str) -> Result<PredictionChoice, String> {
@@ -122,12 +132,12 @@ impl ConfigArgs {
         };
         Overrides {
             valve: self.valve.clone(),
-            flow: self.flow.clone(),
-            timing: self.timing.clone(),
+            flow: self.flow,
+            timing: self.timing,
             rate_hz: self.rate,
             delay_periods: self.delay,
             substeps: self.substeps,
-            correction: self.correction.clone(),
+            correction: self.correction,
             prediction: self.prediction,
             force_loop_multiple: self.force_loop_multiple,
             feedforward: self.feedforward.then_some(true),

@@ -35,35 +35,8 @@ pub enum Prediction {
 }
 
 impl Prediction {
-    /// Every choice, in the order the docs and studies list them.
-    pub const ALL: [Prediction; 6] = [
-        Prediction::None,
-        Prediction::First,
-        Prediction::Second,
-        Prediction::Model,
-        Prediction::Polynomial,
-        Prediction::Adaptive,
-    ];
-
     /// The best measured choice for every timing (docs/compensation.md).
     pub const BEST: Prediction = Prediction::Model;
-
-    /// The choice called `name` ([`Prediction::name`]).
-    pub fn from_name(name: &str) -> Option<Self> {
-        Self::ALL.into_iter().find(|p| p.name() == name)
-    }
-
-    /// The name used in configs and tables.
-    pub const fn name(self) -> &'static str {
-        match self {
-            Prediction::None => "none",
-            Prediction::First => "first",
-            Prediction::Second => "second",
-            Prediction::Model => "model",
-            Prediction::Polynomial => "polynomial",
-            Prediction::Adaptive => "adaptive",
-        }
-    }
 
     /// Whether it needs the controller's model of the structure.
     pub const fn needs_model(self) -> bool {

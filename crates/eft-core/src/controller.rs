@@ -19,6 +19,17 @@ pub enum Correction {
     Nonlinear,
 }
 
+impl Correction {
+    /// The correction that matches a valve's flow law: nonlinear for eq. 13, linear
+    /// otherwise.
+    pub const fn matching(law: crate::hydraulics::FlowLaw) -> Correction {
+        match law {
+            crate::hydraulics::FlowLaw::Linear => Correction::Linear,
+            crate::hydraulics::FlowLaw::Nonlinear => Correction::Nonlinear,
+        }
+    }
+}
+
 /// Where the correction's velocity comes from.
 #[derive(Clone, Copy, Debug, PartialEq, Eq)]
 pub enum VelocitySource {

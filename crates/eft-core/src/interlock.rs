@@ -18,19 +18,6 @@ pub enum Limit {
     Pressure,
 }
 
-impl Limit {
-    /// The limit's name.
-    pub const fn name(self) -> &'static str {
-        match self {
-            Limit::Force => "force",
-            Limit::Stroke => "stroke",
-            Limit::Velocity => "velocity",
-            Limit::Spool => "spool",
-            Limit::Pressure => "pressure",
-        }
-    }
-}
-
 /// Limits of one actuator; `f64::INFINITY` switches a limit off.
 #[derive(Clone, Copy, Debug, PartialEq)]
 pub struct Limits {

@@ -15,6 +15,7 @@
     deny(clippy::unwrap_used, clippy::expect_used, clippy::panic)
 )]
 
+pub mod choice;
 pub mod command;
 pub mod compensation;
 pub mod controller;
@@ -31,6 +32,7 @@ pub mod sim;
 pub mod state;
 pub mod structure;
 
+pub use choice::Choice;
 pub use command::{
     Command, CommandSample, ExpectedResponse, GroundMotion, Record, Signal, SineForce,
 };

@@ -68,18 +68,18 @@ impl RecordRequest {
 pub struct Overrides {
     /// Valve preset ("15gpm", "30gpm", "90gpm").
     pub valve: Option<String>,
-    /// Flow law ("linear" or "nonlinear").
-    pub flow: Option<String>,
-    /// Timing ("analog", "digital", "mixed").
-    pub timing: Option<String>,
+    /// Flow law.
+    pub flow: Option<eft_core::FlowLaw>,
+    /// Timing.
+    pub timing: Option<eft_core::Timing>,
     /// Controller rate (Hz).
     pub rate_hz: Option<f64>,
     /// Computation delay (periods).
     pub delay_periods: Option<usize>,
     /// RK4 substeps per period.
     pub substeps: Option<usize>,
-    /// Correction ("none", "linear", "nonlinear").
-    pub correction: Option<String>,
+    /// Correction.
+    pub correction: Option<eft_core::Correction>,
     /// Velocity prediction.
     pub prediction: Option<crate::config::PredictionChoice>,
     /// Digital timing: inner force-loop periods per controller period.
@@ -96,14 +96,14 @@ impl Overrides {
         let int = |n: usize| V::Integer(i64::try_from(n).unwrap_or(i64::MAX));
         let pairs = [
             ("valve.preset", self.valve.clone().map(V::from)),
-            ("valve.flow", self.flow.clone().map(V::from)),
-            ("controller.timing", self.timing.clone().map(V::from)),
+            ("valve.flow", self.flow.map(|c| V::from(c.name()))),
+            ("controller.timing", self.timing.map(|c| V::from(c.name()))),
             ("controller.rate_hz", self.rate_hz.map(V::Float)),
             ("controller.delay_periods", self.delay_periods.map(int)),
             ("controller.substeps", self.substeps.map(int)),
             (
                 "controller.correction",
-                self.correction.clone().map(V::from),
+                self.correction.map(|c| V::from(c.name())),
             ),
             (
                 "controller.prediction",

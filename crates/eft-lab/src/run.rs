@@ -8,6 +8,7 @@ use crate::error::LabError;
 use crate::metrics::{RthsCriteria, Tracking, band_amplitude_ratio, tracking};
 use crate::record::Record;
 use crate::setup::Setup;
+use eft_core::{Correction, Timing, VelocitySource};
 
 /// Masses the std layer can simulate (the core is generic over a compile-time N).
 pub const SUPPORTED_MASSES: &[usize] = &[
@@ -70,8 +71,9 @@ pub struct Signals {
 /// The interlock trip of a run.
 #[derive(Clone, Debug, PartialEq, Serialize, Deserialize)]
 pub struct TripSummary {
-    /// "force", "stroke", "velocity", "spool" or "pressure".
-    pub limit: String,
+    /// The limit that tripped, written as its name ("force", "stroke", ...).
+    #[serde(with = "crate::config::choice")]
+    pub limit: eft_core::Limit,
     /// Actuator (0-based).
     pub actuator: usize,
     /// Time of the trip (s).
@@ -163,26 +165,22 @@ pub struct Variant {
 /// The default comparison: no correction, linear correction, and the best available mode
 /// (the correction that matches the valve's flow law, with prediction and feedforward).
 pub fn comparison_set(base: &LabConfig) -> Vec<Variant> {
-    let with = |correction: &str, prediction: PredictionChoice, feedforward: bool| {
+    let with = |correction: Correction, prediction: PredictionChoice, feedforward: bool| {
         let mut c = base.clone();
-        c.controller.correction = correction.into();
+        c.controller.correction = correction;
         c.controller.prediction = prediction;
         c.controller.feedforward = feedforward;
         c
     };
-    let best = if base.valve.flow == "nonlinear" {
-        "nonlinear"
-    } else {
-        "linear"
-    };
+    let best = Correction::matching(base.valve.flow);
     vec![
         Variant {
             name: "no-correction".into(),
-            config: with("none", PredictionChoice::None, false),
+            config: with(Correction::None, PredictionChoice::None, false),
         },
         Variant {
             name: "linear".into(),
-            config: with("linear", PredictionChoice::None, false),
+            config: with(Correction::Linear, PredictionChoice::None, false),
         },
         Variant {
             name: "best".into(),
@@ -194,15 +192,15 @@ pub fn comparison_set(base: &LabConfig) -> Vec<Variant> {
 fn describe(c: &LabConfig) -> String {
     let k = &c.controller;
     let mut parts = vec![format!("{} {} Hz", k.timing, k.rate_hz)];
-    if k.timing != "analog" {
+    if k.timing != Timing::Analog {
         parts.push(format!("delay {}", k.delay_periods));
     }
     parts.push(format!("correction {}", k.correction));
-    if k.correction != "none" && k.velocity_source != "measured" {
-        parts.push(k.velocity_source.clone());
+    if k.correction != Correction::None && k.velocity_source != VelocitySource::Measured {
+        parts.push(k.velocity_source.to_string());
     }
     if k.prediction != PredictionChoice::None {
-        parts.push(format!("{} prediction", k.prediction.name()));
+        parts.push(format!("{} prediction", k.prediction));
     }
     if k.force_loop_multiple > 1 {
         parts.push(format!("force loop x{}", k.force_loop_multiple));
@@ -322,7 +320,7 @@ fn run_n<const N: usize>(
         })
         .collect();
     let interlock = sim.trip().map(|t| TripSummary {
-        limit: t.limit.name().into(),
+        limit: t.limit,
         actuator: t.actuator,
         time_s: t.time,
         value: t.value,

@@ -250,7 +250,7 @@ fn run_n<const N: usize>(
         summary.messages += 1 + 2 * N as u64;
     }
     summary.interlock = sim.trip().map(|t| TripSummary {
-        limit: t.limit.name().into(),
+        limit: t.limit,
         actuator: t.actuator,
         time_s: t.time,
         value: t.value,

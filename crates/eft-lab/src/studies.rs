@@ -67,12 +67,10 @@ pub fn with_remedy(base: &LabConfig, remedy: &str) -> Result<LabConfig, LabError
         )
     })?;
     let mut c = base.clone();
-    c.controller.correction = match (level, base.valve.flow.as_str()) {
-        (0, _) => "none",
-        (_, "nonlinear") => "nonlinear",
-        _ => "linear",
-    }
-    .into();
+    c.controller.correction = match level {
+        0 => eft_core::Correction::None,
+        _ => eft_core::Correction::matching(base.valve.flow),
+    };
     c.controller.prediction = match remedy {
         "none" | "correction" => PredictionChoice::None,
         "prediction" | "feedforward" => PredictionChoice::First,
@@ -124,7 +122,7 @@ pub struct RateStudy {
     /// Computation delays (controller periods).
     pub delays: Vec<usize>,
     /// "digital" and/or "mixed".
-    pub timings: Vec<String>,
+    pub timings: Vec<eft_core::Timing>,
     /// Remedies, from [`REMEDIES`].
     pub remedies: Vec<String>,
 }
@@ -134,7 +132,7 @@ impl Default for RateStudy {
         RateStudy {
             rates_hz: vec![512.0, 1024.0, 2048.0, 4096.0, 8192.0],
             delays: vec![0, 1, 2],
-            timings: vec!["digital".into(), "mixed".into()],
+            timings: vec![eft_core::Timing::Digital, eft_core::Timing::Mixed],
             remedies: REMEDIES.iter().map(|r| r.to_string()).collect(),
         }
     }
@@ -158,21 +156,21 @@ pub fn rate_study(
     threads: usize,
 ) -> Result<StudyResult, LabError> {
     let mut specs = Vec::new();
-    for timing in &study.timings {
+    for &timing in &study.timings {
         for remedy in &study.remedies {
             let b = with_remedy(base, remedy)?;
             for &delay in &study.delays {
                 for &rate in &study.rates_hz {
                     let mut c = b.clone();
-                    c.controller.timing = timing.clone();
+                    c.controller.timing = timing;
                     // An inner force loop belongs to digital timing alone.
-                    if timing != "digital" {
+                    if timing != eft_core::Timing::Digital {
                         c.controller.force_loop_multiple = 1;
                     }
                     c.controller.delay_periods = delay;
                     c.controller.rate_hz = rate;
                     let params = BTreeMap::from([
-                        (RATE_KEYS[0].to_string(), timing.clone()),
+                        (RATE_KEYS[0].to_string(), timing.to_string()),
                         (RATE_KEYS[1].to_string(), remedy.clone()),
                         (RATE_KEYS[2].to_string(), delay.to_string()),
                         (RATE_KEYS[3].to_string(), format!("{rate:?}")),

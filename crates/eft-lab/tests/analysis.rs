@@ -16,10 +16,15 @@ const K: f64 = 11.8e6;
 const C: f64 = 12.2e3;
 const CF: f64 = 2.8e-5;
 
+/// The choice called `name`.
+fn named<T: eft_core::Choice>(name: &str) -> T {
+    T::from_name(name).unwrap_or_else(|| panic!("no choice {name:?}"))
+}
+
 fn analog(correction: &str, feedforward: bool) -> LabConfig {
     let mut cfg = LabConfig::default();
-    cfg.controller.timing = "analog".into();
-    cfg.controller.correction = correction.into();
+    cfg.controller.timing = eft_core::Timing::Analog;
+    cfg.controller.correction = named(correction);
     cfg.controller.feedforward = feedforward;
     // The sines below run at resonance for seconds; the analysis has no limits.
     cfg.interlocks.enabled = false;
@@ -74,7 +79,7 @@ fn correction_leaves_the_force_loop_lag_and_feedforward_removes_it() {
     // Linearised at p = 0 the nonlinear correction is the linear one.
     let nonlinear = LinearModel::build(&{
         let mut c = analog("nonlinear", false);
-        c.valve.flow = "nonlinear".into();
+        c.valve.flow = eft_core::FlowLaw::Nonlinear;
         c
     })
     .unwrap();
@@ -208,7 +213,7 @@ fn rk4_region_boundary_matches_its_known_crossings() {
 fn fastest_eigenvalue_agrees_with_the_core_power_iteration() {
     for timing in ["analog", "digital", "mixed"] {
         let mut cfg = analog("linear", false);
-        cfg.controller.timing = timing.into();
+        cfg.controller.timing = named(timing);
         let model = LinearModel::build(&cfg).unwrap();
         let m = modes(&model).unwrap();
         let ratio = model.core_fastest_eigenvalue / m.fastest;
@@ -336,7 +341,7 @@ fn digital_sine_samples_match_the_exact_sampled_response() {
                 continue;
             }
             let mut cfg = analog(correction, ff);
-            cfg.controller.timing = timing.into();
+            cfg.controller.timing = named(timing);
             cfg.controller.rate_hz = rate;
             cfg.controller.delay_periods = delay;
             cfg.controller.prediction = pred;
@@ -373,7 +378,7 @@ fn precorrected_force_response_is_its_closed_form() {
     // F/f = (a S + kh s) / ((s + a) S + kh s): 1 at fn, the uncorrected dip away from it.
     let (a, kh) = loop_constants();
     let mut cfg = analog("linear", false);
-    cfg.controller.velocity_source = "precorrected".into();
+    cfg.controller.velocity_source = eft_core::VelocitySource::Precorrected;
     let model = LinearModel::build(&cfg).unwrap();
     for f in FREQS {
         let s = jw(f);
@@ -411,7 +416,7 @@ fn the_stable_correction_gain_is_the_routh_hurwitz_bound_and_the_adaptive_box_st
         ("digital", 4096.0),
         ("mixed", 1024.0),
     ] {
-        cfg.controller.timing = timing.into();
+        cfg.controller.timing = named(timing);
         cfg.controller.rate_hz = rate;
         let rows = eft_lab::analysis::compensators::compensators(&cfg).unwrap();
         let adaptive = rows.iter().find(|r| r.box_stable.is_some()).unwrap();

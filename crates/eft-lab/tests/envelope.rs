@@ -619,7 +619,6 @@ fn bad_inputs_name_the_field() {
     let mut c = cfg.clone();
     c.valve.stages = "seven".into();
     c.valve.rated_flow_gpm = -3.0;
-    c.controller.correction = "magic".into();
     assert!(analyse(&rec, &c, &valves, 0.8).is_ok());
     // No valves: an empty but valid report.
     let r = ok(analyse(&rec, &cfg, &[], 0.8));

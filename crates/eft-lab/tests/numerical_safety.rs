@@ -3,6 +3,7 @@
 //! MCAP); a diverging loop stops with an error naming the time and the state; an interlock
 //! trip reaches the summary and the MCAP file.
 
+use eft_core::Choice;
 use std::collections::BTreeMap;
 
 use eft_lab::config::{LabConfig, PredictionChoice};
@@ -153,19 +154,18 @@ impl Draw {
         let preset = eft_lab::config::ValveConfig::preset(self.valve).unwrap();
         c.valve = eft_lab::config::ValveConfig {
             flow: if self.nonlinear_flow {
-                "nonlinear"
+                eft_core::FlowLaw::Nonlinear
             } else {
-                "linear"
-            }
-            .into(),
+                eft_core::FlowLaw::Linear
+            },
             ..preset
         };
         let k = &mut c.controller;
-        k.timing = self.timing.into();
+        k.timing = Choice::from_name(self.timing).unwrap();
         k.rate_hz = self.rate_hz;
         k.substeps = self.substeps;
         k.delay_periods = self.delay;
-        k.correction = self.correction.into();
+        k.correction = Choice::from_name(self.correction).unwrap();
         k.prediction = self.prediction;
         k.feedforward = self.feedforward;
         c.sensors.load_cell.noise_std = self.noise_n;
@@ -197,7 +197,8 @@ fn property_config() -> ProptestConfig {
 /// at least grow past a tenth of the bound (a hundred times its physical limit) before the
 /// record ends.
 fn divergence_witness(cfg: &LabConfig, rec: &Record, e: &eft_core::Error) -> Result<(), String> {
-    let linear = cfg.valve.flow == "linear" && cfg.controller.correction != "nonlinear";
+    let linear = cfg.valve.flow == eft_core::FlowLaw::Linear
+        && cfg.controller.correction != eft_core::Correction::Nonlinear;
     if linear {
         let model = eft_lab::analysis::LinearModel::build(cfg).unwrap();
         return match eft_lab::analysis::modes(&model).unwrap().stable {
@@ -337,7 +338,7 @@ fn an_interlock_trip_reaches_the_summary_and_the_mcap() {
     let rec = elcentro().segment(0.0, 4.0).unwrap();
     let out = run(&rec, &cfg, "run").unwrap();
     let trip = out.summary.interlock.clone().expect("no trip");
-    assert_eq!(trip.limit, "force");
+    assert_eq!(trip.limit, eft_core::Limit::Force);
     assert_eq!(trip.threshold, 20e3);
     assert!(trip.value.abs() > 20e3);
     // The trip comes within one controller period of the first sample beyond the limit,

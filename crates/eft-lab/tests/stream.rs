@@ -84,8 +84,8 @@ fn streamed_messages_equal_the_in_memory_run_decimated_mdof_tripped() {
     cfg.specimen.masses_kg = vec![4000.0, 3000.0];
     cfg.specimen.story_stiffness_n_per_m = vec![8e6, 6e6];
     cfg.specimen.story_damping_n_s_per_m = vec![5e3, 4e3];
-    cfg.valve.flow = "nonlinear".into();
-    cfg.controller.correction = "nonlinear".into();
+    cfg.valve.flow = eft_core::FlowLaw::Nonlinear;
+    cfg.controller.correction = eft_core::Correction::Nonlinear;
     cfg.interlocks.force_n = 30e3;
     check_same_as_in_memory(&cfg, 7);
 }

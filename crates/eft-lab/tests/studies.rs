@@ -34,14 +34,14 @@ fn a_sampled_controller_with_both_remedies_converges_to_the_analog_feedforward_e
     let study = RateStudy {
         rates_hz: vec![2048.0, 4096.0, 8192.0],
         delays: vec![1],
-        timings: vec!["digital".into()],
+        timings: vec![eft_core::Timing::Digital],
         remedies: vec!["feedforward".into()],
     };
     let e = force_errors(&rate_study(&rec, &base, &study, 0).unwrap().rows);
     // The reference: the continuous (analog) loop with the same correction and feedforward.
     let mut analog = base.clone();
-    analog.controller.timing = "analog".into();
-    analog.controller.correction = "linear".into();
+    analog.controller.timing = eft_core::Timing::Analog;
+    analog.controller.correction = eft_core::Correction::Linear;
     analog.controller.feedforward = true;
     let e_analog = run(&rec, &analog, "analog").unwrap().summary.actuators[0]
         .force
@@ -64,7 +64,7 @@ fn the_error_of_a_delayed_correction_grows_with_the_delay_for_both_set_ups() {
     let study = RateStudy {
         rates_hz: vec![1024.0],
         delays: vec![0, 1, 2, 3],
-        timings: vec!["digital".into(), "mixed".into()],
+        timings: vec![eft_core::Timing::Digital, eft_core::Timing::Mixed],
         remedies: vec!["correction".into()],
     };
     let res = rate_study(&rec, &LabConfig::default(), &study, 0).unwrap();
@@ -109,8 +109,8 @@ fn the_force_delivered_at_fn_with_a_scaled_correction_matches_the_closed_form() 
     //   F / f_cmd = a Z / ((s + a) Z + (1 - g) kh s),   Z = m s^2 + c s + k,
     // and at s = i wn, Z = i wn c.
     let mut base = LabConfig::default();
-    base.controller.timing = "analog".into();
-    base.controller.correction = "linear".into();
+    base.controller.timing = eft_core::Timing::Analog;
+    base.controller.correction = eft_core::Correction::Linear;
     let (m, k, c): (f64, f64, f64) = (7940.0, 11.8e6, 12.2e3);
     let wn = (k / m).sqrt();
     let act = &base.actuator;
@@ -170,7 +170,7 @@ fn the_force_delivered_at_fn_with_a_scaled_correction_matches_the_closed_form() 
 fn the_assumed_structure_scales_default_to_the_true_structure_and_reject_bad_values() {
     let rec = elcentro(3.0);
     let mut base = LabConfig::default();
-    base.controller.velocity_source = "precorrected".into();
+    base.controller.velocity_source = eft_core::VelocitySource::Precorrected;
     let plain = run(&rec, &base, "p").unwrap();
     let exact = with_factor(&base, "assumed_stiffness", 1.0).unwrap();
     assert_eq!(run(&rec, &exact, "p").unwrap().signals, plain.signals);

@@ -138,7 +138,7 @@ impl PyConfig {
     fn __repr__(&self) -> String {
         let c = &self.inner;
         format!(
-            "Config(masses={}, valve={:?} {}, timing={:?} {} Hz, correction={:?}, prediction={}, feedforward={})",
+            "Config(masses={}, valve={:?} {}, timing=\"{}\" {} Hz, correction=\"{}\", prediction={}, feedforward={})",
             c.masses(),
             c.valve.preset,
             c.valve.flow,

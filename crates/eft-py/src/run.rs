@@ -165,7 +165,7 @@ fn metrics_dict<'py>(py: Python<'py>, s: &RunSummary) -> PyResult<Bound<'py, PyD
     for (name, value) in eft_lab::batch::METRIC_COLUMNS.iter().zip(numbers) {
         d.set_item(*name, value)?;
     }
-    d.set_item("interlock", s.interlock.as_ref().map(|t| t.limit.clone()))?;
+    d.set_item("interlock", s.interlock.as_ref().map(|t| t.limit.name()))?;
     d.set_item("interlock_time_s", s.interlock.as_ref().map(|t| t.time_s))?;
     Ok(d)
 }
@@ -365,18 +365,8 @@ fn check_trip(s: &RunSummary) -> PyResult<()> {
     let Some(t) = &s.interlock else {
         return Ok(());
     };
-    let limit = [
-        eft_core::Limit::Force,
-        eft_core::Limit::Stroke,
-        eft_core::Limit::Velocity,
-        eft_core::Limit::Spool,
-        eft_core::Limit::Pressure,
-    ]
-    .into_iter()
-    .find(|l| l.name() == t.limit)
-    .ok_or_else(|| lab_err(LabError::Internal(format!("unknown limit {}", t.limit))))?;
     Err(lab_err(LabError::Interlock(eft_core::Trip {
-        limit,
+        limit: t.limit,
         actuator: t.actuator,
         time: t.time_s,
         value: t.value,
@@ -675,12 +665,12 @@ fn batch<'py>(
                 PyArray1::from_vec(py, numbers.iter().map(|n| n[c]).collect()),
             )?;
         }
-        let interlock: Vec<Option<String>> = rows
+        let interlock: Vec<Option<&str>> = rows
             .iter()
             .map(|r| {
                 r.summary
                     .as_ref()
-                    .and_then(|s| s.interlock.as_ref().map(|t| t.limit.clone()))
+                    .and_then(|s| s.interlock.as_ref().map(|t| t.limit.name()))
             })
             .collect();
         out.set_item(

@@ -1036,21 +1036,8 @@ impl Controller {
         let p = self.inner.params();
         let d = PyDict::new(py);
         d.set_item("cf", p.cf)?;
-        d.set_item(
-            "correction",
-            match p.correction {
-                eft_core::Correction::None => "none",
-                eft_core::Correction::Linear => "linear",
-                eft_core::Correction::Nonlinear => "nonlinear",
-            },
-        )?;
-        d.set_item(
-            "velocity_source",
-            match p.velocity_source {
-                eft_core::VelocitySource::Measured => "measured",
-                eft_core::VelocitySource::Precorrected => "precorrected",
-            },
-        )?;
+        d.set_item("correction", p.correction.name())?;
+        d.set_item("velocity_source", p.velocity_source.name())?;
         d.set_item("prediction", p.prediction.name())?;
         d.set_item("force_loop_multiple", p.lead.force_loop_multiple)?;
         d.set_item("feedforward", p.feedforward)?;

@@ -35,7 +35,7 @@ pub struct CompensatorRow {
 
 /// Analyse every predictor with `cfg`'s correction and feedforward.
 pub fn compensators(cfg: &LabConfig) -> Result<Vec<CompensatorRow>, LabError> {
-    PredictionChoice::ALL
+    <PredictionChoice as eft_core::Choice>::ALL
         .iter()
         .map(|p| {
             let mut c = cfg.clone();

@@ -113,6 +113,6 @@ impl LabConfig {
 
     /// The valve's flow law, kept across a change of valve preset.
     fn flow_law_of(&self, section: &str) -> Option<toml::Value> {
-        (section == "valve").then(|| toml::Value::from(self.valve.flow.as_str()))
+        (section == "valve").then(|| toml::Value::from(self.valve.flow.name()))
     }
 }

@@ -4,6 +4,7 @@
 //! gives every key of the section and the file overrides any of them. Unknown keys are
 //! errors that name the file, line and key.
 
+pub mod choice;
 mod keys;
 
 use std::collections::BTreeMap;
@@ -178,7 +179,8 @@ pub struct ValveConfig {
     /// Preset the section starts from: "15gpm", "30gpm", "90gpm" or "custom".
     pub preset: String,
     /// "linear" (eq. 14) or "nonlinear" (eq. 13).
-    pub flow: String,
+    #[serde(with = "choice")]
+    pub flow: eft_core::FlowLaw,
     /// "two" or "three" stages.
     pub stages: String,
     /// Mechanical gain Kd (opening per ampere; "20 %/amp" = 20).
@@ -221,7 +223,7 @@ impl ValveConfig {
         };
         ValveConfig {
             preset: preset.into(),
-            flow: "linear".into(),
+            flow: eft_core::FlowLaw::Linear,
             stages: stages.into(),
             kd_per_a: kd,
             gain1,
@@ -280,16 +282,7 @@ impl ValveConfig {
                 ));
             }
         };
-        let law = match self.flow.as_str() {
-            "linear" => eft_core::FlowLaw::Linear,
-            "nonlinear" => eft_core::FlowLaw::Nonlinear,
-            other => {
-                return Err(LabError::field(
-                    "valve.flow",
-                    format!("\"{other}\" is not \"linear\" or \"nonlinear\""),
-                ));
-            }
-        };
+        let law = self.flow;
         let q_max = q_max_from_rating(self.rated_flow_gpm * GPM, ps, self.rating_drop_pa);
         Ok(eft_core::Valve {
             drive,
@@ -312,14 +305,11 @@ pub type PredictionChoice = eft_core::Prediction;
 
 /// The choice called `name`, or a message listing the names.
 pub fn parse_prediction(name: &str) -> Result<PredictionChoice, String> {
+    use eft_core::Choice;
     PredictionChoice::from_name(name).ok_or_else(|| {
-        let names: Vec<String> = PredictionChoice::ALL
-            .iter()
-            .map(|c| format!("\"{}\"", c.name()))
-            .collect();
         format!(
             "\"{name}\" is not true, false or one of {}",
-            names.join(", ")
+            choice::names::<PredictionChoice>()
         )
     })
 }
@@ -356,7 +346,8 @@ mod prediction_serde {
 #[serde(deny_unknown_fields, default)]
 pub struct ControllerConfig {
     /// "analog", "digital" or "mixed" (analog force loop, digital command and correction).
-    pub timing: String,
+    #[serde(with = "choice")]
+    pub timing: eft_core::Timing,
     /// Controller rate (Hz).
     pub rate_hz: f64,
     /// RK4 substeps of the plant per controller period.
@@ -364,9 +355,11 @@ pub struct ControllerConfig {
     /// Computation delay (controller periods).
     pub delay_periods: usize,
     /// Velocity feedback correction: "none", "linear" or "nonlinear".
-    pub correction: String,
+    #[serde(with = "choice")]
+    pub correction: eft_core::Correction,
     /// Velocity of the correction: "measured" or "precorrected".
-    pub velocity_source: String,
+    #[serde(with = "choice")]
+    pub velocity_source: eft_core::VelocitySource,
     /// How the velocity is predicted across the hold and delay.
     #[serde(with = "prediction_serde")]
     pub prediction: PredictionChoice,
@@ -393,7 +386,8 @@ pub struct ControllerConfig {
     /// Scale on the story dashpots of that assumed structure (1 = exact).
     pub assumed_damping_scale: f64,
     /// "auto", "rk4" or "propagator".
-    pub integrator: String,
+    #[serde(with = "choice")]
+    pub integrator: eft_core::Integrator,
     /// Seed of the sensor noise.
     pub seed: u64,
 }
@@ -401,12 +395,12 @@ pub struct ControllerConfig {
 impl Default for ControllerConfig {
     fn default() -> Self {
         ControllerConfig {
-            timing: "digital".into(),
+            timing: eft_core::Timing::Digital,
             rate_hz: 4096.0,
             substeps: 4,
             delay_periods: 1,
-            correction: "linear".into(),
-            velocity_source: "measured".into(),
+            correction: eft_core::Correction::Linear,
+            velocity_source: eft_core::VelocitySource::Measured,
             prediction: PredictionChoice::None,
             feedforward: false,
             force_loop_multiple: 1,
@@ -417,7 +411,7 @@ impl Default for ControllerConfig {
             assumed_area_scale: 1.0,
             assumed_stiffness_scale: 1.0,
             assumed_damping_scale: 1.0,
-            integrator: "auto".into(),
+            integrator: eft_core::Integrator::Auto,
             seed: 1,
         }
     }
@@ -694,20 +688,6 @@ pub(crate) struct CoreParts<const N: usize> {
     pub(crate) command_masses: [f64; N],
 }
 
-fn parse_choice<T: Copy>(key: &str, value: &str, choices: &[(&str, T)]) -> Result<T, LabError> {
-    choices
-        .iter()
-        .find(|(name, _)| *name == value)
-        .map(|(_, v)| *v)
-        .ok_or_else(|| {
-            let names: Vec<String> = choices.iter().map(|(n, _)| format!("\"{n}\"")).collect();
-            LabError::field(
-                key,
-                format!("\"{value}\" is not one of {}", names.join(", ")),
-            )
-        })
-}
-
 impl LabConfig {
     /// Translate to the core configuration for exactly N masses.
     pub(crate) fn to_core<const N: usize>(&self) -> Result<CoreParts<N>, LabError> {
@@ -786,48 +766,16 @@ impl LabConfig {
         let actuator = self.actuator.to_core();
         let valve = self.valve.to_core(actuator.supply_pressure)?;
         let c = &self.controller;
-        let correction = parse_choice(
-            "controller.correction",
-            &c.correction,
-            &[
-                ("none", eft_core::Correction::None),
-                ("linear", eft_core::Correction::Linear),
-                ("nonlinear", eft_core::Correction::Nonlinear),
-            ],
-        )?;
+        let correction = c.correction;
         let mut ctrl = eft_core::ControllerParams::matched(&actuator, &valve, correction);
         ctrl.cf = c.cf_v_per_n;
-        ctrl.velocity_source = parse_choice(
-            "controller.velocity_source",
-            &c.velocity_source,
-            &[
-                ("measured", eft_core::VelocitySource::Measured),
-                ("precorrected", eft_core::VelocitySource::Precorrected),
-            ],
-        )?;
+        ctrl.velocity_source = c.velocity_source;
         ctrl.prediction = c.prediction;
         ctrl.feedforward = c.feedforward;
         ctrl.correction_gain = c.correction_gain;
         ctrl.min_root = c.min_root;
         ctrl.area *= c.assumed_area_scale;
-        let timing = parse_choice(
-            "controller.timing",
-            &c.timing,
-            &[
-                ("analog", eft_core::Timing::Analog),
-                ("digital", eft_core::Timing::Digital),
-                ("mixed", eft_core::Timing::Mixed),
-            ],
-        )?;
-        let integrator = parse_choice(
-            "controller.integrator",
-            &c.integrator,
-            &[
-                ("auto", eft_core::Integrator::Auto),
-                ("rk4", eft_core::Integrator::Rk4),
-                ("propagator", eft_core::Integrator::Propagator),
-            ],
-        )?;
+        let (timing, integrator) = (c.timing, c.integrator);
         let sensors = eft_core::SensorSet {
             force: self.sensors.load_cell.to_core(),
             displacement: self.sensors.lvdt.to_core(),
