@@ -111,9 +111,11 @@ def test_exception_classes_from_real_bad_inputs(tmp_path):
     cfg = eft.Config()
     with pytest.raises(eft.ConfigError):
         cfg["controller.nope"] = 1
-    cfg["controller.timing"] = "quantum"
+    # A value its key can never hold is refused when set, naming the key, and leaves
+    # the configuration as it was.
     with pytest.raises(eft.ConfigError, match="controller.timing"):
-        cfg.validate()
+        cfg["controller.timing"] = "quantum"
+    assert cfg["controller.timing"] == "digital"
     slow = eft.Config()
     slow["controller.rate_hz"] = 20.0
     slow["controller.substeps"] = 1

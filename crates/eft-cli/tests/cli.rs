@@ -478,11 +478,25 @@ fn envelope_verdicts_for_el_centro() {
     // The paper: 90 gpm adequate for El Centro; 15 and 30 gpm not for the full record.
     assert!(verdict("90gpm"));
     assert!(!verdict("15gpm") && !verdict("30gpm"));
-    // Independent bound: peak relative velocity 0.233 m/s (records/README.md) exceeds
-    // alpha q_max / A of the 30 gpm valve, 0.8 * 1.893e-3 * sqrt(17.2/6.895) / 0.0174.
+    // Why: the 30 gpm valve's usable velocity alpha q_max / A, computed here from its rating
+    // (30 gpm at 1000 psi, 17.2 MPa supply, A = 0.0174 m^2, alpha = 0.8), is what eft
+    // reports, and it lies below El Centro's peak relative velocity, 0.233 m/s
+    // (records/README.md).
     let usable_30 =
         0.8 * 30.0 * 3.785411784e-3 / 60.0 * (17.2e6f64 / 6.894757293168e6).sqrt() / 0.0174;
-    assert!(usable_30 < 0.233);
+    let reported = report["valves"]
+        .as_array()
+        .unwrap()
+        .iter()
+        .find(|v| v["name"] == "30gpm")
+        .unwrap()["usable_velocity_m_per_s"]
+        .as_f64()
+        .unwrap();
+    assert!(
+        (reported - usable_30).abs() < 1e-9 * usable_30,
+        "{reported} vs {usable_30}"
+    );
+    assert!(reported < 0.233);
     // The configured valve alone.
     let out = eft(
         &[
