@@ -123,7 +123,10 @@ fn error_falls_with_controller_rate_without_prediction() {
         .iter()
         .map(|r| force_error(Timing::Digital, *r, Correction::Linear, false, false))
         .collect();
-    let lag: Vec<f64> = [1024.0, 2048.0, 4096.0].iter().map(|r| lag_error(*r)).collect();
+    let lag: Vec<f64> = [1024.0, 2048.0, 4096.0]
+        .iter()
+        .map(|r| lag_error(*r))
+        .collect();
     // The held, delayed correction adds to the force-loop lag (an exact floor, computed
     // independently), and less the shorter the period.
     assert!(

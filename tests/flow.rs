@@ -13,12 +13,12 @@ const PS: f64 = 17.2e6;
 
 /// The paper's actuator at supply pressure `ps` driven by `valve`: the hydraulics the
 /// simulation steps.
-fn hydraulics(valve: Valve, ps: f64) -> Hydraulics {
+fn hydraulics(valve: Valve, ps: f64) -> Hydraulics<1> {
     let act = Actuator {
         supply_pressure: ps,
         ..Actuator::paper()
     };
-    Hydraulics::new(&act, &valve)
+    Hydraulics::new(&[act], &[valve])
 }
 
 #[test]
@@ -28,7 +28,7 @@ fn nonlinear_flow_tends_to_linear_flow_as_pressure_vanishes() {
     for alpha in [-0.9, -0.3, 0.05, 0.5, 1.0] {
         for ratio in [1e-3, 1e-5, 1e-8] {
             for p in [ratio * PS, -ratio * PS] {
-                let (ql, qn) = (lin.flow(alpha, p), nl.flow(alpha, p));
+                let (ql, qn) = (lin.flow(0, alpha, p), nl.flow(0, alpha, p));
                 // sqrt(1 - x) = 1 - x/2 + O(x^2): the relative gap is at most p/ps.
                 assert!(
                     ((qn - ql) / ql).abs() <= ratio,
@@ -43,17 +43,17 @@ fn nonlinear_flow_tends_to_linear_flow_as_pressure_vanishes() {
 fn nonlinear_flow_follows_equation_13_and_saturates() {
     let valve = Valve::gpm90(FlowLaw::Nonlinear);
     let nl = hydraulics(valve, PS);
-    assert_eq!(nl.opening(1e9), 1.0);
-    assert_eq!(nl.opening(-1e9), -1.0);
+    assert_eq!(nl.opening(0, 1e9), 1.0);
+    assert_eq!(nl.opening(0, -1e9), -1.0);
     // Eq. 13 away from the regularised band: q = q_max alpha sqrt(1 - sgn(alpha) p/ps).
-    let q = nl.flow(0.6, 0.5 * PS);
+    let q = nl.flow(0, 0.6, 0.5 * PS);
     assert!((q - valve.q_max * 0.6 * 0.5f64.sqrt()).abs() < 1e-15);
-    let q = nl.flow(-0.6, 0.5 * PS);
+    let q = nl.flow(0, -0.6, 0.5 * PS);
     assert!((q - valve.q_max * -0.6 * 1.5f64.sqrt()).abs() < 1e-15);
     // Flow through zero at the supply pressure and reversing beyond it.
-    assert_eq!(nl.flow(0.7, PS), 0.0);
-    assert!(nl.flow(0.7, 1.5 * PS) < 0.0);
-    assert!(nl.flow(-0.7, -1.5 * PS) > 0.0);
+    assert_eq!(nl.flow(0, 0.7, PS), 0.0);
+    assert!(nl.flow(0, 0.7, 1.5 * PS) < 0.0);
+    assert!(nl.flow(0, -0.7, -1.5 * PS) > 0.0);
     // Continuous across the regularised band edges.
     let eps = eft_core::hydraulics::FLOW_ROOT_REGULARISATION;
     for d in [eps, -eps] {
@@ -78,7 +78,7 @@ fn pressure_rate_follows_equation_16() {
             FlowLaw::Nonlinear => valve.q_max * 1.0 * (1.0 - p / PS).sqrt(),
         };
         let expected = (q - act.leakage * p - act.area * v) / act.compressibility;
-        let got = Hydraulics::new(&act, &valve).pressure_rate(ve, p, v);
+        let got = Hydraulics::new(&[act], &[valve]).pressure_rate(0, ve, p, v);
         assert!(
             ((got - expected) / expected).abs() < 1e-13,
             "{law:?}: {got} vs {expected}"
@@ -113,13 +113,13 @@ proptest! {
     fn flow_is_finite_for_any_finite_input(alpha in -1e12f64..1e12, p in -1e15f64..1e15, ps in 1e3f64..1e9) {
         for law in [FlowLaw::Linear, FlowLaw::Nonlinear] {
             let v = hydraulics(Valve::gpm30(law), ps);
-            let a = v.opening(alpha);
+            let a = v.opening(0, alpha);
             prop_assert!(a.is_finite());
             if law == FlowLaw::Nonlinear {
                 prop_assert!(a.abs() <= 1.0);
             }
-            prop_assert!(v.flow(a, p).is_finite());
-            prop_assert!(v.pressure_rate(alpha, p, p * 1e-9).is_finite());
+            prop_assert!(v.flow(0, a, p).is_finite());
+            prop_assert!(v.pressure_rate(0, alpha, p, p * 1e-9).is_finite());
         }
     }
 }

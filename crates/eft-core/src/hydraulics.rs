@@ -267,116 +267,128 @@ pub fn force_loop_pole(actuator: &Actuator, valve: &Valve, cf: f64) -> f64 {
     )
 }
 
-/// One actuator's hydraulics with its constants derived once: the spool opening, the flow
-/// laws (eqs. 13-14) and the oil column (eq. 16). The one implementation of these equations:
+/// The hydraulics of `N` actuators with their constants derived once, stored per quantity
+/// so the step path's loop over actuators vectorises: the spool opening, the flow laws
+/// (eqs. 13-14) and the oil column (eq. 16). The one implementation of these equations:
 /// the step path, the offline helpers, the analysis and the tests all call it, and it does
-/// no division and no drive-chain arithmetic.
+/// no division and no drive-chain arithmetic. Methods take the actuator index `i`; an index
+/// of `N` or more reads as a closed valve on an empty actuator (zero flow, zero force).
 #[derive(Clone, Copy, Debug, PartialEq)]
-pub struct Hydraulics {
+pub struct Hydraulics<const N: usize> {
     /// Piston area A (m^2).
-    area: f64,
+    area: [f64; N],
     /// Valve drive gain Kc (1/V).
-    kc: f64,
+    kc: [f64; N],
     /// Linear-law flow gain Kv and flow-pressure coefficient Gv.
-    flow_gain: f64,
-    pressure_coeff: f64,
+    flow_gain: [f64; N],
+    pressure_coeff: [f64; N],
     /// Nonlinear-law maximum flow q_max (m^3/s).
-    q_max: f64,
+    q_max: [f64; N],
     /// `1 / ps` (1/Pa).
-    inv_supply: f64,
+    inv_supply: [f64; N],
     /// Leakage G (m^5/(N s)).
-    leakage: f64,
+    leakage: [f64; N],
     /// `1 / C12` (N/m^5).
-    inv_compressibility: f64,
+    inv_compressibility: [f64; N],
     /// `G / C12` and `A / C12`, the nonlinear law's pressure-rate coefficients.
-    leakage_rate: f64,
-    area_rate: f64,
-    /// The valve follows the nonlinear law.
-    nonlinear: bool,
+    leakage_rate: [f64; N],
+    area_rate: [f64; N],
+    /// Valves following the nonlinear law.
+    nonlinear: [bool; N],
 }
 
-impl Hydraulics {
-    /// The hydraulics of `actuator` driven by `valve`.
-    pub fn new(actuator: &Actuator, valve: &Valve) -> Self {
+/// `a[i]`, or 0 past the end (callers loop over `0..N`, where the check compiles away).
+#[inline(always)]
+fn at<const N: usize>(a: &[f64; N], i: usize) -> f64 {
+    a.get(i).copied().unwrap_or(0.0)
+}
+
+impl<const N: usize> Hydraulics<N> {
+    /// The hydraulics of `actuators[i]` driven by `valves[i]`.
+    pub fn new(actuators: &[Actuator; N], valves: &[Valve; N]) -> Self {
+        let (a, v) = (actuators, valves);
         Hydraulics {
-            area: actuator.area,
-            kc: valve.drive.kc(),
-            flow_gain: valve.flow_gain,
-            pressure_coeff: valve.pressure_coeff,
-            q_max: valve.q_max,
-            inv_supply: 1.0 / actuator.supply_pressure,
-            leakage: actuator.leakage,
-            inv_compressibility: 1.0 / actuator.compressibility,
-            leakage_rate: actuator.leakage / actuator.compressibility,
-            area_rate: actuator.area / actuator.compressibility,
-            nonlinear: valve.law == FlowLaw::Nonlinear,
+            area: core::array::from_fn(|i| a[i].area),
+            kc: core::array::from_fn(|i| v[i].drive.kc()),
+            flow_gain: core::array::from_fn(|i| v[i].flow_gain),
+            pressure_coeff: core::array::from_fn(|i| v[i].pressure_coeff),
+            q_max: core::array::from_fn(|i| v[i].q_max),
+            inv_supply: core::array::from_fn(|i| 1.0 / a[i].supply_pressure),
+            leakage: core::array::from_fn(|i| a[i].leakage),
+            inv_compressibility: core::array::from_fn(|i| 1.0 / a[i].compressibility),
+            leakage_rate: core::array::from_fn(|i| a[i].leakage / a[i].compressibility),
+            area_rate: core::array::from_fn(|i| a[i].area / a[i].compressibility),
+            nonlinear: core::array::from_fn(|i| v[i].law == FlowLaw::Nonlinear),
         }
     }
 
-    /// Whether the valve follows the nonlinear law (eq. 13).
+    /// Whether valve `i` follows the nonlinear law (eq. 13).
     #[inline(always)]
-    pub fn is_nonlinear(&self) -> bool {
-        self.nonlinear
+    pub fn is_nonlinear(&self, i: usize) -> bool {
+        self.nonlinear.get(i).copied().unwrap_or(false)
     }
 
-    /// Piston force `A p` (N) at load pressure `p` (Pa).
+    /// Piston force `A p` (N) of actuator `i` at load pressure `p` (Pa).
     #[inline(always)]
-    pub fn force(&self, p: f64) -> f64 {
-        self.area * p
+    pub fn force(&self, i: usize, p: f64) -> f64 {
+        at(&self.area, i) * p
     }
 
-    /// Spool opening for error volts `ve`: `Kc ve`, saturated at +-1 for the nonlinear law.
+    /// Spool opening of valve `i` for error volts `ve`: `Kc ve`, saturated at +-1 for the
+    /// nonlinear law.
     #[inline(always)]
-    pub fn opening(&self, ve: f64) -> f64 {
-        let alpha = self.kc * ve;
-        if self.nonlinear {
+    pub fn opening(&self, i: usize, ve: f64) -> f64 {
+        let alpha = at(&self.kc, i) * ve;
+        if self.is_nonlinear(i) {
             alpha.clamp(-1.0, 1.0)
         } else {
             alpha
         }
     }
 
-    /// Flow into the actuator (m^3/s) at opening `alpha` and load pressure `p` (Pa): eq. 14
+    /// Flow into actuator `i` (m^3/s) at opening `alpha` and load pressure `p` (Pa): eq. 14
     /// `Kv alpha - Gv p` or eq. 13 `q_max alpha sqrt(1 - sgn(alpha) p / ps)` (through zero and
     /// reversing where `sgn(alpha) p` exceeds `ps`). Finite for every finite input.
     #[inline(always)]
-    pub fn flow(&self, alpha: f64, p: f64) -> f64 {
-        if self.nonlinear {
+    pub fn flow(&self, i: usize, alpha: f64, p: f64) -> f64 {
+        if self.is_nonlinear(i) {
             // `p * (sgn(alpha) / ps)` equals `(sgn(alpha) p) / ps` with the division
             // cached, keeping the scaling by +-1 off the pressure's dependency chain.
-            self.q_max * alpha * signed_root(1.0 - p * (sgn(alpha) * self.inv_supply))
+            at(&self.q_max, i)
+                * alpha
+                * signed_root(1.0 - p * (sgn(alpha) * at(&self.inv_supply, i)))
         } else {
-            self.flow_gain * alpha - self.pressure_coeff * p
+            at(&self.flow_gain, i) * alpha - at(&self.pressure_coeff, i) * p
         }
     }
 
-    /// Spool opening and flow under error volts `ve` at load pressure `p`.
+    /// Spool opening and flow of valve `i` under error volts `ve` at load pressure `p`.
     #[inline(always)]
-    pub fn valve(&self, ve: f64, p: f64) -> (f64, f64) {
-        let alpha = self.opening(ve);
-        (alpha, self.flow(alpha, p))
+    pub fn valve(&self, i: usize, ve: f64, p: f64) -> (f64, f64) {
+        let alpha = self.opening(i, ve);
+        (alpha, self.flow(i, alpha, p))
     }
 
-    /// Load-pressure rate (Pa/s) of eq. 16, `C12 p' = q - G p - A v`, under error volts `ve`
-    /// at load pressure `p` and piston velocity `v`.
+    /// Load-pressure rate (Pa/s) of actuator `i` by eq. 16, `C12 p' = q - G p - A v`, under
+    /// error volts `ve` at load pressure `p` and piston velocity `v`.
     #[inline(always)]
-    pub fn pressure_rate(&self, ve: f64, p: f64, v: f64) -> f64 {
-        if self.nonlinear {
+    pub fn pressure_rate(&self, i: usize, ve: f64, p: f64, v: f64) -> f64 {
+        if self.is_nonlinear(i) {
             // Eq. 13 scaled by 1 / C12 before the root, so only a multiply and a
             // subtraction follow the square root on the pressure's dependency chain.
-            let alpha = (self.kc * ve).clamp(-1.0, 1.0);
-            let scaled_q = self.q_max * alpha * self.inv_compressibility;
-            let root = signed_root(1.0 - p * (sgn(alpha) * self.inv_supply));
-            scaled_q * root - (self.leakage_rate * p + self.area_rate * v)
+            let alpha = (at(&self.kc, i) * ve).clamp(-1.0, 1.0);
+            let scaled_q = at(&self.q_max, i) * alpha * at(&self.inv_compressibility, i);
+            let root = signed_root(1.0 - p * (sgn(alpha) * at(&self.inv_supply, i)));
+            scaled_q * root - (at(&self.leakage_rate, i) * p + at(&self.area_rate, i) * v)
         } else {
-            self.linear_pressure_rate(ve, p, v)
+            self.linear_pressure_rate(i, ve, p, v)
         }
     }
 
     /// [`Hydraulics::pressure_rate`] of a valve known to follow the linear law (eq. 14).
     #[inline(always)]
-    pub fn linear_pressure_rate(&self, ve: f64, p: f64, v: f64) -> f64 {
-        let q = self.flow_gain * (self.kc * ve) - self.pressure_coeff * p;
-        (q - self.leakage * p - self.area * v) * self.inv_compressibility
+    pub fn linear_pressure_rate(&self, i: usize, ve: f64, p: f64, v: f64) -> f64 {
+        let q = at(&self.flow_gain, i) * (at(&self.kc, i) * ve) - at(&self.pressure_coeff, i) * p;
+        (q - at(&self.leakage, i) * p - at(&self.area, i) * v) * at(&self.inv_compressibility, i)
     }
 }

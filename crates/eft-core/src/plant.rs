@@ -43,8 +43,8 @@ impl<const N: usize> Plant<N> {
     }
 
     /// The hydraulics of each actuator with its valve.
-    pub fn hydraulics(&self) -> [Hydraulics; N] {
-        core::array::from_fn(|i| Hydraulics::new(&self.actuators[i], &self.valves[i]))
+    pub fn hydraulics(&self) -> Hydraulics<N> {
+        Hydraulics::new(&self.actuators, &self.valves)
     }
 
     /// Project hysteretic states back onto their yield surfaces after a step.

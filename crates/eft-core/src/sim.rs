@@ -333,7 +333,7 @@ struct Derived<const N: usize> {
     /// The structure's force constants.
     story: StoryForces<N>,
     /// Each actuator's hydraulics (eqs. 13, 14 and 16).
-    hyd: [Hydraulics; N],
+    hyd: Hydraulics<N>,
     /// Every story linear: no hysteretic state.
     linear_structure: bool,
     /// Every valve linear.
@@ -409,7 +409,7 @@ impl<const N: usize> Model<N> {
         let k = &self.k;
         let mut f = [0.0; N];
         for i in 0..N {
-            f[i] = k.hyd[i].force(s.p[i]);
+            f[i] = k.hyd.force(i, s.p[i]);
         }
         out.x = s.v;
         k.story.accelerations::<LS>(
@@ -437,11 +437,11 @@ impl<const N: usize> Model<N> {
         let force = self.mechanics::<LS>(s, out);
         for i in 0..N {
             let ve = M::volts(self, i, held, s, &out.v, &force, cmd);
-            let h = &self.k.hyd[i];
+            let h = &self.k.hyd;
             out.p[i] = if LF {
-                h.linear_pressure_rate(ve, s.p[i], s.v[i])
+                h.linear_pressure_rate(i, ve, s.p[i], s.v[i])
             } else {
-                h.pressure_rate(ve, s.p[i], s.v[i])
+                h.pressure_rate(i, ve, s.p[i], s.v[i])
             };
         }
     }
@@ -816,7 +816,7 @@ impl<const N: usize, C: Command<N>> Simulation<N, C> {
     pub fn inner_loop_volts(&self, state: &PlantState<N>, reference: &[f64; N]) -> [f64; N] {
         let mut drive = [0.0; N];
         for (i, d) in drive.iter_mut().enumerate() {
-            let force = self.model.sensors[i].force.gain * self.model.k.hyd[i].force(state.p[i]);
+            let force = self.model.sensors[i].force.gain * self.model.k.hyd.force(i, state.p[i]);
             *d = self.model.controllers[i].force_loop(reference[i], force);
         }
         drive
@@ -893,7 +893,7 @@ impl<const N: usize, C: Command<N>> Simulation<N, C> {
             out.correction_volts[i] = c.correction_volts;
             out.feedback_volts[i] = c.feedback_volts;
             out.drive_volts[i] = drive;
-            let (alpha, q) = self.model.k.hyd[i].valve(drive, s.p[i]);
+            let (alpha, q) = self.model.k.hyd.valve(i, drive, s.p[i]);
             out.spool[i] = alpha;
             out.flow[i] = q;
             if self.trip.is_none() {
@@ -916,7 +916,7 @@ impl<const N: usize, C: Command<N>> Simulation<N, C> {
             out.tripped = true;
             for i in 0..N {
                 out.drive_volts[i] = 0.0;
-                let (alpha, q) = self.model.k.hyd[i].valve(0.0, s.p[i]);
+                let (alpha, q) = self.model.k.hyd.valve(i, 0.0, s.p[i]);
                 out.spool[i] = alpha;
                 out.flow[i] = q;
             }
