@@ -3,11 +3,11 @@
 use std::path::{Path, PathBuf};
 
 use clap::Args;
-use eft_lab::analysis::response::{Bode, Quantity};
-use eft_lab::analysis::{LinearModel, Method, analyse, log_grid};
+use eft_analysis::response::{Bode, Quantity};
+use eft_analysis::{LinearModel, Method, analyse, log_grid};
 use eft_lab::config::LabConfig;
 use eft_lab::error::LabError;
-use eft_lab::figures::{VLine, bode_figure};
+use eft_report::figures::{VLine, bode_figure};
 
 use crate::inputs::ConfigArgs;
 
@@ -91,8 +91,8 @@ pub(crate) fn run(args: &AnalyzeArgs) -> Result<(), LabError> {
     let analysis = analyse(&cfg, &log_grid(args.fmin, fmax, args.points), method)?;
     print!("{}", analysis.table());
     if args.compensators {
-        let rows = eft_lab::analysis::compensators::compensators(&cfg)?;
-        print!("\n{}", eft_lab::analysis::compensators::table(&rows));
+        let rows = eft_analysis::compensators::compensators(&cfg)?;
+        print!("\n{}", eft_analysis::compensators::table(&rows));
     }
     if let Some(path) = &args.out {
         eft_lab::output::write_atomic(path, analysis.bode.to_csv().as_bytes(), args.force)?;

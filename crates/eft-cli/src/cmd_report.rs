@@ -28,8 +28,8 @@ pub(crate) fn run(args: &ReportArgs) -> Result<(), LabError> {
         .out
         .clone()
         .unwrap_or_else(|| args.input.with_extension("html"));
-    let report = eft_lab::report_html::report(&args.input)?;
-    eft_lab::report_html::save(&report, &out, args.figures.as_deref(), args.force)?;
+    let report = eft_report::html::report(&args.input)?;
+    eft_report::html::save(&report, &out, args.figures.as_deref(), args.force)?;
     println!("{} figures -> {}", report.figures.len(), out.display());
     if let Some(dir) = &args.figures {
         println!("figures (SVG and PNG) -> {}", dir.display());

@@ -5,7 +5,7 @@ use std::path::PathBuf;
 
 use clap::Args;
 use eft_lab::error::LabError;
-use eft_lab::realtime::{Mode, RtOptions};
+use eft_rt::{Mode, RtOptions};
 
 use crate::inputs::{ConfigArgs, RecordArgs};
 
@@ -60,7 +60,7 @@ pub(crate) fn run(args: &RtArgs) -> Result<(), LabError> {
         out: args.out.clone(),
         overwrite: args.force,
     };
-    let report = eft_lab::realtime::run(&rec, &cfg, &options)?;
+    let report = eft_rt::run(&rec, &cfg, &options)?;
     for w in &report.warnings {
         eprintln!("eft: warning: {w}");
     }

@@ -69,8 +69,8 @@ pub(crate) fn finish(result: &StudyResult, out: &StudyOutput) -> Result<(), LabE
     }
     println!("{} runs -> {}", result.rows.len(), out.out.display());
     if let Some(html) = &out.report {
-        let report = eft_lab::report_html::sweep_report(&csv, &out.out.display().to_string())?;
-        eft_lab::report_html::save(&report, html, None, out.force)?;
+        let report = eft_report::html::sweep_report(&csv, &out.out.display().to_string())?;
+        eft_report::html::save(&report, html, None, out.force)?;
         println!("report -> {}", html.display());
     }
     Ok(())

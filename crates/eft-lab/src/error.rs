@@ -70,7 +70,7 @@ impl LabError {
     }
 
     /// An internal error.
-    pub(crate) fn internal(e: impl fmt::Display) -> Self {
+    pub fn internal(e: impl fmt::Display) -> Self {
         LabError::Internal(e.to_string())
     }
 

@@ -4,11 +4,14 @@
 //! std layer that the command-line front end and the Python bindings both call, so that
 //! they read, check and prepare inputs in exactly the same way.
 //!
-//! For now it holds the ground-motion [`record`] readers: PEER NGA `.AT2`, two-column
-//! CSV, single-column text and eqsig's text format, all converted to SI (m/s²) on input,
-//! with a [`record::Provenance`] describing where every record came from and what was
-//! done to it, and one error type, [`record::RecordError`], whose variants carry the file,
-//! line, column and offending token.
+//! It holds what both front ends need, one implementation each: the ground-motion
+//! [`record`] readers (PEER NGA `.AT2`, CSV, single-column text, eqsig; SI on input, with
+//! [`record::Provenance`]), the [`config`] (TOML, presets, dotted keys), the one
+//! construction path from a configuration and a record to a simulation ([`setup`]), runs
+//! and their [`metrics`], the valve [`envelope`], [`batch`] sweeps and [`studies`], and MCAP
+//! output ([`mcap_out`], [`stream`]) and input ([`mcap_in`]). The linear analysis, the figures
+//! and HTML reports, and the paced real-time loop live in `eft-analysis`, `eft-report` and
+//! `eft-rt`, which the Python bindings do not compile.
 //!
 //! ```no_run
 //! use eft_lab::record::{read, ReadOptions};
@@ -20,25 +23,20 @@
 //! ```
 #![deny(missing_docs)]
 
-pub mod analysis;
 pub mod batch;
 pub mod config;
 mod dispatch;
 pub mod envelope;
 pub mod error;
-pub mod figures;
 pub mod inputs;
 pub mod mcap_in;
 pub mod mcap_out;
 pub mod metrics;
 pub mod output;
-pub mod realtime;
 pub mod record;
 pub mod report;
-pub mod report_html;
 pub mod run;
 pub mod setup;
-pub mod spectra;
 pub mod stack;
 pub mod stream;
 pub mod studies;

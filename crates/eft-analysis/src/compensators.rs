@@ -8,8 +8,8 @@
 use super::model::LinearModel;
 use super::modes::modes;
 use super::response::{Method, actuator_response};
-use crate::config::{LabConfig, PredictionChoice};
-use crate::error::LabError;
+use eft_lab::config::{LabConfig, PredictionChoice};
+use eft_lab::error::LabError;
 use faer::c64;
 
 /// The largest correction-gain factor searched for the margin.

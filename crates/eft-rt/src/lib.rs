@@ -19,12 +19,12 @@ use std::time::Duration;
 
 use serde::Serialize;
 
-use crate::config::LabConfig;
-use crate::error::LabError;
-use crate::output::AtomicFile;
-use crate::record::Record;
-use crate::setup::Setup;
 use eft_core::{Command, Controller, ControllerInput};
+use eft_lab::config::LabConfig;
+use eft_lab::error::LabError;
+use eft_lab::output::AtomicFile;
+use eft_lab::record::Record;
+use eft_lab::setup::Setup;
 use stats::Percentiles;
 
 /// What runs in each period.
@@ -166,8 +166,8 @@ const TIMING_COLUMNS: [&str; 3] = ["period", "wake_latency_ns", "compute_ns"];
 
 /// Run `config` on `record` paced in real time at the configured controller rate.
 pub fn run(record: &Record, config: &LabConfig, options: &RtOptions) -> Result<RtReport, LabError> {
-    crate::config::validate(config)?;
-    crate::dispatch::with_masses!(config.masses(), run_n(record, config, options))
+    eft_lab::config::validate(config)?;
+    eft_lab::with_masses!(config.masses(), run_n(record, config, options))
 }
 
 fn run_n<const N: usize>(

@@ -4,15 +4,15 @@
 
 use std::f64::consts::PI;
 
+use eft_analysis::spectra::force_spectra;
 use eft_lab::batch::metric_numbers;
 use eft_lab::config::LabConfig;
 use eft_lab::record::{ReadOptions, Record, Units, read};
 use eft_lab::run::run;
-use eft_lab::spectra::force_spectra;
 use eft_lab::studies::{Factor, RateStudy, rate_study, robustness, with_factor};
 
 fn elcentro(to: f64) -> Record {
-    let path = concat!(env!("CARGO_MANIFEST_DIR"), "/../../records/elcentro.csv");
+    let path = concat!(env!("CARGO_MANIFEST_DIR"), "/records/elcentro.csv");
     read(path, &ReadOptions::default())
         .unwrap()
         .segment(0.0, to)

@@ -2,12 +2,12 @@
 //! Vieta's relations of the SDOF characteristic cubic, the uniform-building frequencies,
 //! the RK4 region's known crossings, and the time-domain simulation's sine steady state.
 
+use eft_analysis::{
+    LinearModel, Method, ModeKind, actuator_response, c64, force_zeros, modes, rk4::ray_radius,
+};
 use eft_core::hydraulics::{Actuator, force_loop_pole};
 use eft_core::structure::uniform_building_frequency;
 use eft_core::{Command, FlowLaw, SineForce, Valve};
-use eft_lab::analysis::{
-    LinearModel, Method, ModeKind, actuator_response, c64, force_zeros, modes, rk4::ray_radius,
-};
 use eft_lab::config::{LabConfig, PredictionChoice};
 use eft_lab::setup::Setup;
 
@@ -398,7 +398,7 @@ fn the_stable_correction_gain_is_the_routh_hurwitz_bound_and_the_adaptive_box_st
     let (a, kh) = loop_constants();
     let g_max = 1.0 + (K + a * C - M * a * K / (C + a * M)) / kh;
     let mut cfg = analog("linear", true);
-    let rows = eft_lab::analysis::compensators::compensators(&cfg).unwrap();
+    let rows = eft_analysis::compensators::compensators(&cfg).unwrap();
     for r in &rows {
         assert!(r.stable, "{:?}", r.prediction);
         assert!(
@@ -418,7 +418,7 @@ fn the_stable_correction_gain_is_the_routh_hurwitz_bound_and_the_adaptive_box_st
     ] {
         cfg.controller.timing = named(timing);
         cfg.controller.rate_hz = rate;
-        let rows = eft_lab::analysis::compensators::compensators(&cfg).unwrap();
+        let rows = eft_analysis::compensators::compensators(&cfg).unwrap();
         let adaptive = rows.iter().find(|r| r.box_stable.is_some()).unwrap();
         assert_eq!(adaptive.box_stable, Some(true), "{timing} {rate} Hz");
     }

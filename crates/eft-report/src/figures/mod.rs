@@ -17,7 +17,7 @@ use plotters::coord::ranged1d::{AsRangedCoord, ValueFormatter};
 use plotters::prelude::*;
 use rustfft::num_complex::Complex64;
 
-use crate::error::LabError;
+use eft_lab::error::LabError;
 
 /// DejaVu Sans 2.37 (Bitstream Vera licence, `assets/fonts/LICENSE-DejaVu.txt`).
 static FONT: &[u8] = include_bytes!("../../assets/fonts/DejaVuSans.ttf");
@@ -126,8 +126,8 @@ pub struct Figure {
 impl Figure {
     /// Write `{stem}.svg` and `{stem}.png` atomically.
     pub fn save(&self, stem: &std::path::Path, overwrite: bool) -> Result<(), LabError> {
-        crate::output::write_atomic(&stem.with_extension("svg"), self.svg.as_bytes(), overwrite)?;
-        crate::output::write_atomic(&stem.with_extension("png"), &self.png, overwrite)
+        eft_lab::output::write_atomic(&stem.with_extension("svg"), self.svg.as_bytes(), overwrite)?;
+        eft_lab::output::write_atomic(&stem.with_extension("png"), &self.png, overwrite)
     }
 }
 
@@ -545,25 +545,25 @@ pub fn bode_chart(
     panels(title, &charts)
 }
 
-/// Bode plot of one quantity of an [`analysis`](crate::analysis) result: every curve of
+/// Bode plot of one quantity of an [`analysis`](eft_analysis) result: every curve of
 /// that quantity, labelled by variant (and actuator when there are several).
 pub fn bode_figure(
-    bode: &crate::analysis::response::Bode,
-    quantity: crate::analysis::response::Quantity,
+    bode: &eft_analysis::response::Bode,
+    quantity: eft_analysis::response::Quantity,
     title: &str,
     vlines: &[VLine],
 ) -> Result<Figure, LabError> {
     let several = bode.curves.iter().any(|c| c.actuator > 0);
     // A curve equal to an earlier one (the configured loop is usually one of the comparison
     // set) would hide under it: draw it once, with both names.
-    let mut chosen: Vec<&crate::analysis::response::BodeCurve> = Vec::new();
+    let mut chosen: Vec<&eft_analysis::response::BodeCurve> = Vec::new();
     let mut labels: Vec<String> = Vec::new();
     for c in bode.curves.iter().filter(|c| c.quantity == quantity) {
         let name = match several {
             true => format!("{}, actuator {}", c.label, c.actuator + 1),
             false => c.label.clone(),
         };
-        let same = |k: &&crate::analysis::response::BodeCurve| {
+        let same = |k: &&eft_analysis::response::BodeCurve| {
             k.actuator == c.actuator && k.values == c.values
         };
         match chosen.iter().position(same) {

@@ -4,10 +4,10 @@
 //! swept parameter). Units on the axes: kN, mm, mm/s, s, Hz.
 
 use super::{Chart, Figure, Marker, Series, Style, VLine, line_chart, panels};
-use crate::envelope::{Demand, ValveEnvelope, check};
-use crate::error::LabError;
-use crate::run::Signals;
-use crate::spectra::force_spectra;
+use eft_analysis::spectra::force_spectra;
+use eft_lab::envelope::{Demand, ValveEnvelope, check};
+use eft_lab::error::LabError;
+use eft_lab::run::Signals;
 
 /// Seconds shown either side of the peak command in the force figure, so that the lag of
 /// a few milliseconds is visible.
@@ -267,7 +267,7 @@ pub fn envelope_figure(demand: &Demand, envelopes: &[ValveEnvelope]) -> Result<F
         .collect();
     // Zoom on the demand, as the paper does: the envelopes' velocity limits near the
     // demand are what decides, not their far corners.
-    let peak = |f: fn(&crate::envelope::DemandCurve) -> &Vec<f64>| {
+    let peak = |f: fn(&eft_lab::envelope::DemandCurve) -> &Vec<f64>| {
         demand
             .actuators
             .iter()
@@ -332,7 +332,7 @@ pub fn sweep_figure(
     })
 }
 
-fn actuator(s: &Signals, act: usize) -> Result<&crate::run::ActuatorSignals, LabError> {
+fn actuator(s: &Signals, act: usize) -> Result<&eft_lab::run::ActuatorSignals, LabError> {
     s.actuators
         .get(act)
         .ok_or_else(|| LabError::internal(format!("no actuator {act}")))

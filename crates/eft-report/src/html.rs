@@ -6,14 +6,14 @@ use std::collections::{BTreeMap, BTreeSet};
 use std::fmt::Write as _;
 use std::path::Path;
 
-use crate::envelope::{Demand, DemandCurve, ValveEnvelope, catalogue};
-use crate::error::LabError;
 use crate::figures::Figure;
 use crate::figures::paper::{
     Named, SweepCurve, displacement_figure, envelope_figure, force_figure, spectra_figure,
     sweep_figure,
 };
-use crate::mcap_in::StoredFile;
+use eft_lab::envelope::{Demand, DemandCurve, ValveEnvelope, catalogue};
+use eft_lab::error::LabError;
+use eft_lab::mcap_in::StoredFile;
 
 /// A report: the page and its figures (to save as PNG/SVG too).
 #[derive(Clone, Debug)]
@@ -29,7 +29,7 @@ pub struct Report {
 pub fn report(input: &Path) -> Result<Report, LabError> {
     let source = input.display().to_string();
     match input.extension().and_then(|e| e.to_str()) {
-        Some("mcap") => run_report(&crate::mcap_in::read(input)?, &source),
+        Some("mcap") => run_report(&eft_lab::mcap_in::read(input)?, &source),
         Some("csv") => {
             let text = std::fs::read_to_string(input).map_err(|e| LabError::io(input, e))?;
             sweep_report(&text, &source)
@@ -55,7 +55,7 @@ pub fn save(
             fig.save(&dir.join(stem), overwrite)?;
         }
     }
-    crate::output::write_atomic(out, report.html.as_bytes(), overwrite)
+    eft_lab::output::write_atomic(out, report.html.as_bytes(), overwrite)
 }
 
 /// HTML-escape text.
@@ -205,7 +205,7 @@ pub fn run_report(file: &StoredFile, source: &str) -> Result<Report, LabError> {
     };
     let envelopes = catalogue()
         .iter()
-        .map(|v| ValveEnvelope::new(v, &first.config.actuator, crate::envelope::DEFAULT_ALPHA))
+        .map(|v| ValveEnvelope::new(v, &first.config.actuator, eft_lab::envelope::DEFAULT_ALPHA))
         .collect::<Result<Vec<_>, _>>()?;
     figures.push((
         "envelope".into(),
@@ -241,7 +241,7 @@ pub struct Csv {
     pub rows: Vec<Vec<String>>,
 }
 
-/// Parse CSV as [`crate::batch::to_csv`] writes it (quoted cells may hold commas, quotes
+/// Parse CSV as [`eft_lab::batch::to_csv`] writes it (quoted cells may hold commas, quotes
 /// and newlines). Errors name the line.
 pub fn parse_csv(text: &str, source: &str) -> Result<Csv, LabError> {
     let mut records: Vec<(usize, Vec<String>)> = Vec::new();
@@ -320,12 +320,12 @@ const MAX_CURVES: usize = 8;
 pub fn sweep_report(text: &str, source: &str) -> Result<Report, LabError> {
     let csv = parse_csv(text, source)?;
     let col = |name: &str| csv.header.iter().position(|h| h == name);
-    let first_metric = col(crate::batch::METRIC_COLUMNS[0]).ok_or_else(|| {
+    let first_metric = col(eft_lab::batch::METRIC_COLUMNS[0]).ok_or_else(|| {
         LabError::field(
             source,
             format!(
                 "has no {} column: not an eft sweep",
-                crate::batch::METRIC_COLUMNS[0]
+                eft_lab::batch::METRIC_COLUMNS[0]
             ),
         )
     })?;

@@ -8,7 +8,7 @@ use eft_lab::config::LabConfig;
 use eft_lab::record::{ReadOptions, Record, read};
 
 fn elcentro(to: f64) -> Record {
-    let path = std::path::Path::new(env!("CARGO_MANIFEST_DIR")).join("../../records/elcentro.csv");
+    let path = std::path::Path::new(env!("CARGO_MANIFEST_DIR")).join("records/elcentro.csv");
     read(path, &ReadOptions::default())
         .unwrap()
         .segment(0.0, to)
@@ -66,7 +66,7 @@ fn fifty_masses_analyse_validate_and_envelope_from_a_small_thread() {
     let cfg = fifty();
     on_small_stack(|| {
         eft_lab::config::validate(&cfg).unwrap();
-        let model = eft_lab::analysis::LinearModel::build(&cfg).unwrap();
+        let model = eft_analysis::LinearModel::build(&cfg).unwrap();
         assert_eq!(model.states(), 150);
         eft_lab::envelope::demand(&rec, &cfg).unwrap();
     });

@@ -1,6 +1,9 @@
 //! Linear analysis of the closed loop (faer): the linearised state-space model taken from
 //! the simulation itself, its eigenvalues and RK4 limits, and frequency responses with the
-//! digital hold and delay in exact form. docs/analysis.md explains the choices.
+//! digital hold and delay in exact form, and the force spectra of a run ([`spectra`]).
+//! docs/analysis.md explains the choices.
+
+#![deny(missing_docs)]
 
 pub mod compensators;
 pub mod discrete;
@@ -9,6 +12,7 @@ pub mod modes;
 pub mod report;
 pub mod response;
 pub mod rk4;
+pub mod spectra;
 
 /// The complex number type of every response (re-exported so callers need no faer).
 pub use faer::c64;

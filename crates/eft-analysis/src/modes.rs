@@ -6,8 +6,8 @@ use faer::{Mat, c64};
 use super::discrete::closed_loop;
 use super::model::LinearModel;
 use super::rk4::ray_radius;
-use crate::error::LabError;
 use eft_core::Timing;
+use eft_lab::error::LabError;
 
 /// What a pole is, judged from where it lies.
 #[derive(Clone, Copy, Debug, PartialEq, Eq)]

@@ -15,7 +15,7 @@ use proptest::prelude::*;
 use proptest::test_runner::RngSeed;
 
 fn elcentro() -> Record {
-    let path = std::path::Path::new(env!("CARGO_MANIFEST_DIR")).join("../../records/elcentro.csv");
+    let path = std::path::Path::new(env!("CARGO_MANIFEST_DIR")).join("records/elcentro.csv");
     read(path, &ReadOptions::default()).unwrap()
 }
 
@@ -191,7 +191,7 @@ fn property_config() -> ProptestConfig {
 
 /// Why a reported divergence is real, or the reason it is not. A linear loop (linear flow,
 /// no nonlinear correction) may diverge only if its closed-loop eigenvalues
-/// (eft_lab::analysis) say it is unstable. A nonlinear one (the sqrt correction floors at
+/// (eft_analysis) say it is unstable. A nonlinear one (the sqrt correction floors at
 /// `min_root` once |p| passes ps, a tenfold gain) may be unstable only away from rest, so
 /// its witness is the dynamics: at half the substep the same state must also diverge, or
 /// at least grow past a tenth of the bound (a hundred times its physical limit) before the
@@ -200,8 +200,8 @@ fn divergence_witness(cfg: &LabConfig, rec: &Record, e: &eft_core::Error) -> Res
     let linear = cfg.valve.flow == eft_core::FlowLaw::Linear
         && cfg.controller.correction != eft_core::Correction::Nonlinear;
     if linear {
-        let model = eft_lab::analysis::LinearModel::build(cfg).unwrap();
-        return match eft_lab::analysis::modes(&model).unwrap().stable {
+        let model = eft_analysis::LinearModel::build(cfg).unwrap();
+        return match eft_analysis::modes(&model).unwrap().stable {
             false => Ok(()),
             true => Err("a linear loop with stable eigenvalues diverged".into()),
         };

@@ -4,9 +4,9 @@
 use super::model::LinearModel;
 use super::modes::{Modes, force_zeros, modes};
 use super::response::{Bode, Method, curves};
-use crate::config::LabConfig;
-use crate::error::LabError;
-use crate::run::comparison_set;
+use eft_lab::config::LabConfig;
+use eft_lab::error::LabError;
+use eft_lab::run::comparison_set;
 use faer::c64;
 
 /// The analysis of one configuration.

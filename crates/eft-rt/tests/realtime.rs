@@ -1,7 +1,7 @@
 //! The pieces of the paced loop: the SPSC ring buffer and the percentile function.
 
-use eft_lab::realtime::ring::ring;
-use eft_lab::realtime::stats::{Percentiles, percentile};
+use eft_rt::ring::ring;
+use eft_rt::stats::{Percentiles, percentile};
 
 #[test]
 fn ring_returns_records_in_push_order() {

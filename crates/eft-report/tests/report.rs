@@ -5,8 +5,8 @@
 use eft_lab::config::LabConfig;
 use eft_lab::mcap_out::{McapOptions, McapRun, write};
 use eft_lab::record::{ReadOptions, read};
-use eft_lab::report_html::{report, run_report, sweep_report};
 use eft_lab::run::{comparison_set, run_all};
+use eft_report::html::{report, run_report, sweep_report};
 
 #[test]
 fn an_mcap_file_reads_back_to_its_runs_and_reports_as_one_self_contained_page() {

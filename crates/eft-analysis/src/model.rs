@@ -10,8 +10,8 @@
 use eft_core::{Command, CommandSample, Integrator, PlantState, StoryLaw, Structure, Timing};
 use faer::Mat;
 
-use crate::config::LabConfig;
-use crate::error::LabError;
+use eft_lab::config::LabConfig;
+use eft_lab::error::LabError;
 
 /// Samples of memory the linearisation looks back over (the polynomial predictor's).
 pub const HISTORY: usize = 3;
@@ -106,7 +106,7 @@ impl LinearModel {
         cfg: &LabConfig,
         adjust: &(dyn Fn(&mut eft_core::Controller) + Sync),
     ) -> Result<Self, LabError> {
-        crate::dispatch::with_masses!(cfg.masses(), build_n(cfg, adjust))
+        eft_lab::with_masses!(cfg.masses(), build_n(cfg, adjust))
     }
 
     /// State size 3N.
@@ -152,7 +152,7 @@ fn build_n<const N: usize>(
     cfg: &LabConfig,
     adjust: &(dyn Fn(&mut eft_core::Controller) + Sync),
 ) -> Result<LinearModel, LabError> {
-    let mut setup = crate::setup::Setup::<N>::without_record(cfg)?;
+    let mut setup = eft_lab::setup::Setup::<N>::without_record(cfg)?;
     let command_masses = setup.command_masses;
     let config = &mut setup.config;
     // The initial-stiffness structure: hysteretic stories linearised at rest.
