@@ -9,7 +9,39 @@
 //! samples leave it through a wait-free [`ring`] to a writer thread, which may write them
 //! to a CSV file (atomically).
 
+/// The operating-system calls: Linux's absolute-deadline sleeps and real-time scheduling,
+/// or std's portable clock elsewhere.
+#[cfg_attr(target_os = "linux", path = "os_linux.rs")]
+#[cfg_attr(not(target_os = "linux"), path = "os_portable.rs")]
 mod os;
+
+/// The portable calls, compiled and tested on Linux too so they cannot rot unseen.
+#[cfg(all(test, target_os = "linux"))]
+#[path = "os_portable.rs"]
+mod os_portable;
+
+#[cfg(all(test, target_os = "linux"))]
+mod os_portable_tests {
+    use super::os_portable as os;
+
+    #[test]
+    fn the_portable_clock_sleeps_to_its_deadline_and_refuses_real_time_calls() {
+        let start = os::now_ns();
+        os::sleep_until(start + 2_000_000);
+        let waited = os::now_ns() - start;
+        assert!(waited >= 2_000_000, "woke after {waited} ns of 2 ms");
+        assert_eq!(
+            os::set_fifo(50).unwrap_err().kind(),
+            std::io::ErrorKind::Unsupported
+        );
+        assert_eq!(
+            os::lock_memory().unwrap_err().kind(),
+            std::io::ErrorKind::Unsupported
+        );
+        os::unlock_memory();
+        os::set_normal();
+    }
+}
 pub mod ring;
 pub mod stats;
 

@@ -1,6 +1,6 @@
-//! The operating-system calls of the paced loop: the monotonic clock, absolute-deadline
-//! sleeps, SCHED_FIFO and mlockall. The only `unsafe` in eft-lab; each call is a plain
-//! libc function on values owned here.
+//! The Linux calls of the paced loop: the monotonic clock, absolute-deadline sleeps,
+//! SCHED_FIFO and mlockall. The only `unsafe` in eft; each call is a plain libc function
+//! on values owned here.
 #![allow(unsafe_code)]
 
 use std::io;
