@@ -15,6 +15,7 @@ mod cmd_studies;
 mod inputs;
 
 use clap::{Parser, Subcommand};
+use eft_lab::error::LabError;
 
 /// Effective force testing: simulate the actuator, servovalve, controller and specimen.
 #[derive(Parser)]
@@ -63,7 +64,33 @@ fn main() {
         Command::Rt(args) => cmd_rt::run(&args),
     };
     if let Err(e) = result {
-        eprintln!("eft: error: {e}");
-        std::process::exit(e.exit_code());
+        eprintln!("eft: error: {e}{}", hint(&e));
+        std::process::exit(exit_code(&e));
+    }
+}
+
+/// The process exit code of an error: 2 for bad input (including a missing path or a
+/// directory where a file belongs), 3 for a run that stopped (numerical or interlock), 4
+/// for other I/O, 70 for internal errors.
+fn exit_code(e: &LabError) -> i32 {
+    match e {
+        e if e.is_bad_input() => 2,
+        LabError::Numerical(_) | LabError::Interlock(_) => 3,
+        LabError::Internal(_) => 70,
+        _ => 4,
+    }
+}
+
+/// The flag or command that gets past an error, where one does.
+fn hint(e: &LabError) -> &'static str {
+    match e {
+        LabError::OutputExists { .. } => " (use --force to overwrite)",
+        LabError::Field { message, .. } | LabError::Config { message, .. }
+            if message.contains("preset") =>
+        {
+            "; see `eft presets`"
+        }
+        LabError::Field { key, .. } if key == "mcap.compression" => "; use --decimate",
+        _ => "",
     }
 }

@@ -74,6 +74,25 @@ impl LabError {
         LabError::Internal(e.to_string())
     }
 
+    /// Whether the error is the caller's input (a record, a config, a value, a path that
+    /// names nothing or an output that exists), not a run that stopped or a failing disk.
+    pub fn is_bad_input(&self) -> bool {
+        match self {
+            LabError::Record(_)
+            | LabError::Config { .. }
+            | LabError::Field { .. }
+            | LabError::OutputExists { .. } => true,
+            // A path that names nothing, or a directory where a file belongs.
+            LabError::Io { source, .. } => matches!(
+                source.kind(),
+                std::io::ErrorKind::NotFound
+                    | std::io::ErrorKind::IsADirectory
+                    | std::io::ErrorKind::NotADirectory
+            ),
+            _ => false,
+        }
+    }
+
     /// A core error, with its field turned into the configuration key it comes from.
     pub fn core(e: eft_core::Error) -> Self {
         match e {
@@ -92,32 +111,6 @@ impl LabError {
                 message: e.to_string(),
             },
             other => LabError::Numerical(other),
-        }
-    }
-
-    /// The process exit code the CLI uses for this error: 2 for bad input (including a
-    /// missing path or a directory where a file belongs), 3 for a run that stopped
-    /// (numerical or interlock), 4 for other I/O, 70 for internal errors.
-    pub fn exit_code(&self) -> i32 {
-        match self {
-            LabError::Record(_)
-            | LabError::Config { .. }
-            | LabError::Field { .. }
-            | LabError::OutputExists { .. } => 2,
-            // A path that names nothing, or a directory where a file belongs, is bad input.
-            LabError::Io { source, .. }
-                if matches!(
-                    source.kind(),
-                    std::io::ErrorKind::NotFound
-                        | std::io::ErrorKind::IsADirectory
-                        | std::io::ErrorKind::NotADirectory
-                ) =>
-            {
-                2
-            }
-            LabError::Numerical(_) | LabError::Interlock(_) => 3,
-            LabError::Io { .. } => 4,
-            LabError::Internal(_) => 70,
         }
     }
 }
@@ -170,7 +163,7 @@ impl fmt::Display for LabError {
             ),
             LabError::Io { path, source } => write!(f, "{path}: {source}"),
             LabError::OutputExists { path } => {
-                write!(f, "{path}: already exists (use --force to overwrite)")
+                write!(f, "{path}: already exists")
             }
             LabError::Internal(m) => write!(f, "internal error: {m}"),
         }

@@ -91,13 +91,17 @@ impl AtomicFile {
         if let Some((dest, temp)) = &self.rename {
             // A full disk often reports only at the sync.
             self.file.sync_data().map_err(|e| LabError::io(&path, e))?;
-            // Someone may have created the target meanwhile.
-            if !self.overwrite && fs::symlink_metadata(dest).is_ok() {
-                return Err(LabError::OutputExists {
-                    path: path.display().to_string(),
-                });
+            if self.overwrite {
+                fs::rename(temp, dest).map_err(|e| LabError::io(&path, e))?;
+            } else {
+                persist_noclobber(temp, dest).map_err(|e| match e.kind() {
+                    // Someone created the target meanwhile.
+                    io::ErrorKind::AlreadyExists => LabError::OutputExists {
+                        path: path.display().to_string(),
+                    },
+                    _ => LabError::io(&path, e),
+                })?;
             }
-            fs::rename(temp, dest).map_err(|e| LabError::io(&path, e))?;
         }
         self.committed = true;
         Ok(())
@@ -108,6 +112,23 @@ impl Drop for AtomicFile {
     fn drop(&mut self) {
         if let (false, Some((_, temp))) = (self.committed, &self.rename) {
             let _ = fs::remove_file(temp);
+        }
+    }
+}
+
+/// Move `temp` onto `dest` only if `dest` does not exist, atomically: a hard link fails
+/// with `AlreadyExists` if another process created `dest` since the checks, where a check
+/// followed by a rename would replace its file. On a file system without hard links it
+/// falls back to that check and rename.
+fn persist_noclobber(temp: &Path, dest: &Path) -> io::Result<()> {
+    match fs::hard_link(temp, dest) {
+        Ok(()) => fs::remove_file(temp),
+        Err(e) if e.kind() == io::ErrorKind::AlreadyExists => Err(e),
+        Err(_) => {
+            if fs::symlink_metadata(dest).is_ok() {
+                return Err(io::ErrorKind::AlreadyExists.into());
+            }
+            fs::rename(temp, dest)
         }
     }
 }

@@ -94,7 +94,7 @@ fn run_n<const N: usize>(
     if options.compression {
         return Err(LabError::field(
             "mcap.compression",
-            "a streamed run is written uncompressed; use --decimate to shrink it".into(),
+            "a streamed run is written uncompressed; decimate it to shrink it".into(),
         ));
     }
     // Streamed: the metrics' expected response is stepped alongside, not stored, so the

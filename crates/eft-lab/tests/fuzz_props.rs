@@ -120,7 +120,7 @@ fn apply(bytes: &mut Vec<u8>, m: &Mutation) {
 
 /// A config error must be one of the input kinds, and say where.
 fn check_config_error(e: &LabError) {
-    assert_eq!(e.exit_code(), 2, "{e}");
+    assert!(e.is_bad_input(), "{e}");
     let text = e.to_string();
     assert!(
         text.starts_with("fuzz.toml: ") || text.starts_with("config `"),

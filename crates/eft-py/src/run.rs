@@ -530,7 +530,7 @@ fn envelope<'py>(
                         out.push(eft_lab::config::ValveConfig::preset(&name).ok_or_else(|| {
                             lab_err(LabError::field(
                                 "valve.preset",
-                                format!("\"{name}\" is unknown; see `eft presets`"),
+                                format!("\"{name}\" is unknown; see eft.presets()"),
                             ))
                         })?);
                     } else {

@@ -547,7 +547,7 @@ fn to_table<T: Serialize>(v: T) -> Result<toml::Table, LabError> {
 fn unknown_preset(path: &str, section: &str, name: &str) -> LabError {
     LabError::Config {
         path: path.into(),
-        message: format!("[{section}] preset \"{name}\" is unknown; see `eft presets`"),
+        message: format!("[{section}] preset \"{name}\" is unknown"),
     }
 }
 
