@@ -6,7 +6,7 @@ use eft_core::{Command, Config, Sample, Simulation};
 
 /// `records/elcentro.csv` in m/s^2 (its column is in g) and its interval.
 pub fn elcentro() -> (f64, Vec<f64>) {
-    let path = concat!(env!("CARGO_MANIFEST_DIR"), "/records/elcentro.csv");
+    let path = concat!(env!("CARGO_MANIFEST_DIR"), "/../../records/elcentro.csv");
     let text = std::fs::read_to_string(path).expect("records/elcentro.csv");
     let mut t = Vec::new();
     let mut a = Vec::new();

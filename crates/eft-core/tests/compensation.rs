@@ -459,7 +459,7 @@ fn displacement_error(
     cfg.controllers[0].model.stiffness *= model_scale;
     let steps = (10.0 * rate) as usize;
     let samples = common::run(&cfg, lp.command(rate), steps);
-    // The ideal response by the closed-form SDOF route of tests/sdof_exact.rs is the
+    // The ideal response by the closed-form SDOF route of sdof_exact.rs is the
     // reference there; here the offline RK4 at 64 substeps per period, an independent
     // integration of the base-excited specimen (no actuator, no controller).
     let (x, _, _) = ideal(lp.dt, &lp.accel, rate, 64, steps);

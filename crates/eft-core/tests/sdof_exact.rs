@@ -71,9 +71,11 @@ fn ramp_within_one_coarse_interval_is_exact_without_substeps() {
 fn elcentro_peak_matches_the_exact_value_at_4096_hz() {
     // records/elcentro.csv (g) resampled linearly at 1/4096 s: the sampled peak of the exact
     // solution lies within the sampling error of 6.86076 mm (records/README.md).
-    let text =
-        std::fs::read_to_string(concat!(env!("CARGO_MANIFEST_DIR"), "/records/elcentro.csv"))
-            .unwrap();
+    let text = std::fs::read_to_string(concat!(
+        env!("CARGO_MANIFEST_DIR"),
+        "/../../records/elcentro.csv"
+    ))
+    .unwrap();
     let (mut t, mut a) = (Vec::new(), Vec::new());
     for line in text.lines().skip(1).filter(|l| !l.trim().is_empty()) {
         let mut c = line.split(',').map(|s| s.trim().parse::<f64>().unwrap());
