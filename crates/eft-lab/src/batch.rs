@@ -393,8 +393,11 @@ pub fn run_sweep(
     Ok(rows)
 }
 
-/// Metric columns of the CSV, in order.
-pub const METRIC_COLUMNS: [&str; 14] = [
+/// How many of [`METRIC_COLUMNS`] are numbers: all but the last, `interlock`.
+pub const NUMERIC_METRICS: usize = 13;
+
+/// Metric columns of the CSV, in order: the numeric ones, then `interlock`.
+pub const METRIC_COLUMNS: [&str; NUMERIC_METRICS + 1] = [
     "force_delay_ms",
     "force_normalised_error_pct",
     "force_peak_error_pct",
@@ -427,9 +430,9 @@ pub fn metric_values(s: &RunSummary) -> Vec<String> {
     v
 }
 
-/// The numeric metrics of a summary: the first 13 of [`METRIC_COLUMNS`] (all but
-/// `interlock`), worst over actuators (the smallest `fourier_ratio_near_fn`).
-pub fn metric_numbers(s: &RunSummary) -> [f64; 13] {
+/// The numeric metrics of a summary: the first [`NUMERIC_METRICS`] of [`METRIC_COLUMNS`],
+/// worst over actuators (the smallest `fourier_ratio_near_fn`).
+pub fn metric_numbers(s: &RunSummary) -> [f64; NUMERIC_METRICS] {
     let worst = |f: &dyn Fn(&crate::run::ActuatorSummary) -> f64| {
         s.actuators.iter().map(f).fold(f64::NEG_INFINITY, f64::max)
     };

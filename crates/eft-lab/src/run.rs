@@ -15,41 +15,71 @@ pub const SUPPORTED_MASSES: &[usize] = &[
     1, 2, 3, 4, 5, 6, 7, 8, 9, 10, 12, 15, 16, 20, 25, 30, 40, 50,
 ];
 
-/// Signals of one actuator, one value per controller sample.
-#[derive(Clone, Debug, Default, PartialEq)]
-pub struct ActuatorSignals {
-    /// Command force f_cmd (N).
-    pub force_cmd: Vec<f64>,
-    /// Command volts Vc (V).
-    pub command_volts: Vec<f64>,
-    /// Correction volts Vvfc (V).
-    pub correction_volts: Vec<f64>,
-    /// Error volts Ve applied to the valve (V).
-    pub error_volts: Vec<f64>,
-    /// Spool opening alpha (1 = fully open).
-    pub spool: Vec<f64>,
-    /// Flow into the actuator (m^3/s).
-    pub flow: Vec<f64>,
-    /// Load pressure (Pa).
-    pub pressure: Vec<f64>,
-    /// Actuator force (N).
-    pub force: Vec<f64>,
+/// A struct of named signals, declared once: its fields, their names in field order
+/// (`NAMES`, the Python and table names) and conversions to and from columns in that order.
+macro_rules! signal_set {
+    ($(#[$m:meta])* $name:ident { $($(#[$fm:meta])* $field:ident),+ $(,)? }) => {
+        $(#[$m])*
+        #[derive(Clone, Debug, Default, PartialEq)]
+        pub struct $name {
+            $($(#[$fm])* pub $field: Vec<f64>,)+
+        }
+
+        impl $name {
+            /// The signals' names, in field order.
+            pub const NAMES: &'static [&'static str] = &[$(stringify!($field)),+];
+
+            /// The signals as columns, in [`Self::NAMES`]' order.
+            pub fn into_columns(self) -> Vec<Vec<f64>> {
+                vec![$(self.$field),+]
+            }
+
+            /// The signals from columns in [`Self::NAMES`]' order; `None` for too few.
+            pub fn from_columns(columns: Vec<Vec<f64>>) -> Option<Self> {
+                let mut it = columns.into_iter();
+                Some($name { $($field: it.next()?,)+ })
+            }
+        }
+    };
 }
 
-/// Signals of one mass.
-#[derive(Clone, Debug, Default, PartialEq)]
-pub struct MassSignals {
-    /// Displacement relative to the ground (m).
-    pub x: Vec<f64>,
-    /// Velocity (m/s).
-    pub v: Vec<f64>,
-    /// Acceleration (m/s^2).
-    pub a: Vec<f64>,
-    /// Expected displacement: the base-excited structure (m).
-    pub x_expected: Vec<f64>,
-    /// Expected velocity (m/s).
-    pub v_expected: Vec<f64>,
-}
+signal_set!(
+    /// Signals of one actuator, one value per controller sample.
+    ActuatorSignals {
+        /// Command force f_cmd (N).
+        force_cmd,
+        /// Command volts Vc (V).
+        command_volts,
+        /// Correction volts Vvfc (V).
+        correction_volts,
+        /// Error volts Ve applied to the valve (V).
+        error_volts,
+        /// Spool opening alpha (1 = fully open).
+        spool,
+        /// Flow into the actuator (m^3/s).
+        flow,
+        /// Load pressure (Pa).
+        pressure,
+        /// Actuator force (N).
+        force,
+    }
+);
+
+signal_set!(
+    /// Signals of one mass.
+    MassSignals {
+        /// Displacement relative to the ground (m).
+        x,
+        /// Velocity (m/s).
+        v,
+        /// Acceleration (m/s^2).
+        a,
+        /// Expected displacement: the base-excited structure (m).
+        x_expected,
+        /// Expected velocity (m/s).
+        v_expected,
+    }
+);
 
 /// Every signal of a run, sampled at the controller rate.
 #[derive(Clone, Debug, Default, PartialEq)]

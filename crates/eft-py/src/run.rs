@@ -7,6 +7,7 @@ use numpy::{PyArray1, PyArrayMethods};
 use pyo3::prelude::*;
 use pyo3::types::{PyDict, PyList};
 
+use eft_lab::batch::NUMERIC_METRICS;
 use eft_lab::config::LabConfig;
 use eft_lab::error::LabError;
 use eft_lab::mcap_out::{McapOptions, McapRun, McapStats};
@@ -16,20 +17,10 @@ use crate::config::PyConfig;
 use crate::record::{PyRecord, frozen_array};
 use crate::{guard, lab_err};
 
-/// Names of the per-actuator signals, in `RunResult.actuators[i]`.
-const ACTUATOR_SIGNALS: [&str; 8] = [
-    "force_cmd",
-    "command_volts",
-    "correction_volts",
-    "error_volts",
-    "spool",
-    "flow",
-    "pressure",
-    "force",
-];
-
-/// Names of the per-mass signals, in `RunResult.masses[i]`.
-const MASS_SIGNALS: [&str; 5] = ["x", "v", "a", "x_expected", "v_expected"];
+/// Names of the per-actuator and per-mass signals, in `RunResult.actuators[i]` and
+/// `masses[i]`: eft-lab's, declared once.
+const ACTUATOR_SIGNALS: &[&str] = ActuatorSignals::NAMES;
+const MASS_SIGNALS: &[&str] = MassSignals::NAMES;
 
 /// One finished run: every signal as a read-only numpy array (handed over from Rust
 /// without a copy), its summary and metrics, and `to_mcap(path)`.
@@ -73,25 +64,16 @@ impl PyRunResult {
         let actuators = actuators
             .into_iter()
             .map(|a| {
-                [
-                    a.force_cmd,
-                    a.command_volts,
-                    a.correction_volts,
-                    a.error_volts,
-                    a.spool,
-                    a.flow,
-                    a.pressure,
-                    a.force,
-                ]
-                .into_iter()
-                .map(arr)
-                .collect::<PyResult<Vec<_>>>()
+                a.into_columns()
+                    .into_iter()
+                    .map(arr)
+                    .collect::<PyResult<Vec<_>>>()
             })
             .collect::<PyResult<Vec<_>>>()?;
         let masses = masses
             .into_iter()
             .map(|m| {
-                [m.x, m.v, m.a, m.x_expected, m.v_expected]
+                m.into_columns()
                     .into_iter()
                     .map(arr)
                     .collect::<PyResult<Vec<_>>>()
@@ -115,34 +97,19 @@ impl PyRunResult {
         let v = |a: &Py<PyArray1<f64>>| -> PyResult<Vec<f64>> {
             Ok(a.bind(py).readonly().as_slice()?.to_vec())
         };
+        let columns = |set: &Vec<Py<PyArray1<f64>>>| -> PyResult<Vec<Vec<f64>>> {
+            set.iter().map(v).collect()
+        };
+        let missing = || crate::internal_err("a signal set lost a column".into());
         let actuators = self
             .actuators
             .iter()
-            .map(|a| {
-                Ok(ActuatorSignals {
-                    force_cmd: v(&a[0])?,
-                    command_volts: v(&a[1])?,
-                    correction_volts: v(&a[2])?,
-                    error_volts: v(&a[3])?,
-                    spool: v(&a[4])?,
-                    flow: v(&a[5])?,
-                    pressure: v(&a[6])?,
-                    force: v(&a[7])?,
-                })
-            })
+            .map(|a| ActuatorSignals::from_columns(columns(a)?).ok_or_else(missing))
             .collect::<PyResult<Vec<_>>>()?;
         let masses = self
             .masses
             .iter()
-            .map(|m| {
-                Ok(MassSignals {
-                    x: v(&m[0])?,
-                    v: v(&m[1])?,
-                    a: v(&m[2])?,
-                    x_expected: v(&m[3])?,
-                    v_expected: v(&m[4])?,
-                })
-            })
+            .map(|m| MassSignals::from_columns(columns(m)?).ok_or_else(missing))
             .collect::<PyResult<Vec<_>>>()?;
         Ok(RunOutput {
             summary: self.summary.clone(),
@@ -650,16 +617,20 @@ fn batch<'py>(
                 rows.iter().map(|r| &sweep.runs[r.id].params[j].1).collect();
             out.set_item(key, param_column(py, &values)?)?;
         }
-        let numbers: Vec<[f64; 13]> = rows
+        let numbers: Vec<[f64; NUMERIC_METRICS]> = rows
             .iter()
             .map(|r| {
                 r.summary
                     .as_ref()
                     .map(eft_lab::batch::metric_numbers)
-                    .unwrap_or([f64::NAN; 13])
+                    .unwrap_or([f64::NAN; NUMERIC_METRICS])
             })
             .collect();
-        for (c, name) in eft_lab::batch::METRIC_COLUMNS.iter().take(13).enumerate() {
+        for (c, name) in eft_lab::batch::METRIC_COLUMNS
+            .iter()
+            .take(NUMERIC_METRICS)
+            .enumerate()
+        {
             out.set_item(
                 *name,
                 PyArray1::from_vec(py, numbers.iter().map(|n| n[c]).collect()),
