@@ -128,7 +128,17 @@ CONFIG_ROWS = [
      ["controller.force_loop_multiple", "from 1 to 64"]),
     ("R63", "[controller]\nforce_loop_multiple = 3\nsubsteps = 4\n",
      ["controller.substeps", "a multiple of the force-loop multiple"]),
+    ("R66", "[actuator]\nbulk_modulus_pa = nan\n", ["actuator.bulk_modulus_pa"]),
+    ("R66b", "[actuator]\nbulk_modulus_pa = -5.0\n", ["actuator.bulk_modulus_pa"]),
+    ("R67", '[controller]\ntiming = "digitl"\n',
+     ["line 2", '"digitl" is not one of "analog", "digital", "mixed"']),
 ]
+
+
+def test_r64_a_huge_dt_is_refused_before_any_allocation():
+    rec = eft.Record.from_array([0.1, 0.2], 1e10)
+    with pytest.raises(eft.ConfigError, match="at most 4294967296"):
+        eft.run(rec, eft.Config())
 
 
 @pytest.mark.parametrize("row,text,words", CONFIG_ROWS, ids=[r[0] for r in CONFIG_ROWS])

@@ -842,3 +842,67 @@ fn r63_substeps_must_split_into_the_inner_loop() {
         ],
     );
 }
+
+// ---- sizes and values that parse (reliability round two) ----------------------------
+
+#[test]
+fn r64_a_huge_dt_is_refused_before_any_allocation() {
+    // Two samples 1e10 s apart: 4e13 controller periods at 4096 Hz (hundreds of TB), which
+    // used to abort on the allocation (exit 134). Under a 1 GB address-space limit.
+    let row = Row::new();
+    let text = at2(G_UNITS, "NPTS=    2, DT= 1E10 SEC,", &[" .1E-01 .2E-01"]);
+    let rec = row.write("slow.AT2", text);
+    let out = Command::new("sh")
+        .arg("-c")
+        .arg(format!(
+            "ulimit -v 1000000 && exec '{}' run --record {rec} --out out.mcap --summary out.json",
+            env!("CARGO_BIN_EXE_eft")
+        ))
+        .current_dir(row.path())
+        .output()
+        .unwrap();
+    fails(
+        &row,
+        &out,
+        2,
+        &["controller.rate_hz", "periods", "at most 4294967296"],
+        &[&rec],
+    );
+}
+
+#[test]
+fn r65_a_paced_run_of_a_trillion_seconds_is_refused() {
+    let row = Row::new();
+    let out = row.eft(&[
+        "rt",
+        "--record",
+        &elcentro(),
+        "--duration",
+        "1e12",
+        "--controller-only",
+    ]);
+    fails(&row, &out, 2, &["duration", "at most 4294967296"], &[]);
+}
+
+#[test]
+fn r66_a_bulk_modulus_that_is_not_a_positive_number_is_refused() {
+    // nan used to switch the stroke limit off and -5 the interlocks with it.
+    for value in ["nan", "-5.0", "0.0"] {
+        run_config(
+            &format!("[actuator]\nbulk_modulus_pa = {value}\n"),
+            &["actuator.bulk_modulus_pa"],
+        );
+    }
+}
+
+#[test]
+fn r67_a_misspelt_timing_names_the_file_line_and_choices() {
+    run_config(
+        "[controller]\ntiming = \"digitl\"\n",
+        &[
+            "c.toml",
+            "line 2",
+            "\"digitl\" is not one of \"analog\", \"digital\", \"mixed\"",
+        ],
+    );
+}
