@@ -16,10 +16,12 @@ pub trait Choice: Copy + PartialEq + 'static {
     }
 }
 
-/// `impl Choice`, `Display` and an inherent `name` for `$ty` from `Variant => "name"` pairs.
+/// `impl Choice`, `Display` and an inherent `name` for `$ty` from `Variant => "name"` pairs;
+/// invoke it in the crate that defines `$ty` (eft-lab names its own enumerations with it).
+#[macro_export]
 macro_rules! choice {
     ($ty:ty { $($variant:ident => $name:literal),+ $(,)? }) => {
-        impl $crate::choice::Choice for $ty {
+        impl $crate::Choice for $ty {
             const ALL: &'static [Self] = &[$(<$ty>::$variant),+];
             fn name(self) -> &'static str {
                 <$ty>::name(self)

@@ -617,7 +617,6 @@ fn bad_inputs_name_the_field() {
     );
     // The valve section of the configuration is ignored, however bad.
     let mut c = cfg.clone();
-    c.valve.stages = "seven".into();
     c.valve.rated_flow_gpm = -3.0;
     assert!(analyse(&rec, &c, &valves, 0.8).is_ok());
     // No valves: an empty but valid report.

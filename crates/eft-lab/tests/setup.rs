@@ -90,7 +90,7 @@ fn a_valve_preset_replaces_the_section_and_keeps_the_flow_law() {
     cfg.set("valve.flow", "nonlinear".into()).unwrap();
     cfg.set("valve.preset", "30gpm".into()).unwrap();
     assert_eq!(cfg.valve.rated_flow_gpm, 30.0);
-    assert_eq!(cfg.valve.stages, "two");
+    assert_eq!(cfg.valve.stages, eft_lab::config::Stages::Two);
     assert_eq!(cfg.valve.flow, eft_core::FlowLaw::Nonlinear);
 }
 

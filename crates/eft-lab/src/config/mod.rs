@@ -90,6 +90,26 @@ impl SpecimenConfig {
     }
 }
 
+/// A story's hysteretic law (`specimen.hysteresis.law`).
+#[derive(Clone, Copy, Debug, PartialEq, Eq)]
+pub enum HysteresisLaw {
+    /// Kinematic hardening.
+    Bilinear,
+    /// Bouc-Wen.
+    BoucWen,
+}
+eft_core::choice!(HysteresisLaw { Bilinear => "bilinear", BoucWen => "bouc-wen" });
+
+/// The valve's stages (`valve.stages`).
+#[derive(Clone, Copy, Debug, PartialEq, Eq)]
+pub enum Stages {
+    /// Two-stage valve: `alpha = Kd Gain1 / R Ve`.
+    Two,
+    /// Three-stage valve with its inner spool loop.
+    Three,
+}
+eft_core::choice!(Stages { Two => "two", Three => "three" });
+
 /// A hysteretic law for one story.
 #[derive(Clone, Debug, PartialEq, Serialize, Deserialize)]
 #[serde(deny_unknown_fields)]
@@ -97,7 +117,8 @@ pub struct HysteresisConfig {
     /// Story index (0 = the story on the ground).
     pub story: usize,
     /// "bilinear" (kinematic hardening) or "bouc-wen".
-    pub law: String,
+    #[serde(with = "choice")]
+    pub law: HysteresisLaw,
     /// Post-yield to initial stiffness ratio.
     pub post_yield_ratio: f64,
     /// Yield drift (m).
@@ -182,7 +203,8 @@ pub struct ValveConfig {
     #[serde(with = "choice")]
     pub flow: eft_core::FlowLaw,
     /// "two" or "three" stages.
-    pub stages: String,
+    #[serde(with = "choice")]
+    pub stages: Stages,
     /// Mechanical gain Kd (opening per ampere; "20 %/amp" = 20).
     pub kd_per_a: f64,
     /// Controller gain Gain1 (V/V).
@@ -212,19 +234,21 @@ impl Default for ValveConfig {
 impl ValveConfig {
     fn rated(preset: &str, gpm: f64, drive: eft_core::ValveDrive) -> Self {
         let (stages, kd, gain1, gain2, ksp, r) = match drive {
-            eft_core::ValveDrive::TwoStage { kd, gain1, r } => ("two", kd, gain1, 1.0, 0.0, r),
+            eft_core::ValveDrive::TwoStage { kd, gain1, r } => {
+                (Stages::Two, kd, gain1, 1.0, 0.0, r)
+            }
             eft_core::ValveDrive::ThreeStage {
                 kd,
                 gain1,
                 gain2,
                 ksp,
                 r,
-            } => ("three", kd, gain1, gain2, ksp, r),
+            } => (Stages::Three, kd, gain1, gain2, ksp, r),
         };
         ValveConfig {
             preset: preset.into(),
             flow: eft_core::FlowLaw::Linear,
-            stages: stages.into(),
+            stages,
             kd_per_a: kd,
             gain1,
             gain2,
@@ -262,25 +286,19 @@ impl ValveConfig {
 
     /// The core valve for supply pressure `ps`.
     pub fn to_core(&self, ps: f64) -> Result<eft_core::Valve, LabError> {
-        let drive = match self.stages.as_str() {
-            "two" => eft_core::ValveDrive::TwoStage {
+        let drive = match self.stages {
+            Stages::Two => eft_core::ValveDrive::TwoStage {
                 kd: self.kd_per_a,
                 gain1: self.gain1,
                 r: self.r_ohm,
             },
-            "three" => eft_core::ValveDrive::ThreeStage {
+            Stages::Three => eft_core::ValveDrive::ThreeStage {
                 kd: self.kd_per_a,
                 gain1: self.gain1,
                 gain2: self.gain2,
                 ksp: self.ksp_per_v,
                 r: self.r_ohm,
             },
-            other => {
-                return Err(LabError::field(
-                    "valve.stages",
-                    format!("\"{other}\" is not \"two\" or \"three\""),
-                ));
-            }
         };
         let law = self.flow;
         let q_max = q_max_from_rating(self.rated_flow_gpm * GPM, ps, self.rating_drop_pa);
@@ -728,23 +746,17 @@ impl LabConfig {
                     format!("story {} does not exist ({n} stories)", h.story),
                 ));
             };
-            story.law = match h.law.as_str() {
-                "bilinear" => eft_core::StoryLaw::Bilinear {
+            story.law = match h.law {
+                HysteresisLaw::Bilinear => eft_core::StoryLaw::Bilinear {
                     post_yield_ratio: h.post_yield_ratio,
                     yield_drift: h.yield_drift_m,
                 },
-                "bouc-wen" => eft_core::StoryLaw::BoucWen {
+                HysteresisLaw::BoucWen => eft_core::StoryLaw::BoucWen {
                     post_yield_ratio: h.post_yield_ratio,
                     yield_drift: h.yield_drift_m,
                     exponent: h.exponent,
                     beta_share: h.beta_share,
                 },
-                other => {
-                    return Err(LabError::field(
-                        "specimen.hysteresis.law",
-                        format!("\"{other}\" is not \"bilinear\" or \"bouc-wen\""),
-                    ));
-                }
             };
         }
         structure.validate().map_err(LabError::core)?;
