@@ -502,7 +502,9 @@ mod tests {
         let e = parse_csv("a,b\n1\n", "t.csv").unwrap_err().to_string();
         assert!(e.contains("t.csv:2"), "{e}");
         // An unclosed quote is an error naming its line, not the rest of the file in a cell.
-        let e = parse_csv("a,b\n1,\"x\n2,3\n", "t.csv").unwrap_err().to_string();
+        let e = parse_csv("a,b\n1,\"x\n2,3\n", "t.csv")
+            .unwrap_err()
+            .to_string();
         assert!(e.contains("t.csv:2") && e.contains("not closed"), "{e}");
     }
 
