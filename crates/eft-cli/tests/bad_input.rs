@@ -113,6 +113,20 @@ fn elcentro() -> String {
     p.display().to_string()
 }
 
+/// `eft run --record REC` under a 1 GB address-space limit, where an allocation sized from
+/// the input aborts instead of exiting 2.
+fn run_in_1_gb(row: &Row, rec: &str) -> Output {
+    Command::new("sh")
+        .arg("-c")
+        .arg(format!(
+            "ulimit -v 1000000 && exec '{}' run --record {rec} --out out.mcap --summary out.json",
+            env!("CARGO_BIN_EXE_eft")
+        ))
+        .current_dir(row.path())
+        .output()
+        .unwrap()
+}
+
 /// `eft run` on El Centro's first 0.2 s with config file `cfg` (TOML text).
 fn run_config(cfg: &str, words: &[&str]) {
     let row = Row::new();
@@ -278,15 +292,7 @@ fn r12_npts_of_10_to_the_12_allocates_nothing_big() {
     );
     let rec = row.write("huge.AT2", text);
     // Under a 1 GB address-space limit: preallocating from NPTS (8 TB) would abort, not exit 2.
-    let out = Command::new("sh")
-        .arg("-c")
-        .arg(format!(
-            "ulimit -v 1000000 && exec '{}' run --record {rec} --out out.mcap --summary out.json",
-            env!("CARGO_BIN_EXE_eft")
-        ))
-        .current_dir(row.path())
-        .output()
-        .unwrap();
+    let out = run_in_1_gb(&row, &rec);
     fails(&row, &out, 2, &["huge.AT2:", "1000000000000"], &[&rec]);
 }
 
@@ -852,15 +858,7 @@ fn r64_a_huge_dt_is_refused_before_any_allocation() {
     let row = Row::new();
     let text = at2(G_UNITS, "NPTS=    2, DT= 1E10 SEC,", &[" .1E-01 .2E-01"]);
     let rec = row.write("slow.AT2", text);
-    let out = Command::new("sh")
-        .arg("-c")
-        .arg(format!(
-            "ulimit -v 1000000 && exec '{}' run --record {rec} --out out.mcap --summary out.json",
-            env!("CARGO_BIN_EXE_eft")
-        ))
-        .current_dir(row.path())
-        .output()
-        .unwrap();
+    let out = run_in_1_gb(&row, &rec);
     fails(
         &row,
         &out,
