@@ -255,7 +255,7 @@ fn run_n<const N: usize>(
                 }
                 Ok(())
             };
-            pace(options, N, rate, periods, &names, body)
+            pace(options, N, rate, periods, &names, &mut { body })
         }
         Mode::ControllerOnly => {
             let command = setup.command()?;
@@ -293,7 +293,7 @@ fn run_n<const N: usize>(
                 synth.advance();
                 Ok(())
             };
-            pace(options, N, rate, periods, &names, body)
+            pace(options, N, rate, periods, &names, &mut { body })
         }
     }
 }
@@ -353,17 +353,17 @@ impl<const N: usize> SyntheticMeasurements<N> {
 
 /// The paced loop: `periods` periods of `body`, which writes its values into the slice it
 /// is given (after the timing columns), each streamed to the writer thread.
-fn pace<F>(
+// `body` is a trait object so the loop, its threads and its writer are compiled once, not
+// once per mass count and mode (that halved eft-rt's release build); one indirect call per
+// period costs nanoseconds against a period of hundreds of microseconds.
+fn pace(
     options: &RtOptions,
     masses: usize,
     rate: f64,
     periods: usize,
     names: &[String],
-    mut body: F,
-) -> Result<RtReport, LabError>
-where
-    F: FnMut(&mut [f64]) -> Result<(), LabError>,
-{
+    body: &mut dyn FnMut(&mut [f64]) -> Result<(), LabError>,
+) -> Result<RtReport, LabError> {
     let period_ns = (1e9 / rate).round() as u64;
     let width = TIMING_COLUMNS.len() + names.len();
     let mut header: Vec<&str> = TIMING_COLUMNS.to_vec();
