@@ -32,16 +32,6 @@ impl<const N: usize> Plant<N> {
         self.structure.is_linear() && self.valves.iter().all(|v| v.law == FlowLaw::Linear)
     }
 
-    /// Actuator forces `A p` (N).
-    #[inline]
-    pub fn forces(&self, s: &PlantState<N>) -> [f64; N] {
-        let mut f = [0.0; N];
-        for ((fi, a), p) in f.iter_mut().zip(self.actuators.iter()).zip(s.p.iter()) {
-            *fi = a.area * p;
-        }
-        f
-    }
-
     /// The hydraulics of each actuator with its valve.
     pub fn hydraulics(&self) -> Hydraulics<N> {
         Hydraulics::new(&self.actuators, &self.valves)
