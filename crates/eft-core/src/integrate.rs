@@ -235,40 +235,46 @@ pub struct Propagator<const N: usize> {
     used: [bool; INPUT_KINDS],
 }
 
-fn input<const N: usize>(inputs: &StepInputs<N>, kind: usize) -> &[f64; N] {
-    match kind {
-        0 => &inputs.held,
-        1 => &inputs.start.force,
-        2 => &inputs.start.force_rate,
-        3 => &inputs.start.velocity,
-        4 => &inputs.start.acceleration,
-        5 => &inputs.end.force,
-        6 => &inputs.end.force_rate,
-        7 => &inputs.end.velocity,
-        _ => &inputs.end.acceleration,
-    }
+/// The input kinds of `inputs` in the map's order (see [`INPUT_KINDS`]).
+#[inline(always)]
+fn inputs_of<const N: usize>(u: &StepInputs<N>) -> [&[f64; N]; INPUT_KINDS] {
+    let (s, e) = (&u.start, &u.end);
+    [
+        &u.held,
+        &s.force,
+        &s.force_rate,
+        &s.velocity,
+        &s.acceleration,
+        &e.force,
+        &e.force_rate,
+        &e.velocity,
+        &e.acceleration,
+    ]
 }
 
-fn input_mut<const N: usize>(inputs: &mut StepInputs<N>, kind: usize) -> &mut [f64; N] {
-    match kind {
-        0 => &mut inputs.held,
-        1 => &mut inputs.start.force,
-        2 => &mut inputs.start.force_rate,
-        3 => &mut inputs.start.velocity,
-        4 => &mut inputs.start.acceleration,
-        5 => &mut inputs.end.force,
-        6 => &mut inputs.end.force_rate,
-        7 => &mut inputs.end.velocity,
-        _ => &mut inputs.end.acceleration,
+/// Inputs that are zero except entry `j` of input kind `kind`, which is 1.
+fn unit_input<const N: usize>(kind: usize, j: usize) -> StepInputs<N> {
+    let mut u = StepInputs {
+        held: [0.0; N],
+        start: CommandSample::ZERO,
+        end: CommandSample::ZERO,
+    };
+    let (s, e) = (&mut u.start, &mut u.end);
+    let kinds = [
+        &mut u.held,
+        &mut s.force,
+        &mut s.force_rate,
+        &mut s.velocity,
+        &mut s.acceleration,
+        &mut e.force,
+        &mut e.force_rate,
+        &mut e.velocity,
+        &mut e.acceleration,
+    ];
+    if let Some(entry) = kinds.into_iter().nth(kind).and_then(|v| v.get_mut(j)) {
+        *entry = 1.0;
     }
-}
-
-fn block_of_mut<const N: usize>(s: &mut PlantState<N>, b: usize) -> &mut [f64; N] {
-    match b {
-        0 => &mut s.x,
-        1 => &mut s.v,
-        _ => &mut s.p,
-    }
+    u
 }
 
 /// Columns of a linear map on (x, v, p): `advance` applied to each unit state.
@@ -279,7 +285,11 @@ fn state_columns<const N: usize>(
     for (block, cols) in phi.iter_mut().enumerate() {
         for (j, col) in cols.iter_mut().enumerate() {
             let mut s = PlantState::ZERO;
-            if let Some(e) = block_of_mut(&mut s, block).get_mut(j) {
+            if let Some(e) = [&mut s.x, &mut s.v, &mut s.p]
+                .into_iter()
+                .nth(block)
+                .and_then(|b| b.get_mut(j))
+            {
                 *e = 1.0;
             }
             advance(&mut s);
@@ -305,10 +315,7 @@ impl<const N: usize> Propagator<N> {
         let mut gamma = [[[[0.0; N]; 3]; N]; INPUT_KINDS];
         for (kind, cols) in gamma.iter_mut().enumerate() {
             for (j, col) in cols.iter_mut().enumerate() {
-                let mut u = zero_inputs;
-                if let Some(e) = input_mut(&mut u, kind).get_mut(j) {
-                    *e = 1.0;
-                }
+                let u = unit_input(kind, j);
                 let mut s = PlantState::ZERO;
                 rk4_step(&mut s, h, &u, f);
                 *col = linear_part(&s);
@@ -329,9 +336,10 @@ impl<const N: usize> Propagator<N> {
         for (cols, x) in self.phi.iter().zip(xs.iter()) {
             add_columns(&mut next, cols, x);
         }
-        for (kind, (cols, used)) in self.gamma.iter().zip(self.used.iter()).enumerate() {
+        let kinds = inputs_of(inputs);
+        for ((cols, used), u) in self.gamma.iter().zip(self.used.iter()).zip(kinds) {
             if *used {
-                add_columns(&mut next, cols, input(inputs, kind));
+                add_columns(&mut next, cols, u);
             }
         }
         set_linear_part(s, &next);
@@ -367,10 +375,7 @@ impl<const N: usize> HeldPropagator<N> {
         });
         let mut gamma = [[[0.0; N]; 3]; N];
         for (j, col) in gamma.iter_mut().enumerate() {
-            let mut u = zero_inputs;
-            if let Some(e) = u.held.get_mut(j) {
-                *e = 1.0;
-            }
+            let u = unit_input(0, j);
             let mut s = PlantState::ZERO;
             for _ in 0..substeps {
                 step.apply(&mut s, &u);
