@@ -120,7 +120,9 @@ fn blocks_of<const N: usize>(map: impl Fn(&mut PlantState<N>, &StepInputs<N>)) -
                 &mut u.end.velocity,
                 &mut u.end.acceleration,
             ];
-            slots.into_iter().nth(k).map(|v| v[j] = 1.0);
+            if let Some(v) = slots.into_iter().nth(k) {
+                v[j] = 1.0;
+            }
             let mut s = PlantState::ZERO;
             map(&mut s, &u);
             for (b, rows) in [s.x, s.v, s.p].iter().enumerate() {

@@ -165,7 +165,8 @@ fn build_n<const N: usize>(
     config.integrator = Integrator::Rk4;
     let clock = config.clock;
     config.clock.substeps = clock.substeps.max(1).saturating_mul(1 << 16);
-    let mut sim = setup.simulation_with(Rest)?;
+    // RK4 only (set above), so no propagator storage.
+    let mut sim = setup.simulation_with::<eft_core::RungeKuttaOnly, _>(Rest)?;
     let config = &setup.config;
     for i in 0..N {
         if let Some(c) = sim.controller_mut(i) {

@@ -153,6 +153,9 @@ pub enum Error {
     /// The propagator was asked for, but the model is nonlinear (nonlinear flow, hysteretic
     /// stories, or the nonlinear correction inside an analog loop).
     PropagatorNeedsLinearModel,
+    /// The propagator was asked for, but the simulation was built without its storage
+    /// ([`crate::sim::RungeKuttaOnly`], the std layer's choice above 24 masses).
+    PropagatorNotStored,
     /// A caller-provided buffer has the wrong length.
     BufferLength {
         /// Which buffer (its argument name).
@@ -213,6 +216,12 @@ impl fmt::Display for Error {
                 f,
                 "the propagator integrates linear models only; use the RK4 integrator for \
                  nonlinear flow, hysteretic stories or an analog nonlinear correction"
+            ),
+            Error::PropagatorNotStored => write!(
+                f,
+                "the propagator is kept only for simulations of at most {} masses (above, \
+                 RK4 is faster); use the auto or RK4 integrator",
+                crate::sim::PROPAGATOR_MAX_N
             ),
             Error::BufferLength {
                 name,

@@ -46,7 +46,10 @@ pub use hysteresis::StoryLaw;
 pub use interlock::{Limit, Limits, Trip};
 pub use plant::Plant;
 pub use sensors::{DELAY_CAPACITY, SensorParams};
-pub use sim::{Clock, Config, Integrator, Sample, SensorSet, Simulation, Timing};
+pub use sim::{
+    Clock, Config, Dense, Integrator, LinearMap, PropagatorStore, RungeKuttaOnly, Sample,
+    SensorSet, Simulation, Timing,
+};
 pub use state::{DIVERGENCE_FACTOR, OutOfBounds, PlantState, StateBounds};
 pub use structure::{Rayleigh, Story, Structure};
 

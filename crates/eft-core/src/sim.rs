@@ -485,16 +485,64 @@ impl<const N: usize, M: DriveMode, const LS: bool, const LF: bool> Derivative<N>
 
 /// How a linear model is advanced without RK4.
 #[derive(Clone, Copy, Debug)]
-enum Linear<const N: usize> {
+pub enum LinearMap<const N: usize> {
     /// One map per substep (analog timing: the command inputs change every substep).
     Substep(Propagator<N>),
     /// One map per controller period (digital and mixed timing: only held volts).
     Period(HeldPropagator<N>),
 }
 
-/// A running closed-loop simulation driven by command source `C`.
+/// Where a [`Simulation`] keeps the dense propagator of a linear model: [`Dense`] inline
+/// (36 N^2 floats, 166 kB at N = 24), or nowhere ([`RungeKuttaOnly`], which always integrates
+/// with RK4). The storage is a type so that it costs nothing where it is not used.
+pub trait PropagatorStore<const N: usize>:
+    Clone + core::fmt::Debug + Send + Sync + 'static
+{
+    /// Whether this store can hold a propagator.
+    const HOLDS: bool;
+    /// A store holding `map` (`None` from a store that holds none).
+    fn holding(map: Option<LinearMap<N>>) -> Self;
+    /// The propagator held, if any.
+    fn map(&self) -> Option<&LinearMap<N>>;
+}
+
+/// A propagator kept inline in the simulation: the default, and what
+/// [`Integrator::Propagator`] needs.
+#[derive(Clone, Copy, Debug)]
+pub struct Dense<const N: usize>(Option<LinearMap<N>>);
+
+impl<const N: usize> PropagatorStore<N> for Dense<N> {
+    const HOLDS: bool = true;
+    fn holding(map: Option<LinearMap<N>>) -> Self {
+        Dense(map)
+    }
+    #[inline(always)]
+    fn map(&self) -> Option<&LinearMap<N>> {
+        self.0.as_ref()
+    }
+}
+
+/// No propagator storage: [`Integrator::Auto`] integrates with RK4 and
+/// [`Integrator::Propagator`] is refused. For simulations of many masses, where the dense
+/// map would be larger than the rest of the simulation and slower than RK4.
+#[derive(Clone, Copy, Debug)]
+pub struct RungeKuttaOnly;
+
+impl<const N: usize> PropagatorStore<N> for RungeKuttaOnly {
+    const HOLDS: bool = false;
+    fn holding(_: Option<LinearMap<N>>) -> Self {
+        RungeKuttaOnly
+    }
+    #[inline(always)]
+    fn map(&self) -> Option<&LinearMap<N>> {
+        None
+    }
+}
+
+/// A running closed-loop simulation driven by command source `C`, keeping its propagator
+/// in `S` ([`Dense`] unless named).
 #[derive(Clone, Debug)]
-pub struct Simulation<const N: usize, C> {
+pub struct Simulation<const N: usize, C, S = Dense<N>> {
     model: Model<N>,
     command: C,
     state: PlantState<N>,
@@ -510,7 +558,7 @@ pub struct Simulation<const N: usize, C> {
     limits: [Limits; N],
     bounds: [StateBounds; N],
     trip: Option<Trip>,
-    propagator: Option<Linear<N>>,
+    propagator: S,
     fastest_eigenvalue: f64,
     /// Offsets `(s1, s2)` of the window where a sample's output acts.
     window: (f64, f64),
@@ -530,8 +578,16 @@ fn invalid(field: Field, index: usize, value: f64, expected: &'static str) -> Er
 }
 
 impl<const N: usize, C: Command<N>> Simulation<N, C> {
-    /// Validate `config`, check RK4 stability, and start at rest at t = 0.
+    /// Validate `config`, check RK4 stability, and start at rest at t = 0, with the
+    /// propagator's storage inline ([`Dense`]).
     pub fn new(config: &Config<N>, command: C) -> Result<Self, Error> {
+        Self::with_store(config, command)
+    }
+}
+
+impl<const N: usize, C: Command<N>, S: PropagatorStore<N>> Simulation<N, C, S> {
+    /// [`Simulation::new`] with the propagator kept in `S`.
+    pub fn with_store(config: &Config<N>, command: C) -> Result<Self, Error> {
         config.plant.validate()?;
         let clock = config.clock;
         if !(clock.rate.is_finite() && clock.rate > 0.0) {
@@ -617,24 +673,26 @@ impl<const N: usize, C: Command<N>> Simulation<N, C> {
         let use_propagator = match config.integrator {
             Integrator::Rk4 => false,
             Integrator::Auto => {
-                linear
+                S::HOLDS
+                    && linear
                     && N <= match clock.timing {
                         Timing::Analog => PROPAGATOR_MAX_N_ANALOG,
                         Timing::Digital | Timing::Mixed => PROPAGATOR_MAX_N,
                     }
             }
-            Integrator::Propagator if linear => true,
-            Integrator::Propagator => return Err(Error::PropagatorNeedsLinearModel),
+            Integrator::Propagator if !linear => return Err(Error::PropagatorNeedsLinearModel),
+            Integrator::Propagator if !S::HOLDS => return Err(Error::PropagatorNotStored),
+            Integrator::Propagator => true,
         };
-        let propagator = use_propagator.then(|| {
+        let propagator = S::holding(use_propagator.then(|| {
             let step = Propagator::build(substep, &deriv);
             match clock.timing {
-                Timing::Analog => Linear::Substep(step),
+                Timing::Analog => LinearMap::Substep(step),
                 Timing::Digital | Timing::Mixed => {
-                    Linear::Period(HeldPropagator::compose(&step, clock.substeps / inner))
+                    LinearMap::Period(HeldPropagator::compose(&step, clock.substeps / inner))
                 }
             }
-        });
+        }));
         let mut sensors = [[Sensor::new(SensorParams::IDEAL, 0); 4]; N];
         for (i, row) in sensors.iter_mut().enumerate() {
             let set = &config.sensors[i];
@@ -704,7 +762,7 @@ impl<const N: usize, C: Command<N>> Simulation<N, C> {
 
     /// Whether the precomputed propagator advances the plant.
     pub fn uses_propagator(&self) -> bool {
-        self.propagator.is_some()
+        self.propagator.map().is_some()
     }
 
     /// The fastest eigenvalue magnitude (1/s) the stability check found.
@@ -982,12 +1040,12 @@ impl<const N: usize, C: Command<N>> Simulation<N, C> {
             return;
         }
         if !safe {
-            match &self.propagator {
-                Some(Linear::Period(p)) => {
+            match self.propagator.map() {
+                Some(LinearMap::Period(p)) => {
                     p.apply(&mut self.state, held);
                     return;
                 }
-                Some(Linear::Substep(p)) => {
+                Some(LinearMap::Substep(p)) => {
                     let mut inputs = StepInputs {
                         held: *held,
                         start: cmd,
@@ -1021,8 +1079,8 @@ impl<const N: usize, C: Command<N>> Simulation<N, C> {
         let substeps = self.substeps / self.inner;
         for _ in 0..self.inner {
             let drive = self.inner_loop_volts(&self.state, reference);
-            match &self.propagator {
-                Some(Linear::Period(p)) => p.apply(&mut self.state, &drive),
+            match self.propagator.map() {
+                Some(LinearMap::Period(p)) => p.apply(&mut self.state, &drive),
                 _ => self.rk4_held(&drive, substeps),
             }
         }

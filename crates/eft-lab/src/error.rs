@@ -6,11 +6,13 @@ use std::path::Path;
 use crate::record::RecordError;
 
 /// What went wrong in a run, a config, a record or an output.
-#[derive(Debug)]
+#[derive(Debug, thiserror::Error)]
 pub enum LabError {
     /// A record could not be read.
-    Record(RecordError),
+    #[error(transparent)]
+    Record(#[from] RecordError),
     /// A configuration file does not parse or has unknown keys (the message names the line).
+    #[error("{path}: {message}")]
     Config {
         /// The file.
         path: String,
@@ -18,6 +20,7 @@ pub enum LabError {
         message: String,
     },
     /// A configuration value is out of range.
+    #[error("config `{key}`: {message}")]
     Field {
         /// The key, as `section.key`.
         key: String,
@@ -25,10 +28,16 @@ pub enum LabError {
         message: String,
     },
     /// The run stopped: divergence or a step RK4 cannot integrate.
+    #[error("{0}")]
     Numerical(eft_core::Error),
     /// An interlock tripped and the caller asked for trips to be errors.
+    #[error(
+        "interlock tripped: {} limit on actuator {} at t = {:.6} s ({} beyond {})",
+        .0.limit.name(), .0.actuator, .0.time, .0.value, .0.threshold
+    )]
     Interlock(eft_core::Trip),
     /// Reading or writing a file failed.
+    #[error("{path}: {source}")]
     Io {
         /// The file.
         path: String,
@@ -36,11 +45,13 @@ pub enum LabError {
         source: std::io::Error,
     },
     /// An output file exists and overwriting was not asked for.
+    #[error("{path}: already exists")]
     OutputExists {
         /// The file.
         path: String,
     },
     /// A bug: something that cannot happen did.
+    #[error("internal error: {0}")]
     Internal(String),
 }
 
@@ -105,11 +116,16 @@ impl LabError {
                 key: config_key(field).into(),
                 message: format!("{value} at index {index} is invalid (expected {expected})"),
             },
-            eft_core::Error::NoExpectedResponse { .. }
-            | eft_core::Error::PropagatorNeedsLinearModel => LabError::Field {
+            eft_core::Error::NoExpectedResponse { .. } => LabError::Field {
                 key: "controller".into(),
                 message: e.to_string(),
             },
+            eft_core::Error::PropagatorNeedsLinearModel | eft_core::Error::PropagatorNotStored => {
+                LabError::Field {
+                    key: "controller.integrator".into(),
+                    message: e.to_string(),
+                }
+            }
             other => LabError::Numerical(other),
         }
     }
@@ -142,46 +158,5 @@ fn config_key(field: eft_core::Field) -> &'static str {
         F::Interlock => "interlocks",
         F::Record => "record",
         F::Buffer => "buffer",
-    }
-}
-
-impl fmt::Display for LabError {
-    fn fmt(&self, f: &mut fmt::Formatter<'_>) -> fmt::Result {
-        match self {
-            LabError::Record(e) => write!(f, "{e}"),
-            LabError::Config { path, message } => write!(f, "{path}: {message}"),
-            LabError::Field { key, message } => write!(f, "config `{key}`: {message}"),
-            LabError::Numerical(e) => write!(f, "{e}"),
-            LabError::Interlock(t) => write!(
-                f,
-                "interlock tripped: {} limit on actuator {} at t = {:.6} s ({} beyond {})",
-                t.limit.name(),
-                t.actuator,
-                t.time,
-                t.value,
-                t.threshold
-            ),
-            LabError::Io { path, source } => write!(f, "{path}: {source}"),
-            LabError::OutputExists { path } => {
-                write!(f, "{path}: already exists")
-            }
-            LabError::Internal(m) => write!(f, "internal error: {m}"),
-        }
-    }
-}
-
-impl std::error::Error for LabError {
-    fn source(&self) -> Option<&(dyn std::error::Error + 'static)> {
-        match self {
-            LabError::Record(e) => Some(e),
-            LabError::Io { source, .. } => Some(source),
-            _ => None,
-        }
-    }
-}
-
-impl From<RecordError> for LabError {
-    fn from(e: RecordError) -> Self {
-        LabError::Record(e)
     }
 }

@@ -41,4 +41,7 @@ pub mod stack;
 pub mod stream;
 pub mod studies;
 
+/// The core, for the paths in [`with_masses!`]' expansion.
+#[doc(hidden)]
+pub use eft_core as __core;
 pub use record::{Format, Provenance, ReadOptions, Record, RecordError, Units};

@@ -254,10 +254,10 @@ pub fn run_all(record: &Record, variants: &[Variant]) -> Result<Vec<RunOutput>, 
 
 /// Run `config` on `record` for the record's duration.
 pub fn run(record: &Record, config: &LabConfig, variant: &str) -> Result<RunOutput, LabError> {
-    crate::dispatch::with_masses!(config.masses(), run_n(record, config, variant))
+    crate::dispatch::with_masses!(config.masses(), store run_n(record, config, variant))
 }
 
-fn run_n<const N: usize>(
+fn run_n<const N: usize, S: eft_core::PropagatorStore<N>>(
     record: &Record,
     config: &LabConfig,
     variant: &str,
@@ -269,7 +269,7 @@ fn run_n<const N: usize>(
     // The metrics compare with the true structure's expected response.
     let truth = setup.true_response()?;
     let (x_exp, v_exp, _) = &*truth;
-    let mut sim = setup.simulation()?;
+    let mut sim = setup.simulation::<S>()?;
     let mut sig = Signals {
         dt,
         time: Vec::with_capacity(steps),

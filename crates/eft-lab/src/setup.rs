@@ -4,7 +4,7 @@
 
 use std::borrow::Cow;
 
-use eft_core::{Command, ExpectedResponse, GroundMotion, Signal, Simulation};
+use eft_core::{Command, ExpectedResponse, GroundMotion, PropagatorStore, Signal, Simulation};
 
 use crate::config::LabConfig;
 use crate::error::LabError;
@@ -167,15 +167,21 @@ impl<'r, const N: usize> Setup<'r, N> {
         }
     }
 
-    /// The simulation on [`Setup::command`].
-    pub fn simulation(&self) -> Result<Simulation<N, GroundMotion<'_, N>>, LabError> {
+    /// The simulation on [`Setup::command`], keeping its propagator in `S` (the store
+    /// [`with_masses!`](crate::with_masses)`(n, store f(..))` passes for N).
+    pub fn simulation<S: PropagatorStore<N>>(
+        &self,
+    ) -> Result<Simulation<N, GroundMotion<'_, N>, S>, LabError> {
         self.simulation_with(self.command()?)
     }
 
     /// The simulation of this configuration driven by another `command` (the Python
     /// stepper's streamed and owned commands).
-    pub fn simulation_with<C: Command<N>>(&self, command: C) -> Result<Simulation<N, C>, LabError> {
-        Simulation::new(&self.config, command).map_err(LabError::core)
+    pub fn simulation_with<S: PropagatorStore<N>, C: Command<N>>(
+        &self,
+        command: C,
+    ) -> Result<Simulation<N, C, S>, LabError> {
+        Simulation::with_store(&self.config, command).map_err(LabError::core)
     }
 }
 
@@ -186,15 +192,15 @@ pub const MAX_PERIODS: usize = 1 << 32;
 /// Check `config` completely without a record: every value, and that RK4 can integrate its
 /// loop (a set-up on two samples of rest).
 pub fn validate(config: &LabConfig) -> Result<(), LabError> {
-    crate::dispatch::with_masses!(config.masses(), validate_n(config))
+    crate::dispatch::with_masses!(config.masses(), store validate_n(config))
 }
 
-fn validate_n<const N: usize>(config: &LabConfig) -> Result<(), LabError> {
+fn validate_n<const N: usize, S: PropagatorStore<N>>(config: &LabConfig) -> Result<(), LabError> {
     let rest = [0.0; 2];
     let dt = controller_period(config.controller.rate_hz)?;
     Setup::<N>::on_samples(config, dt, &rest)?
         .with_expected()?
-        .simulation()?;
+        .simulation::<S>()?;
     Ok(())
 }
 

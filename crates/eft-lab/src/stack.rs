@@ -1,13 +1,14 @@
 //! Deep enough stacks for simulations of many masses.
 //!
 //! eft-core keeps every array inline (`no_std`, no allocation), so a `Simulation<50, _>`
-//! with its propagator slot is about 0.7 MB, and building it holds several of those at
-//! once: setting up a 50-mass run needs about 5 MB of stack, its linear analysis about 7
-//! (release frames, docs/numerical-safety.md).
-//! That is more than the 2 MiB of a std or rayon thread (and than the 512 KiB of a
-//! secondary thread on macOS), so every entry point that builds a simulation runs on a
-//! thread of [`SIMULATION_STACK`] bytes: the pools eft-lab creates get it from [`pool`],
-//! any other caller's work moves to a scoped thread of that size ([`on_simulation_stack`]).
+//! is about 0.28 MB (it carries no propagator above 24 masses, `crate::dispatch`) and a
+//! `Simulation<20, _>` with its propagator 0.23 MB; building one holds several copies.
+//! Measured (docs/numerical-safety.md): release builds set up and run 50 masses in a 2 MiB
+//! stack but not in 1 MiB, debug builds need 4 MiB. That is more than the 512 KiB of a
+//! secondary thread on macOS and leaves no margin on a 2 MiB rayon worker, so every entry
+//! point that builds a simulation runs on a thread of [`SIMULATION_STACK`] bytes: the pools
+//! eft-lab creates get it from [`pool`], any other caller's work moves to a scoped thread
+//! of that size ([`on_simulation_stack`]).
 
 use std::cell::Cell;
 
@@ -15,7 +16,7 @@ use crate::error::LabError;
 
 /// Stack size of every thread that builds or steps a simulation (bytes); reserved
 /// address space, committed only as far as it is used.
-pub const SIMULATION_STACK: usize = 16 << 20;
+pub const SIMULATION_STACK: usize = 4 << 20;
 
 thread_local! {
     /// Whether this thread was created with [`SIMULATION_STACK`].

@@ -66,7 +66,7 @@ pub fn run_to_mcap(
     path: &Path,
     options: &McapOptions,
 ) -> Result<(StreamSummary, u64), LabError> {
-    crate::dispatch::with_masses!(config.masses(), run_n(record, config, path, options))
+    crate::dispatch::with_masses!(config.masses(), store run_n(record, config, path, options))
 }
 
 /// The MCAP writer over the temporary output file.
@@ -79,7 +79,7 @@ fn mcap_error(path: &Path, e: mcap::McapError) -> LabError {
     }
 }
 
-fn run_n<const N: usize>(
+fn run_n<const N: usize, S: eft_core::PropagatorStore<N>>(
     record: &Record,
     config: &LabConfig,
     path: &Path,
@@ -110,7 +110,7 @@ fn run_n<const N: usize>(
         cfg.clock.substeps.max(1),
     )
     .map_err(LabError::core)?;
-    let mut sim = setup.simulation()?;
+    let mut sim = setup.simulation::<S>()?;
 
     let out = crate::output::AtomicFile::create(path, options.overwrite)?;
     let err = |e| mcap_error(path, e);

@@ -125,3 +125,48 @@ fn every_listed_key_reads_back_and_sets_to_itself() {
         assert_eq!(c, cfg, "{key}");
     }
 }
+
+/// A linear shear building of `n` masses with the paper's story at every floor.
+fn building(n: usize) -> LabConfig {
+    let mut c = LabConfig::default();
+    c.set("specimen.preset", toml::Value::from("custom"))
+        .unwrap();
+    let s = &mut c.specimen;
+    s.masses_kg = vec![7940.0; n];
+    s.story_stiffness_n_per_m = vec![11.8e6 * (n * n) as f64; n];
+    s.story_damping_n_s_per_m = vec![12200.0; n];
+    c
+}
+
+#[test]
+fn the_propagator_is_stored_up_to_twenty_masses_and_refused_by_name_above() {
+    let rec = record(0.01, 5);
+    // Auto picks the propagator for a linear building under digital timing up to
+    // PROPAGATOR_MAX_N = 24, so where the 20-mass run does not use it, it was not stored.
+    let twenty = eft_lab::run::run(&rec, &building(20), "run").unwrap();
+    assert!(twenty.summary.propagator);
+    let mut rk4 = building(20);
+    rk4.set("controller.integrator", toml::Value::from("rk4"))
+        .unwrap();
+    let by_rk4 = eft_lab::run::run(&rec, &rk4, "run").unwrap();
+    assert!(!by_rk4.summary.propagator);
+    // The two integrate the same RK4 map, so they agree to rounding (independent paths:
+    // a precomputed 60 x 60 map against four derivative evaluations per substep).
+    let (a, b) = (&twenty.signals.masses[19].x, &by_rk4.signals.masses[19].x);
+    let scale = b.iter().fold(0.0f64, |m, v| m.max(v.abs()));
+    assert!(scale > 0.0);
+    for (p, q) in a.iter().zip(b) {
+        assert!((p - q).abs() <= 1e-9 * scale, "{p} vs {q}");
+    }
+    // From 25 masses the simulation carries no propagator: auto integrates with RK4 and an
+    // explicit request is refused naming the key.
+    let mut explicit = building(25);
+    let auto = eft_lab::run::run(&rec, &explicit, "run").unwrap();
+    assert!(!auto.summary.propagator);
+    explicit
+        .set("controller.integrator", toml::Value::from("propagator"))
+        .unwrap();
+    let e = eft_lab::run::run(&rec, &explicit, "run").unwrap_err();
+    assert!(e.to_string().contains("at most 24 masses"), "{e}");
+    assert_eq!(field_key(e), "controller.integrator");
+}

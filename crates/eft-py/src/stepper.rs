@@ -185,7 +185,7 @@ trait Loop: Send {
     fn record_periods(&self) -> Option<u64>;
 }
 
-impl<const N: usize> Loop for Simulation<N, LoopCommand<N>> {
+impl<const N: usize, S: eft_core::PropagatorStore<N>> Loop for Simulation<N, LoopCommand<N>, S> {
     fn step_row(&mut self, ground: Option<&[f64]>, row: &mut [f64]) -> Result<bool, LabError> {
         if let (LoopCommand::Stream(c), Some(samples)) = (self.command(), ground) {
             let mut ahead = c.ahead.borrow_mut();
@@ -260,7 +260,7 @@ enum Source<'a> {
 }
 
 /// The loop of `config` for N masses.
-fn build<const N: usize>(
+fn build<const N: usize, S: eft_core::PropagatorStore<N>>(
     config: &LabConfig,
     source: Source<'_>,
 ) -> Result<Box<dyn Loop>, LabError> {
@@ -274,7 +274,7 @@ fn build<const N: usize>(
                 ahead: RefCell::new(Vec::with_capacity(eft_core::DELAY_CAPACITY + 2)),
                 caller_supplies_expected: controller_only,
             });
-            Ok(Box::new(setup.simulation_with(command)?))
+            Ok(Box::new(setup.simulation_with::<S, _>(command)?))
         }
         Source::Record(record) => {
             // The same periods and expected response as `eft_lab::run::run`; the command
@@ -291,7 +291,7 @@ fn build<const N: usize>(
                 acceleration,
                 periods: setup.periods as u64,
             });
-            Ok(Box::new(setup.simulation_with(command)?))
+            Ok(Box::new(setup.simulation_with::<S, _>(command)?))
         }
     }
 }
@@ -300,7 +300,7 @@ fn build<const N: usize>(
 /// same supported counts, on a thread with the stack N masses need);
 /// `test_stepper_supports_every_mass_count` builds a stepper for each of them.
 fn build_any(config: &LabConfig, source: Source<'_>) -> Result<Box<dyn Loop>, LabError> {
-    eft_lab::with_masses!(config.masses(), build(config, source))
+    eft_lab::with_masses!(config.masses(), store build(config, source))
 }
 
 /// A per-actuator value as Python sees it: a float for one mass, a tuple otherwise.

@@ -199,10 +199,10 @@ const TIMING_COLUMNS: [&str; 3] = ["period", "wake_latency_ns", "compute_ns"];
 /// Run `config` on `record` paced in real time at the configured controller rate.
 pub fn run(record: &Record, config: &LabConfig, options: &RtOptions) -> Result<RtReport, LabError> {
     eft_lab::config::validate(config)?;
-    eft_lab::with_masses!(config.masses(), run_n(record, config, options))
+    eft_lab::with_masses!(config.masses(), store run_n(record, config, options))
 }
 
-fn run_n<const N: usize>(
+fn run_n<const N: usize, S: eft_core::PropagatorStore<N>>(
     record: &Record,
     config: &LabConfig,
     options: &RtOptions,
@@ -235,7 +235,7 @@ fn run_n<const N: usize>(
             // As `run::run`: the expected response at the controller rate, computed before
             // the test, covering every period paced.
             let setup = setup.with_expected()?;
-            let mut sim = setup.simulation()?;
+            let mut sim = setup.simulation::<S>()?;
             let mut names = vec!["time_s".to_string()];
             for i in 0..N {
                 for name in ["force_cmd", "force", "x", "v", "error_volts"] {
