@@ -170,3 +170,27 @@ fn the_propagator_is_stored_up_to_twenty_masses_and_refused_by_name_above() {
     assert!(e.to_string().contains("at most 24 masses"), "{e}");
     assert_eq!(field_key(e), "controller.integrator");
 }
+
+#[test]
+fn every_key_has_its_doc_comment_and_nothing_else_is_documented() {
+    let docs = eft_lab::config::field_docs();
+    let keys = LabConfig::default().keys().unwrap();
+    let documented: Vec<&String> = docs.keys().collect();
+    let mut listed: Vec<&String> = keys.iter().collect();
+    listed.sort();
+    assert_eq!(documented, listed);
+    for (key, doc) in &docs {
+        assert!(doc.len() > 8, "{key}: {doc:?}");
+    }
+    // The text is the field's doc comment, lines joined (config/mod.rs, ControllerConfig
+    // and SensorConfig), under every sensor channel alike.
+    assert_eq!(
+        docs["controller.seed"], "Seed of the sensor noise.",
+        "controller.seed"
+    );
+    assert_eq!(
+        docs["sensors.lvdt.bits"],
+        docs["sensors.accelerometer.bits"]
+    );
+    assert!(docs["sensors.lvdt.bits"].starts_with("ADC bits"));
+}

@@ -22,3 +22,10 @@ pub(crate) fn deserialize<'de, T: Choice, D: Deserializer<'de>>(d: D) -> Result<
     let name = String::deserialize(d)?;
     parse(&name).map_err(serde::de::Error::custom)
 }
+
+/// The JSON Schema of a `T` in TOML: one of its names
+/// (`#[schemars(schema_with = "choice::schema::<T>")]`).
+pub(crate) fn schema<T: Choice>(_: &mut schemars::SchemaGenerator) -> schemars::Schema {
+    let names: Vec<&str> = T::ALL.iter().map(|c| c.name()).collect();
+    schemars::json_schema!({ "type": "string", "enum": names })
+}

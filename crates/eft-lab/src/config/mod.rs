@@ -15,7 +15,7 @@ use serde::{Deserialize, Serialize};
 use crate::error::LabError;
 
 /// The whole configuration of a run.
-#[derive(Clone, Debug, PartialEq, Serialize, Deserialize)]
+#[derive(Clone, Debug, PartialEq, Serialize, Deserialize, schemars::JsonSchema)]
 #[serde(deny_unknown_fields, default)]
 pub struct LabConfig {
     /// The structure under test.
@@ -46,20 +46,22 @@ impl Default for LabConfig {
 }
 
 /// The specimen: a shear building of N lumped masses (N = 1 is the paper's SDOF).
-#[derive(Clone, Debug, PartialEq, Serialize, Deserialize)]
+#[derive(Clone, Debug, PartialEq, Serialize, Deserialize, schemars::JsonSchema)]
 #[serde(deny_unknown_fields, default)]
 pub struct SpecimenConfig {
     /// Preset the section starts from: "paper" (Table 1) or "custom".
     pub preset: String,
-    /// Lumped mass of each floor (kg), bottom first.
+    /// Lumped mass of each floor, bottom first (kg).
     pub masses_kg: Vec<f64>,
-    /// Stiffness of each story (N/m); story i joins floor i-1 (the ground for i = 0) to floor i.
+    /// Story stiffness; story i joins floor i-1 (ground) to floor i (N/m).
     pub story_stiffness_n_per_m: Vec<f64>,
-    /// Dashpot of each story (N s/m).
+    /// Story dashpots (N s/m).
     pub story_damping_n_s_per_m: Vec<f64>,
     /// Extra Rayleigh damping ratio on the first and last modes (0 = none).
     pub rayleigh_zeta: f64,
-    /// Hysteretic stories (absent: linear).
+    /// Hysteretic stories, one [[specimen.hysteresis]] table each: story, law =
+    /// "bilinear"|"bouc-wen", post_yield_ratio, yield_drift_m, exponent, beta_share (none:
+    /// linear stories).
     pub hysteresis: Vec<HysteresisConfig>,
 }
 
@@ -111,13 +113,14 @@ pub enum Stages {
 eft_core::choice!(Stages { Two => "two", Three => "three" });
 
 /// A hysteretic law for one story.
-#[derive(Clone, Debug, PartialEq, Serialize, Deserialize)]
+#[derive(Clone, Debug, PartialEq, Serialize, Deserialize, schemars::JsonSchema)]
 #[serde(deny_unknown_fields)]
 pub struct HysteresisConfig {
     /// Story index (0 = the story on the ground).
     pub story: usize,
     /// "bilinear" (kinematic hardening) or "bouc-wen".
     #[serde(with = "choice")]
+    #[schemars(schema_with = "choice::schema::<HysteresisLaw>")]
     pub law: HysteresisLaw,
     /// Post-yield to initial stiffness ratio.
     pub post_yield_ratio: f64,
@@ -140,10 +143,10 @@ fn default_beta_share() -> f64 {
 }
 
 /// The actuator (Table 2).
-#[derive(Clone, Debug, PartialEq, Serialize, Deserialize)]
+#[derive(Clone, Debug, PartialEq, Serialize, Deserialize, schemars::JsonSchema)]
 #[serde(deny_unknown_fields, default)]
 pub struct ActuatorConfig {
-    /// Preset the section starts from: "paper" or "custom".
+    /// Preset the section starts from: "paper" (340 kN, Table 2) or "custom".
     pub preset: String,
     /// Piston area A (m^2).
     pub area_m2: f64,
@@ -153,7 +156,7 @@ pub struct ActuatorConfig {
     pub leakage_m5_per_n_s: f64,
     /// Supply pressure ps (Pa).
     pub supply_pressure_pa: f64,
-    /// Oil bulk modulus beta (Pa), for the stroke V / A = 4 beta C12 / A.
+    /// Oil bulk modulus beta, for the stroke 4 beta C12 / A (Pa).
     pub bulk_modulus_pa: f64,
 }
 
@@ -194,30 +197,32 @@ impl ActuatorConfig {
 }
 
 /// The servovalve and its drive chain (block c of Fig. 8, docs/model.md).
-#[derive(Clone, Debug, PartialEq, Serialize, Deserialize)]
+#[derive(Clone, Debug, PartialEq, Serialize, Deserialize, schemars::JsonSchema)]
 #[serde(deny_unknown_fields, default)]
 pub struct ValveConfig {
     /// Preset the section starts from: "15gpm", "30gpm", "90gpm" or "custom".
     pub preset: String,
-    /// "linear" (eq. 14) or "nonlinear" (eq. 13).
+    /// "linear" (eq. 14) or "nonlinear" (eq. 13, spool saturation).
     #[serde(with = "choice")]
+    #[schemars(schema_with = "choice::schema::<eft_core::FlowLaw>")]
     pub flow: eft_core::FlowLaw,
-    /// "two" or "three" stages.
+    /// "two" or "three" (inner spool loop).
     #[serde(with = "choice")]
+    #[schemars(schema_with = "choice::schema::<Stages>")]
     pub stages: Stages,
-    /// Mechanical gain Kd (opening per ampere; "20 %/amp" = 20).
+    /// Mechanical gain Kd, opening per ampere ("20 %/amp" = 20).
     pub kd_per_a: f64,
     /// Controller gain Gain1 (V/V).
     pub gain1: f64,
     /// Inner spool-loop gain Gain2 (V/V, three-stage only).
     pub gain2: f64,
-    /// Spool LVDT gain Ksp (opening per volt, three-stage only; "0.1 V/%" = 0.1).
+    /// Spool LVDT gain Ksp, opening per volt ("0.1 V/%" = 0.1).
     pub ksp_per_v: f64,
     /// Controller resistance R (ohm).
     pub r_ohm: f64,
-    /// Rated flow ks at the rating drop (gallons per minute).
+    /// Rated flow ks at the rating drop (gal/min).
     pub rated_flow_gpm: f64,
-    /// Rating pressure drop pd (Pa); 1000 psi.
+    /// Rating pressure drop pd (Pa; 1000 psi).
     pub rating_drop_pa: f64,
     /// Linear flow gain Kv (m^3/s); 0 means q_max.
     pub flow_gain_m3_per_s: f64,
@@ -357,54 +362,66 @@ mod prediction_serde {
             Value::Name(n) => parse_prediction(&n).map_err(serde::de::Error::custom),
         }
     }
+
+    /// A prediction's name, or a boolean (true = "model", false = "none").
+    pub(super) fn schema(g: &mut schemars::SchemaGenerator) -> schemars::Schema {
+        let name = super::choice::schema::<super::PredictionChoice>(g);
+        schemars::json_schema!({ "anyOf": [name, { "type": "boolean" }] })
+    }
 }
 
 /// Controller, correction and timing (the `[controller]` table).
-#[derive(Clone, Debug, PartialEq, Serialize, Deserialize)]
+#[derive(Clone, Debug, PartialEq, Serialize, Deserialize, schemars::JsonSchema)]
 #[serde(deny_unknown_fields, default)]
 pub struct ControllerConfig {
-    /// "analog", "digital" or "mixed" (analog force loop, digital command and correction).
+    /// "analog", "digital" or "mixed" (analog force loop, digital command + correction via
+    /// DAC).
     #[serde(with = "choice")]
+    #[schemars(schema_with = "choice::schema::<eft_core::Timing>")]
     pub timing: eft_core::Timing,
-    /// Controller rate (Hz).
+    /// Controller rate (Hz); analog: output and interlock rate.
     pub rate_hz: f64,
-    /// RK4 substeps of the plant per controller period.
+    /// RK4 plant substeps per controller period.
     pub substeps: usize,
-    /// Computation delay (controller periods).
+    /// Computation delay (controller periods, <= 64).
     pub delay_periods: usize,
-    /// Velocity feedback correction: "none", "linear" or "nonlinear".
+    /// Velocity feedback correction: "none", "linear", "nonlinear".
     #[serde(with = "choice")]
+    #[schemars(schema_with = "choice::schema::<eft_core::Correction>")]
     pub correction: eft_core::Correction,
-    /// Velocity of the correction: "measured" or "precorrected".
+    /// "measured" (transducer) or "precorrected" (expected velocity).
     #[serde(with = "choice")]
+    #[schemars(schema_with = "choice::schema::<eft_core::VelocitySource>")]
     pub velocity_source: eft_core::VelocitySource,
-    /// How the velocity is predicted across the hold and delay.
+    /// Velocity prediction across hold and delay: "none", "first", "second", "model",
+    /// "polynomial", "adaptive" (true = "model").
     #[serde(with = "prediction_serde")]
+    #[schemars(schema_with = "prediction_serde::schema")]
     pub prediction: PredictionChoice,
-    /// Feed the command forward through the inverse force loop, looking ahead over the
-    /// window where each output acts.
+    /// Invert the force loop on the known command, looking ahead over the window where each
+    /// output acts.
     pub feedforward: bool,
-    /// Digital timing: force-loop periods per controller period (1 = the force loop in the
-    /// controller's computation; M > 1 = an inner force loop at M times the rate).
+    /// Digital: inner force-loop periods per controller period (1 = none; substeps must be a
+    /// multiple).
     pub force_loop_multiple: usize,
-    /// Force calibration CF (V/N); 0.028 V/kN.
+    /// Force calibration CF (V/N; 0.028 V/kN).
     pub cf_v_per_n: f64,
-    /// Scale on the correction (1 = matched).
+    /// Scale on the correction volts (1 = matched).
     pub correction_gain: f64,
-    /// Floor on the root of the nonlinear correction.
+    /// Floor on sqrt(1 - sgn(alpha) p/ps) in the nonlinear correction.
     pub min_root: f64,
-    /// Scale on the mass the controller assumes for the effective force (1 = exact).
+    /// Scale on the mass used for the command -m ag (1 = exact).
     pub assumed_mass_scale: f64,
-    /// Scale on the piston area the correction assumes.
+    /// Scale on the piston area the correction assumes (1 = exact).
     pub assumed_area_scale: f64,
-    /// Scale on the story stiffnesses of the structure the controller assumes: for its
-    /// expected response (the precorrected velocity) and its model-based predictions
-    /// (1 = exact).
+    /// Scale on the story stiffnesses of the structure the controller assumes: precorrected
+    /// velocity and model-based prediction (1 = exact).
     pub assumed_stiffness_scale: f64,
-    /// Scale on the story dashpots of that assumed structure (1 = exact).
+    /// Scale on the story dashpots of the structure the controller assumes (1 = exact).
     pub assumed_damping_scale: f64,
-    /// "auto", "rk4" or "propagator".
+    /// "auto", "rk4" or "propagator" (linear models).
     #[serde(with = "choice")]
+    #[schemars(schema_with = "choice::schema::<eft_core::Integrator>")]
     pub integrator: eft_core::Integrator,
     /// Seed of the sensor noise.
     pub seed: u64,
@@ -436,18 +453,18 @@ impl Default for ControllerConfig {
 }
 
 /// One sensor channel.
-#[derive(Clone, Debug, PartialEq, Serialize, Deserialize)]
+#[derive(Clone, Debug, PartialEq, Serialize, Deserialize, schemars::JsonSchema)]
 #[serde(deny_unknown_fields, default)]
 pub struct SensorConfig {
     /// Calibration gain (1 = exact).
     pub gain: f64,
-    /// Standard deviation of white noise per sample, in the channel's SI unit.
+    /// White noise std per sample, channel SI unit.
     pub noise_std: f64,
     /// ADC bits (0 = none).
     pub bits: u32,
-    /// ADC full scale +-range, in the channel's SI unit.
+    /// ADC full scale +-range, channel SI unit.
     pub range: f64,
-    /// Delay (controller samples).
+    /// Delay (controller samples, <= 64).
     pub delay_periods: usize,
 }
 
@@ -476,7 +493,7 @@ impl SensorConfig {
 }
 
 /// The four channels.
-#[derive(Clone, Debug, PartialEq, Serialize, Deserialize, Default)]
+#[derive(Clone, Debug, PartialEq, Serialize, Deserialize, Default, schemars::JsonSchema)]
 #[serde(deny_unknown_fields, default)]
 pub struct SensorsConfig {
     /// Load cell (N).
@@ -490,20 +507,20 @@ pub struct SensorsConfig {
 }
 
 /// Interlock limits; each 0 means "the physical limit", a negative value switches it off.
-#[derive(Clone, Debug, PartialEq, Serialize, Deserialize)]
+#[derive(Clone, Debug, PartialEq, Serialize, Deserialize, schemars::JsonSchema)]
 #[serde(deny_unknown_fields, default)]
 pub struct InterlockConfig {
-    /// Whether interlocks are checked at all.
+    /// Check the interlocks (a trip closes every valve).
     pub enabled: bool,
-    /// |force| limit (N); physical: A ps.
+    /// |force| limit (N); 0 = A ps, < 0 = off.
     pub force_n: f64,
-    /// |displacement| limit (m); physical: half the stroke.
+    /// |displacement| limit (m); 0 = half the stroke, < 0 = off.
     pub stroke_m: f64,
-    /// |velocity| limit (m/s); physical: q_max / A.
+    /// |velocity| limit (m/s); 0 = q_max/A, < 0 = off.
     pub velocity_m_per_s: f64,
-    /// |spool opening| limit; physical: 1.
+    /// |spool opening| limit; 0 = 1, < 0 = off.
     pub spool: f64,
-    /// |load pressure| limit (Pa); physical: ps.
+    /// |load pressure| limit (Pa); 0 = ps, < 0 = off.
     pub pressure_pa: f64,
 }
 
@@ -621,75 +638,54 @@ pub fn dump_default() -> Result<String, LabError> {
     Ok(out)
 }
 
-/// One line of documentation per configuration key (`section.key`).
-pub fn field_docs() -> BTreeMap<String, &'static str> {
-    [
-        ("specimen.preset", "\"paper\" (Table 1) or \"custom\""),
-        ("specimen.masses_kg", "lumped mass of each floor, bottom first (kg)"),
-        ("specimen.story_stiffness_n_per_m", "story stiffness; story i joins floor i-1 (ground) to floor i (N/m)"),
-        ("specimen.story_damping_n_s_per_m", "story dashpots (N s/m)"),
-        ("specimen.rayleigh_zeta", "extra Rayleigh damping ratio on the first and last modes (0 = none)"),
-        ("specimen.hysteresis", "[[specimen.hysteresis]] story, law = bilinear|bouc-wen, post_yield_ratio, yield_drift_m, exponent, beta_share"),
-        ("actuator.preset", "\"paper\" (340 kN, Table 2) or \"custom\""),
-        ("actuator.area_m2", "piston area A (m^2)"),
-        ("actuator.compressibility_m5_per_n", "oil compressibility C12 = V/(4 beta) (m^5/N)"),
-        ("actuator.leakage_m5_per_n_s", "leakage G of eq. 16 (m^5/(N s))"),
-        ("actuator.supply_pressure_pa", "supply pressure ps (Pa)"),
-        ("actuator.bulk_modulus_pa", "oil bulk modulus beta, for the stroke 4 beta C12 / A (Pa)"),
-        ("valve.preset", "\"15gpm\", \"30gpm\", \"90gpm\" or \"custom\""),
-        ("valve.flow", "\"linear\" (eq. 14) or \"nonlinear\" (eq. 13, spool saturation)"),
-        ("valve.stages", "\"two\" or \"three\" (inner spool loop)"),
-        ("valve.kd_per_a", "mechanical gain Kd, opening per ampere (\"20 %/amp\" = 20)"),
-        ("valve.gain1", "controller gain Gain1 (V/V)"),
-        ("valve.gain2", "inner spool-loop gain Gain2 (V/V, three-stage)"),
-        ("valve.ksp_per_v", "spool LVDT gain Ksp, opening per volt (\"0.1 V/%\" = 0.1)"),
-        ("valve.r_ohm", "controller resistance R (ohm)"),
-        ("valve.rated_flow_gpm", "rated flow ks at the rating drop (gal/min)"),
-        ("valve.rating_drop_pa", "rating pressure drop pd (Pa; 1000 psi)"),
-        ("valve.flow_gain_m3_per_s", "linear flow gain Kv (m^3/s; 0 = q_max = ks sqrt(ps/pd))"),
-        ("valve.pressure_coeff_m5_per_n_s", "linear flow-pressure coefficient Gv (m^5/(N s))"),
-        ("controller.timing", "\"analog\", \"digital\" or \"mixed\" (analog force loop, digital command + correction via DAC)"),
-        ("controller.rate_hz", "controller rate (Hz); analog: output and interlock rate"),
-        ("controller.substeps", "RK4 plant substeps per controller period"),
-        ("controller.delay_periods", "computation delay (controller periods, <= 64)"),
-        ("controller.correction", "velocity feedback correction: \"none\", \"linear\", \"nonlinear\""),
-        ("controller.velocity_source", "\"measured\" (transducer) or \"precorrected\" (expected velocity)"),
-        ("controller.prediction", "velocity prediction across hold and delay: \"none\", \"first\", \"second\", \"model\", \"polynomial\", \"adaptive\" (true = \"model\")"),
-        ("controller.feedforward", "invert the force loop on the known command, looking ahead over the window where each output acts"),
-        ("controller.force_loop_multiple", "digital: inner force-loop periods per controller period (1 = none; substeps must be a multiple)"),
-        ("controller.cf_v_per_n", "force calibration CF (V/N; 0.028 V/kN)"),
-        ("controller.correction_gain", "scale on the correction volts (1 = matched)"),
-        ("controller.min_root", "floor on sqrt(1 - sgn(alpha) p/ps) in the nonlinear correction"),
-        ("controller.assumed_mass_scale", "scale on the mass used for the command -m ag (1 = exact)"),
-        ("controller.assumed_area_scale", "scale on the piston area the correction assumes (1 = exact)"),
-        ("controller.assumed_stiffness_scale", "scale on the story stiffnesses of the structure the controller assumes: precorrected velocity and model-based prediction (1 = exact)"),
-        ("controller.assumed_damping_scale", "scale on the story dashpots of the structure the controller assumes (1 = exact)"),
-        ("controller.integrator", "\"auto\", \"rk4\" or \"propagator\" (linear models)"),
-        ("controller.seed", "seed of the sensor noise"),
-        ("interlocks.enabled", "check the interlocks (a trip closes every valve)"),
-        ("interlocks.force_n", "|force| limit (N); 0 = A ps, < 0 = off"),
-        ("interlocks.stroke_m", "|displacement| limit (m); 0 = half the stroke, < 0 = off"),
-        ("interlocks.velocity_m_per_s", "|velocity| limit (m/s); 0 = q_max/A, < 0 = off"),
-        ("interlocks.spool", "|spool opening| limit; 0 = 1, < 0 = off"),
-        ("interlocks.pressure_pa", "|load pressure| limit (Pa); 0 = ps, < 0 = off"),
-    ]
-    .into_iter()
-    .map(|(k, d)| (k.to_string(), d))
-    .chain(
-        ["load_cell", "lvdt", "velocity", "accelerometer"]
-            .into_iter()
-            .flat_map(|ch| {
-                [
-                    ("gain", "calibration gain (1 = exact)"),
-                    ("noise_std", "white noise std per sample, channel SI unit"),
-                    ("bits", "ADC bits (0 = none)"),
-                    ("range", "ADC full scale +-range, channel SI unit"),
-                    ("delay_periods", "delay (controller samples, <= 64)"),
-                ]
-                .map(move |(k, d)| (format!("sensors.{ch}.{k}"), d))
-            }),
-    )
-    .collect()
+/// One line of documentation per configuration key (`section.key`): each field's doc
+/// comment, read from the configuration's JSON Schema ([`config_schema`]).
+pub fn field_docs() -> BTreeMap<String, String> {
+    let schema = config_schema();
+    let mut out = BTreeMap::new();
+    collect_docs(&schema, &schema, "", &mut out);
+    out
+}
+
+/// The configuration's JSON Schema (draft 2020-12), derived from the structs: every key
+/// with its type, default and doc comment. Editors that read a schema (taplo, VS Code's
+/// Even Better TOML) complete and check an eft config with it (`eft config --schema`).
+pub fn config_schema() -> serde_json::Value {
+    schemars::schema_for!(LabConfig).to_value()
+}
+
+/// Walk `node`'s properties: a property that refers to a struct is a section (descend),
+/// anything else is a key (its description is its doc comment).
+fn collect_docs(
+    root: &serde_json::Value,
+    node: &serde_json::Value,
+    prefix: &str,
+    out: &mut BTreeMap<String, String>,
+) {
+    let Some(properties) = node.get("properties").and_then(|p| p.as_object()) else {
+        return;
+    };
+    for (name, property) in properties {
+        let key = if prefix.is_empty() {
+            name.clone()
+        } else {
+            format!("{prefix}.{name}")
+        };
+        let section = property
+            .get("$ref")
+            .and_then(|r| r.as_str())
+            .and_then(|r| r.strip_prefix("#/$defs/"))
+            .and_then(|name| root.get("$defs")?.get(name))
+            .filter(|def| def.get("properties").is_some());
+        match section {
+            Some(def) => collect_docs(root, def, &key, out),
+            None => {
+                let doc = property.get("description").and_then(|d| d.as_str());
+                let doc = doc.unwrap_or_default().split_whitespace();
+                out.insert(key, doc.collect::<Vec<_>>().join(" "));
+            }
+        }
+    }
 }
 
 impl LabConfig {
