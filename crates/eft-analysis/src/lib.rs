@@ -19,4 +19,6 @@ pub use faer::c64;
 pub use model::LinearModel;
 pub use modes::{ModeKind, Modes, Pole, force_zeros, modes};
 pub use report::{Analysis, analyse};
-pub use response::{Bode, BodeCurve, Method, Quantity, actuator_response, curves, log_grid};
+pub use response::{
+    Bode, BodeCurve, MAX_POINTS, Method, Quantity, actuator_response, curves, log_grid,
+};

@@ -58,6 +58,10 @@ pub struct Bode {
     pub curves: Vec<BodeCurve>,
 }
 
+/// Most frequencies one analysis evaluates (`eft analyze --points`): each costs a complex
+/// solve of the 3N-state loop, so a million already takes minutes.
+pub const MAX_POINTS: usize = 1_000_000;
+
 /// `count` frequencies from `lo` to `hi` Hz, logarithmically spaced.
 pub fn log_grid(lo: f64, hi: f64, count: usize) -> Vec<f64> {
     if count < 2 {

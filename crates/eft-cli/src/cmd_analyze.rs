@@ -61,11 +61,23 @@ pub(crate) fn run(args: &AnalyzeArgs) -> Result<(), LabError> {
         config.config = Some(file.clone());
     }
     let cfg = config.load()?;
+    // Every output checked before the work and committed together after it.
+    let mut outputs = eft_lab::output::Outputs::new(
+        &config
+            .config
+            .iter()
+            .map(PathBuf::as_path)
+            .collect::<Vec<_>>(),
+        args.force,
+    );
     if let Some(path) = &args.out {
-        if path.exists() && !args.force {
-            return Err(LabError::OutputExists {
-                path: path.display().to_string(),
-            });
+        outputs.reserve(path)?;
+    }
+    if let Some(stem) = &args.plot {
+        for path in plot_stems(stem) {
+            for ext in ["svg", "png"] {
+                outputs.reserve(&path.with_extension(ext))?;
+            }
         }
     }
     let nyquist = if cfg.controller.timing == eft_core::Timing::Analog {
@@ -74,6 +86,16 @@ pub(crate) fn run(args: &AnalyzeArgs) -> Result<(), LabError> {
         0.5 * cfg.controller.rate_hz
     };
     let fmax = args.fmax.unwrap_or(nyquist);
+    if args.points > eft_analysis::MAX_POINTS {
+        return Err(LabError::field(
+            "--points",
+            format!(
+                "{}; at most {} frequencies",
+                args.points,
+                eft_analysis::MAX_POINTS
+            ),
+        ));
+    }
     if !(args.fmin > 0.0 && fmax > args.fmin && fmax.is_finite()) || args.points < 2 {
         return Err(LabError::field(
             "--fmin/--fmax/--points",
@@ -95,17 +117,37 @@ pub(crate) fn run(args: &AnalyzeArgs) -> Result<(), LabError> {
         print!("\n{}", eft_analysis::compensators::table(&rows));
     }
     if let Some(path) = &args.out {
-        eft_lab::output::write_atomic(path, analysis.bode.to_csv().as_bytes(), args.force)?;
+        outputs.set(path, analysis.bode.to_csv().into_bytes())?;
+    }
+    if let Some(stem) = &args.plot {
+        plot(&analysis.bode, &cfg, stem, &mut outputs)?;
+    }
+    outputs.commit()?;
+    if let Some(path) = &args.out {
         println!("\nBode data: {}", path.display());
     }
     if let Some(stem) = &args.plot {
-        plot(&analysis.bode, &cfg, stem, args.force)?;
+        for path in plot_stems(stem) {
+            println!("Bode plot: {}.{{svg,png}}", path.display());
+        }
     }
     Ok(())
 }
 
+/// The force and displacement figures' stems: `{stem}-force`, `{stem}-displacement`.
+fn plot_stems(stem: &Path) -> [PathBuf; 2] {
+    let name = stem.file_name().map(|n| n.to_string_lossy().into_owned());
+    let name = name.unwrap_or_else(|| "bode".into());
+    ["force", "displacement"].map(|what| stem.with_file_name(format!("{name}-{what}")))
+}
+
 /// The two Bode figures, with the specimen's first natural frequency marked.
-fn plot(bode: &Bode, cfg: &LabConfig, stem: &Path, force: bool) -> Result<(), LabError> {
+fn plot(
+    bode: &Bode,
+    cfg: &LabConfig,
+    stem: &Path,
+    outputs: &mut eft_lab::output::Outputs,
+) -> Result<(), LabError> {
     let model = LinearModel::build(cfg)?;
     let fn_hz = model
         .natural_frequencies
@@ -118,20 +160,20 @@ fn plot(bode: &Bode, cfg: &LabConfig, stem: &Path, force: bool) -> Result<(), La
         })
         .into_iter()
         .collect();
-    let name = stem.file_name().map(|n| n.to_string_lossy().into_owned());
-    let name = name.unwrap_or_else(|| "bode".into());
-    for (quantity, what, title) in [
-        (Quantity::Force, "force", "force over its command, F/f_cmd"),
+    let [force_stem, displacement_stem] = plot_stems(stem);
+    for (quantity, path, title) in [
+        (
+            Quantity::Force,
+            force_stem,
+            "force over its command, F/f_cmd",
+        ),
         (
             Quantity::Displacement,
-            "displacement",
+            displacement_stem,
             "displacement over the force command, x/f_cmd (m/N)",
         ),
     ] {
-        let figure = bode_figure(bode, quantity, title, &vlines)?;
-        let path = stem.with_file_name(format!("{name}-{what}"));
-        figure.save(&path, force)?;
-        println!("Bode plot: {}.{{svg,png}}", path.display());
+        bode_figure(bode, quantity, title, &vlines)?.stage(&path, outputs)?;
     }
     Ok(())
 }

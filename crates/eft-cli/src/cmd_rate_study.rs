@@ -38,6 +38,9 @@ pub(crate) struct RateStudyArgs {
 
 /// Run the study.
 pub(crate) fn run(args: &RateStudyArgs) -> Result<(), LabError> {
+    let mut inputs = vec![args.record.record.as_path()];
+    inputs.extend(args.config.config.as_deref());
+    let outputs = args.output.reserve(&inputs)?;
     let rec = args.record.request().load()?;
     let cfg = args.config.load()?;
     let study = RateStudy {
@@ -47,5 +50,5 @@ pub(crate) fn run(args: &RateStudyArgs) -> Result<(), LabError> {
         remedies: args.remedies.clone(),
     };
     let result = rate_study(&rec, &cfg, &study, args.output.threads)?;
-    finish(&result, &args.output)
+    finish(&result, &args.output, outputs)
 }

@@ -41,6 +41,9 @@ fn parse_predictions(s: &str) -> Result<Vec<PredictionChoice>, String> {
 
 /// Run the study.
 pub(crate) fn run(args: &RobustnessArgs) -> Result<(), LabError> {
+    let mut inputs = vec![args.record.record.as_path()];
+    inputs.extend(args.config.config.as_deref());
+    let outputs = args.output.reserve(&inputs)?;
     let rec = args.record.request().load()?;
     let mut cfg = args.config.load()?;
     if !args.as_configured {
@@ -59,5 +62,5 @@ pub(crate) fn run(args: &RobustnessArgs) -> Result<(), LabError> {
     }
     let predictions: Vec<PredictionChoice> = args.predictions.concat();
     let result = robustness(&rec, &cfg, &predictions, &factors, args.output.threads)?;
-    finish(&result, &args.output)
+    finish(&result, &args.output, outputs)
 }

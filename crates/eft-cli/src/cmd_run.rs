@@ -6,6 +6,7 @@ use clap::Args;
 use eft_lab::config::LabConfig;
 use eft_lab::error::LabError;
 use eft_lab::mcap_out::{McapOptions, McapRun};
+use eft_lab::output::Outputs;
 use eft_lab::record::Record;
 use eft_lab::report::Summary;
 use eft_lab::run::{Variant, comparison_set};
@@ -60,22 +61,25 @@ pub(crate) fn run(args: &RunArgs) -> Result<(), LabError> {
     } else {
         comparison_set(&cfg)
     };
-    // Refuse bad outputs (existing, a directory, unwritable) before the work, not after it.
-    for path in [args.summary.as_ref(), (!args.no_mcap).then_some(&args.out)]
-        .into_iter()
-        .flatten()
-    {
-        eft_lab::output::check_target(path, args.force)?;
+    // Refuse bad outputs (existing, a directory, unwritable, an input, each other) before
+    // the work, and commit them together after it.
+    let mut files = Outputs::new(&args.inputs(), args.force);
+    if !args.no_mcap {
+        files.reserve(&args.out)?;
+    }
+    if let Some(path) = &args.summary {
+        files.reserve(path)?;
     }
     if args.stream {
-        return stream(args, &rec, &variants[0].config);
+        return stream(args, &rec, &variants[0].config, files);
     }
     let outputs = eft_lab::run::run_all(&rec, &variants)?;
     let summary = Summary::new(&rec, outputs.iter().map(|o| o.summary.clone()).collect());
     print!("{}", summary.table());
+    let mut written = Vec::new();
     if let Some(path) = &args.summary {
-        eft_lab::output::write_atomic(path, summary.to_json().as_bytes(), args.force)?;
-        println!("summary {}", path.display());
+        files.set(path, summary.to_json().into_bytes())?;
+        written.push(format!("summary {}", path.display()));
     }
     if !args.no_mcap {
         let runs: Vec<McapRun<'_>> = variants
@@ -91,26 +95,44 @@ pub(crate) fn run(args: &RunArgs) -> Result<(), LabError> {
             compression: args.zstd,
             overwrite: args.force,
         };
-        let stats = eft_lab::mcap_out::write(&args.out, &rec, &runs, &options)?;
-        println!(
+        let stats = eft_lab::mcap_out::write_into(files.file(&args.out)?, &rec, &runs, &options)?;
+        written.push(format!(
             "mcap    {} ({} bytes, {} messages, {:.1} bytes/message)",
             args.out.display(),
             stats.bytes,
             stats.total_messages,
             stats.bytes_per_message
-        );
+        ));
+    }
+    files.commit()?;
+    for line in written {
+        println!("{line}");
     }
     Ok(())
 }
 
+impl RunArgs {
+    /// The files this command reads, which no output may be.
+    fn inputs(&self) -> Vec<&std::path::Path> {
+        let mut inputs = vec![self.record.record.as_path()];
+        inputs.extend(self.config.config.as_deref());
+        inputs
+    }
+}
+
 /// `--stream`: simulate and write the MCAP file sample by sample.
-fn stream(args: &RunArgs, rec: &Record, cfg: &LabConfig) -> Result<(), LabError> {
+fn stream(
+    args: &RunArgs,
+    rec: &Record,
+    cfg: &LabConfig,
+    mut files: Outputs,
+) -> Result<(), LabError> {
     let options = McapOptions {
         decimate: args.decimate,
         compression: args.zstd,
         overwrite: args.force,
     };
-    let (summary, bytes) = eft_lab::stream::run_to_mcap(rec, cfg, &args.out, &options)?;
+    let (summary, bytes) = eft_lab::stream::run_into(rec, cfg, files.file(&args.out)?, &options)?;
     println!(
         "streamed {} steps ({:.1} s at {} Hz): peak force {:.1} N, peak |F - f_cmd| {:.1} N, interlock {}",
         summary.steps,
@@ -127,7 +149,10 @@ fn stream(args: &RunArgs, rec: &Record, cfg: &LabConfig) -> Result<(), LabError>
     if let Some(path) = &args.summary {
         let json = serde_json::to_string_pretty(&summary)
             .map_err(|e| LabError::Internal(e.to_string()))?;
-        eft_lab::output::write_atomic(path, json.as_bytes(), args.force)?;
+        files.set(path, json.into_bytes())?;
+    }
+    files.commit()?;
+    if let Some(path) = &args.summary {
         println!("summary {}", path.display());
     }
     println!(

@@ -4,6 +4,7 @@ use std::path::PathBuf;
 
 use clap::Args;
 use eft_lab::error::LabError;
+use eft_lab::output::Outputs;
 use eft_lab::studies::StudyResult;
 
 /// Where a study writes.
@@ -23,17 +24,31 @@ pub(crate) struct StudyOutput {
     pub(crate) force: bool,
 }
 
-/// Write the CSV (and report), print the force and displacement errors of every row.
-pub(crate) fn finish(result: &StudyResult, out: &StudyOutput) -> Result<(), LabError> {
-    for p in [Some(&out.out), out.report.as_ref()].into_iter().flatten() {
-        if p.exists() && !out.force {
-            return Err(LabError::OutputExists {
-                path: p.display().to_string(),
-            });
+impl StudyOutput {
+    /// The study's outputs, checked before the work (none may be one of `inputs`).
+    pub(crate) fn reserve(&self, inputs: &[&std::path::Path]) -> Result<Outputs, LabError> {
+        let mut outputs = Outputs::new(inputs, self.force);
+        outputs.reserve(&self.out)?;
+        if let Some(report) = &self.report {
+            outputs.reserve(report)?;
         }
+        Ok(outputs)
     }
+}
+
+/// Write the CSV (and report), print the force and displacement errors of every row.
+pub(crate) fn finish(
+    result: &StudyResult,
+    out: &StudyOutput,
+    mut outputs: Outputs,
+) -> Result<(), LabError> {
     let csv = result.to_csv();
-    eft_lab::output::write_atomic(&out.out, csv.as_bytes(), out.force)?;
+    outputs.set(&out.out, csv.clone().into_bytes())?;
+    if let Some(html) = &out.report {
+        let report = eft_report::html::sweep_report(&csv, &out.out.display().to_string())?;
+        eft_report::html::stage(&report, html, None, &mut outputs)?;
+    }
+    outputs.commit()?;
     let mut header: Vec<String> = result.keys.iter().map(|k| short(k).to_string()).collect();
     header.extend(["force norm %", "displ norm %", "F delay ms"].map(String::from));
     // Each column as wide as its widest cell (a factor name is longer than a number).
@@ -69,8 +84,6 @@ pub(crate) fn finish(result: &StudyResult, out: &StudyOutput) -> Result<(), LabE
     }
     println!("{} runs -> {}", result.rows.len(), out.out.display());
     if let Some(html) = &out.report {
-        let report = eft_report::html::sweep_report(&csv, &out.out.display().to_string())?;
-        eft_report::html::save(&report, html, None, out.force)?;
         println!("report -> {}", html.display());
     }
     Ok(())

@@ -51,6 +51,7 @@ enum Command {
 
 fn main() {
     let cli = Cli::parse();
+    remove_temporaries_on_signal();
     let result = match cli.command {
         Command::Run(args) => cmd_run::run(&args),
         Command::Batch(args) => cmd_batch::run(&args),
@@ -66,6 +67,24 @@ fn main() {
     if let Err(e) = result {
         eprintln!("eft: error: {e}{}", hint(&e));
         std::process::exit(exit_code(&e));
+    }
+}
+
+/// On SIGINT or SIGTERM, remove every temporary output (nothing half-written stays, and no
+/// output was committed: commands commit all at the end) and exit with 128 + the signal.
+fn remove_temporaries_on_signal() {
+    #[cfg(unix)]
+    {
+        use signal_hook::consts::{SIGINT, SIGTERM};
+        let Ok(mut signals) = signal_hook::iterator::Signals::new([SIGINT, SIGTERM]) else {
+            return;
+        };
+        std::thread::spawn(move || {
+            if let Some(signal) = signals.forever().next() {
+                eft_lab::output::remove_temporaries();
+                std::process::exit(128 + signal);
+            }
+        });
     }
 }
 

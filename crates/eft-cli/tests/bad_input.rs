@@ -904,3 +904,254 @@ fn r67_a_misspelt_timing_names_the_file_line_and_choices() {
         ],
     );
 }
+
+#[test]
+fn r68_a_failing_output_leaves_none_of_the_others() {
+    // The MCAP target is a full device: the summary, written in place before this round,
+    // must not be committed either.
+    let row = Row::new();
+    let out = row.eft(&[
+        "run",
+        "--record",
+        &elcentro(),
+        "--to",
+        "2",
+        "--summary",
+        "s.json",
+        "--out",
+        "/dev/full",
+    ]);
+    fails(&row, &out, 4, &["/dev/full", "No space left"], &[]);
+}
+
+#[test]
+fn r69_two_outputs_that_are_one_file_are_refused_even_with_force() {
+    for force in [false, true] {
+        let row = Row::new();
+        let mut args = vec![
+            "run",
+            "--record",
+            "REC",
+            "--to",
+            "2",
+            "--out",
+            "x.mcap",
+            "--summary",
+            "./x.mcap",
+        ];
+        let rec = elcentro();
+        args[2] = &rec;
+        if force {
+            args.push("--force");
+        }
+        let out = row.eft(&args);
+        fails(
+            &row,
+            &out,
+            2,
+            &["./x.mcap", "is the same file as the output x.mcap"],
+            &[],
+        );
+    }
+}
+
+#[test]
+fn r70_an_output_that_is_an_input_is_refused_by_inode() {
+    let row = Row::new();
+    let text = std::fs::read(elcentro()).unwrap();
+    let rec = row.write("in.csv", &text);
+    // The record itself, and a hard link to it under another name.
+    std::fs::hard_link(row.path().join("in.csv"), row.path().join("link.csv")).unwrap();
+    for target in ["in.csv", "link.csv"] {
+        let out = row.eft(&["run", "--record", &rec, "--out", target, "--force"]);
+        fails(
+            &row,
+            &out,
+            2,
+            &[target, "is the same file as the input in.csv"],
+            &["in.csv", "link.csv"],
+        );
+        assert_eq!(std::fs::read(row.path().join(target)).unwrap(), text);
+    }
+    // A config given as the summary.
+    let cfg = row.write("c.toml", "[controller]\nrate_hz = 1024.0\n");
+    let out = row.eft(&[
+        "run",
+        "--record",
+        &rec,
+        "--config",
+        &cfg,
+        "--summary",
+        &cfg,
+        "--no-mcap",
+        "--force",
+    ]);
+    fails(
+        &row,
+        &out,
+        2,
+        &["c.toml", "is the same file as the input c.toml"],
+        &["in.csv", "link.csv", "c.toml"],
+    );
+}
+
+#[cfg(unix)]
+#[test]
+fn r71_an_interrupted_run_leaves_no_output_and_no_temporary() {
+    // SIGINT and SIGTERM while the comparison set runs or its MCAP is written: the exit is
+    // 128 + the signal, and neither the summary nor the MCAP (nor a temporary) remains.
+    for (signal, code) in [("INT", 130), ("TERM", 143)] {
+        let row = Row::new();
+        let child = Command::new(env!("CARGO_BIN_EXE_eft"))
+            .args([
+                "run",
+                "--record",
+                &elcentro(),
+                "--summary",
+                "s.json",
+                "--out",
+                "o.mcap",
+            ])
+            .current_dir(row.path())
+            .stdout(std::process::Stdio::null())
+            .stderr(std::process::Stdio::null())
+            .spawn()
+            .unwrap();
+        // Wait until the MCAP temporary exists, so the signal lands mid-write.
+        let start = std::time::Instant::now();
+        while row.outputs(&[]).is_empty() && start.elapsed().as_secs() < 60 {
+            std::thread::sleep(std::time::Duration::from_millis(5));
+        }
+        let seen = row.outputs(&[]);
+        let killed = Command::new("kill")
+            .args([&format!("-{signal}"), &child.id().to_string()])
+            .status()
+            .unwrap();
+        assert!(killed.success());
+        let status = child.wait_with_output().unwrap().status;
+        assert!(
+            seen.iter().all(|n| n.starts_with(".o.mcap.tmp-")),
+            "{seen:?}"
+        );
+        assert_eq!(status.code(), Some(code), "SIG{signal}");
+        assert_eq!(row.outputs(&[]), Vec::<String>::new(), "SIG{signal}");
+    }
+}
+
+#[test]
+fn r72_sizes_and_thread_counts_from_flags_are_bounded() {
+    let row = Row::new();
+    let rec = elcentro();
+    let huge = "18446744073709551615";
+    let cases: [(Vec<&str>, &[&str]); 3] = [
+        (
+            vec![
+                "rt",
+                "--record",
+                &rec,
+                "--controller-only",
+                "--duration",
+                "1",
+                "--ring",
+                huge,
+            ],
+            &["ring", "at most 1048576"],
+        ),
+        (
+            vec!["analyze", "--points", huge],
+            &["--points", "at most 1000000"],
+        ),
+        (
+            vec![
+                "rate-study",
+                "--record",
+                &rec,
+                "--to",
+                "1",
+                "--rates",
+                "1024",
+                "--out",
+                "r.csv",
+                "--threads",
+                "5000",
+            ],
+            &["threads", "at most 256"],
+        ),
+    ];
+    for (args, words) in cases {
+        let out = row.eft(&args);
+        fails(&row, &out, 2, words, &[]);
+    }
+}
+
+#[test]
+fn r73_a_missing_directory_for_a_second_output_leaves_the_first_unwritten() {
+    let row = Row::new();
+    let rec = elcentro();
+    let cases: [(Vec<&str>, &str); 3] = [
+        (
+            vec!["analyze", "--out", "b.csv", "--plot", "nodir/p"],
+            "nodir/p-force.svg",
+        ),
+        (
+            vec![
+                "rate-study",
+                "--record",
+                &rec,
+                "--to",
+                "1",
+                "--rates",
+                "1024",
+                "--out",
+                "r.csv",
+                "--report",
+                "nodir/r.html",
+            ],
+            "nodir/r.html",
+        ),
+        (
+            vec![
+                "robustness",
+                "--record",
+                &rec,
+                "--to",
+                "1",
+                "--out",
+                "r.csv",
+                "--report",
+                "nodir/r.html",
+            ],
+            "nodir/r.html",
+        ),
+    ];
+    for (args, missing) in cases {
+        let out = row.eft(&args);
+        fails(&row, &out, 2, &[missing, "No such file"], &[]);
+    }
+}
+
+#[test]
+fn r74_a_report_over_its_own_input_is_refused() {
+    let row = Row::new();
+    let made = row.eft(&[
+        "run",
+        "--record",
+        &elcentro(),
+        "--to",
+        "1",
+        "--single",
+        "--out",
+        "in.mcap",
+    ]);
+    assert!(made.status.success(), "{}", stderr(&made));
+    let before = std::fs::read(row.path().join("in.mcap")).unwrap();
+    let out = row.eft(&["report", "in.mcap", "--out", "in.mcap", "--force"]);
+    fails(
+        &row,
+        &out,
+        2,
+        &["in.mcap", "is the same file as the input in.mcap"],
+        &["in.mcap"],
+    );
+    assert_eq!(std::fs::read(row.path().join("in.mcap")).unwrap(), before);
+}

@@ -50,6 +50,16 @@ pub enum LabError {
         /// The file.
         path: String,
     },
+    /// An output is the same file as an input or as another output of the command.
+    #[error("{path}: is the same file as the {what} {other}")]
+    SameFile {
+        /// The output.
+        path: String,
+        /// "input" or "output".
+        what: &'static str,
+        /// The file it is the same as.
+        other: String,
+    },
     /// A bug: something that cannot happen did.
     #[error("internal error: {0}")]
     Internal(String),
@@ -92,7 +102,8 @@ impl LabError {
             LabError::Record(_)
             | LabError::Config { .. }
             | LabError::Field { .. }
-            | LabError::OutputExists { .. } => true,
+            | LabError::OutputExists { .. }
+            | LabError::SameFile { .. } => true,
             // A path that names nothing, or a directory where a file belongs.
             LabError::Io { source, .. } => matches!(
                 source.kind(),

@@ -223,8 +223,22 @@ pub fn write(
     let path = path.as_ref();
     check_inputs(runs, options)?;
     let out = crate::output::AtomicFile::create(path, options.overwrite)?;
-    let (bytes, messages, chunks) = write_file(out.file(), path, record, runs, options)?;
+    let stats = write_into(&out, record, runs, options)?;
     out.commit()?;
+    Ok(stats)
+}
+
+/// [`write`] into `out`, left for the caller to commit with its other outputs
+/// ([`crate::output::Outputs`]).
+pub fn write_into(
+    out: &crate::output::AtomicFile,
+    record: &Record,
+    runs: &[McapRun<'_>],
+    options: &McapOptions,
+) -> Result<McapStats, LabError> {
+    let path = out.path();
+    check_inputs(runs, options)?;
+    let (bytes, messages, chunks) = write_file(out.file(), path, record, runs, options)?;
     Ok(stats(path, bytes, messages, chunks))
 }
 

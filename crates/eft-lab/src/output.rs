@@ -2,10 +2,17 @@
 //! end, so a failed or interrupted run never leaves a half-written file. A target that is
 //! a device or FIFO (such as `/dev/full`) is written in place: renaming onto it would
 //! replace the device node.
+//!
+//! A command with several outputs collects them in one [`Outputs`]: each is checked when
+//! it is reserved, before the work (none may be an input or another output, compared by
+//! device and inode), and all are committed together at the end, so an error leaves none.
+//! Every temporary file alive is listed in a registry that [`remove_temporaries`] clears,
+//! for a signal handler.
 
 use std::fs::{self, File, OpenOptions};
 use std::io::{self, Write};
 use std::path::{Path, PathBuf};
+use std::sync::Mutex;
 use std::sync::atomic::{AtomicUsize, Ordering};
 
 use crate::error::LabError;
@@ -55,6 +62,7 @@ impl AtomicFile {
         let (rename, file) = match dest {
             Some(dest) => {
                 let (temp, file) = create_temp(&dest).map_err(|e| LabError::io(path, e))?;
+                register(&temp);
                 (Some((dest, temp)), file)
             }
             None => (
@@ -84,6 +92,15 @@ impl AtomicFile {
         &self.path
     }
 
+    /// Flush and sync the temporary file (a full disk often reports only at the sync).
+    fn sync(&self) -> io::Result<()> {
+        (&self.file).flush()?;
+        if self.rename.is_some() {
+            self.file.sync_data()?;
+        }
+        Ok(())
+    }
+
     /// Flush and rename onto the target.
     pub fn commit(mut self) -> Result<(), LabError> {
         let path = self.path.clone();
@@ -102,6 +119,7 @@ impl AtomicFile {
                     _ => LabError::io(&path, e),
                 })?;
             }
+            unregister(temp);
         }
         self.committed = true;
         Ok(())
@@ -112,6 +130,7 @@ impl Drop for AtomicFile {
     fn drop(&mut self) {
         if let (false, Some((_, temp))) = (self.committed, &self.rename) {
             let _ = fs::remove_file(temp);
+            unregister(temp);
         }
     }
 }
@@ -170,4 +189,184 @@ pub fn write_atomic(path: &Path, bytes: &[u8], overwrite: bool) -> Result<(), La
     let mut f = out.file();
     f.write_all(bytes).map_err(|e| LabError::io(path, e))?;
     out.commit()
+}
+
+/// Temporary files alive in this process, for [`remove_temporaries`].
+static TEMPORARIES: Mutex<Vec<PathBuf>> = Mutex::new(Vec::new());
+
+fn register(temp: &Path) {
+    if let Ok(mut list) = TEMPORARIES.lock() {
+        list.push(temp.to_path_buf());
+    }
+}
+
+fn unregister(temp: &Path) {
+    if let Ok(mut list) = TEMPORARIES.lock() {
+        list.retain(|t| t != temp);
+    }
+}
+
+/// Remove every temporary output file of this process (for a SIGINT or SIGTERM handler,
+/// which then exits: the writers are not told).
+pub fn remove_temporaries() {
+    let list = match TEMPORARIES.lock() {
+        Ok(mut list) => std::mem::take(&mut *list),
+        Err(poisoned) => std::mem::take(&mut *poisoned.into_inner()),
+    };
+    for temp in list {
+        let _ = fs::remove_file(temp);
+    }
+}
+
+/// What makes two paths the same file: device and inode where the file exists, else the
+/// canonical directory and the name.
+#[derive(Clone, Debug, PartialEq, Eq)]
+enum Identity {
+    #[cfg(unix)]
+    Inode(u64, u64),
+    Path(PathBuf),
+}
+
+fn identity(path: &Path) -> Result<Identity, LabError> {
+    match fs::metadata(path) {
+        #[cfg(unix)]
+        Ok(m) => {
+            use std::os::unix::fs::MetadataExt;
+            Ok(Identity::Inode(m.dev(), m.ino()))
+        }
+        #[cfg(not(unix))]
+        Ok(_) => Ok(Identity::Path(
+            fs::canonicalize(path).map_err(|e| LabError::io(path, e))?,
+        )),
+        Err(_) => {
+            let name = path.file_name().ok_or_else(|| {
+                LabError::io(
+                    path,
+                    io::Error::new(io::ErrorKind::InvalidInput, "names no file"),
+                )
+            })?;
+            let dir = match path.parent() {
+                Some(p) if !p.as_os_str().is_empty() => p,
+                _ => Path::new("."),
+            };
+            let dir = fs::canonicalize(dir).map_err(|e| LabError::io(path, e))?;
+            Ok(Identity::Path(dir.join(name)))
+        }
+    }
+}
+
+/// An output waiting for the commit.
+enum Pending {
+    /// Reserved: checked, nothing written yet.
+    Reserved,
+    /// Bytes to write at the commit.
+    Bytes(Vec<u8>),
+    /// A temporary file being written.
+    File(AtomicFile),
+}
+
+/// All outputs of one command (see the [module documentation](self)).
+pub struct Outputs {
+    overwrite: bool,
+    inputs: Vec<(PathBuf, Identity)>,
+    outputs: Vec<(PathBuf, Identity, Pending)>,
+}
+
+impl Outputs {
+    /// Outputs of a command reading `inputs` (files that do not exist are ignored: their
+    /// reader reports them); `overwrite` replaces existing outputs.
+    pub fn new(inputs: &[&Path], overwrite: bool) -> Self {
+        let inputs = inputs
+            .iter()
+            .filter(|p| fs::metadata(p).is_ok())
+            .filter_map(|p| Some((p.to_path_buf(), identity(p).ok()?)))
+            .collect();
+        Outputs {
+            overwrite,
+            inputs,
+            outputs: Vec::new(),
+        }
+    }
+
+    /// Reserve `path` before the work: the checks of [`check_target`], and refusal of a
+    /// path that is one of the inputs or of the outputs already reserved.
+    pub fn reserve(&mut self, path: &Path) -> Result<(), LabError> {
+        let id = identity(path)?;
+        let clash = |what: &'static str, other: &Path| LabError::SameFile {
+            path: path.display().to_string(),
+            what,
+            other: other.display().to_string(),
+        };
+        if let Some((p, _)) = self.inputs.iter().find(|(_, i)| *i == id) {
+            return Err(clash("input", p));
+        }
+        if let Some((p, ..)) = self.outputs.iter().find(|(_, i, _)| *i == id) {
+            return Err(clash("output", p));
+        }
+        check_target(path, self.overwrite)?;
+        self.outputs
+            .push((path.to_path_buf(), id, Pending::Reserved));
+        Ok(())
+    }
+
+    fn slot(&mut self, path: &Path) -> Result<&mut Pending, LabError> {
+        self.outputs
+            .iter_mut()
+            .find(|(p, ..)| p == path)
+            .map(|(.., pending)| pending)
+            .ok_or_else(|| LabError::internal(format!("{}: not reserved", path.display())))
+    }
+
+    /// Set the contents of reserved output `path`, written at [`Outputs::commit`].
+    pub fn set(&mut self, path: &Path, bytes: Vec<u8>) -> Result<(), LabError> {
+        *self.slot(path)? = Pending::Bytes(bytes);
+        Ok(())
+    }
+
+    /// [`Outputs::reserve`] `path` unless it is reserved, then [`Outputs::set`] it: for
+    /// outputs whose names are known only after the work (a report's figures).
+    pub fn put(&mut self, path: &Path, bytes: Vec<u8>) -> Result<(), LabError> {
+        if !self.outputs.iter().any(|(p, ..)| p == path) {
+            self.reserve(path)?;
+        }
+        self.set(path, bytes)
+    }
+
+    /// The temporary file of reserved output `path`, to write now and commit with the rest.
+    pub fn file(&mut self, path: &Path) -> Result<&AtomicFile, LabError> {
+        let overwrite = self.overwrite;
+        let slot = self.slot(path)?;
+        if !matches!(slot, Pending::File(_)) {
+            *slot = Pending::File(AtomicFile::create(path, overwrite)?);
+        }
+        match slot {
+            Pending::File(f) => Ok(f),
+            _ => Err(LabError::internal("output slot")),
+        }
+    }
+
+    /// Write every pending output to its temporary file and sync it, then rename them all
+    /// onto their targets; on an error before the renames nothing is left behind.
+    pub fn commit(self) -> Result<(), LabError> {
+        let mut staged = Vec::with_capacity(self.outputs.len());
+        for (path, _, pending) in self.outputs {
+            let file = match pending {
+                Pending::Reserved => continue,
+                Pending::File(f) => f,
+                Pending::Bytes(bytes) => {
+                    let f = AtomicFile::create(&path, self.overwrite)?;
+                    f.file()
+                        .write_all(&bytes)
+                        .map_err(|e| LabError::io(&path, e))?;
+                    f
+                }
+            };
+            file.sync().map_err(|e| LabError::io(&path, e))?;
+            staged.push(file);
+        }
+        for file in staged {
+            file.commit()?;
+        }
+        Ok(())
+    }
 }

@@ -47,8 +47,19 @@ pub fn on_simulation_stack<T: Send>(
     })
 }
 
-/// A rayon pool of `threads` workers (0 = one per core), each with [`SIMULATION_STACK`].
+/// Most worker threads a pool may have: far beyond the cores of any workstation; more only
+/// costs memory and start-up (each reserves [`SIMULATION_STACK`]).
+pub const MAX_THREADS: usize = 256;
+
+/// A rayon pool of `threads` workers (0 = one per core, at most [`MAX_THREADS`]), each
+/// with [`SIMULATION_STACK`].
 pub fn pool(threads: usize) -> Result<rayon::ThreadPool, LabError> {
+    if threads > MAX_THREADS {
+        return Err(LabError::field(
+            "threads",
+            format!("{threads}; at most {MAX_THREADS} (0 = one per core)"),
+        ));
+    }
     rayon::ThreadPoolBuilder::new()
         .num_threads(threads)
         .stack_size(SIMULATION_STACK)

@@ -66,7 +66,21 @@ pub fn run_to_mcap(
     path: &Path,
     options: &McapOptions,
 ) -> Result<(StreamSummary, u64), LabError> {
-    crate::dispatch::with_masses!(config.masses(), store run_n(record, config, path, options))
+    let out = crate::output::AtomicFile::create(path, options.overwrite)?;
+    let done = run_into(record, config, &out, options)?;
+    out.commit()?;
+    Ok(done)
+}
+
+/// [`run_to_mcap`] into `out`, left for the caller to commit with its other outputs
+/// ([`crate::output::Outputs`]).
+pub fn run_into(
+    record: &Record,
+    config: &LabConfig,
+    out: &crate::output::AtomicFile,
+    options: &McapOptions,
+) -> Result<(StreamSummary, u64), LabError> {
+    crate::dispatch::with_masses!(config.masses(), store run_n(record, config, out, options))
 }
 
 /// The MCAP writer over the temporary output file.
@@ -82,9 +96,10 @@ fn mcap_error(path: &Path, e: mcap::McapError) -> LabError {
 fn run_n<const N: usize, S: eft_core::PropagatorStore<N>>(
     record: &Record,
     config: &LabConfig,
-    path: &Path,
+    out: &crate::output::AtomicFile,
     options: &McapOptions,
 ) -> Result<(StreamSummary, u64), LabError> {
+    let path = out.path();
     if options.decimate == 0 {
         return Err(LabError::field(
             "mcap.decimate",
@@ -112,7 +127,6 @@ fn run_n<const N: usize, S: eft_core::PropagatorStore<N>>(
     .map_err(LabError::core)?;
     let mut sim = setup.simulation::<S>()?;
 
-    let out = crate::output::AtomicFile::create(path, options.overwrite)?;
     let err = |e| mcap_error(path, e);
     let mut w = mcap::WriteOptions::new()
         .compression(None)
@@ -269,6 +283,5 @@ fn run_n<const N: usize, S: eft_core::PropagatorStore<N>>(
         .into_inner()
         .into_inner()
         .map_err(|e| LabError::io(path, e.into_error()))?;
-    out.commit()?;
     Ok((summary, bytes))
 }

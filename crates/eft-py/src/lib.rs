@@ -172,6 +172,7 @@ pub(crate) fn lab_err(e: LabError) -> PyErr {
                 let msg = e.to_string();
                 raise_os(py, &ex.exists, Some(17), msg, path)
             }
+            LabError::SameFile { .. } => pyo3::exceptions::PyValueError::new_err(e.to_string()),
             LabError::Internal(m) => raise(py, &ex.internal, format!("internal error: {m}")),
         }
     })

@@ -49,13 +49,31 @@ pub fn save(
     figures_dir: Option<&Path>,
     overwrite: bool,
 ) -> Result<(), LabError> {
+    let mut outputs = eft_lab::output::Outputs::new(&[], overwrite);
+    stage(report, out, figures_dir, &mut outputs)?;
+    outputs.commit()
+}
+
+/// [`save`] as outputs of a command, committed with the others.
+pub fn stage(
+    report: &Report,
+    out: &Path,
+    figures_dir: Option<&Path>,
+    outputs: &mut eft_lab::output::Outputs,
+) -> Result<(), LabError> {
     if let Some(dir) = figures_dir {
+        if dir.exists() && !dir.is_dir() {
+            return Err(LabError::io(
+                dir,
+                std::io::Error::new(std::io::ErrorKind::NotADirectory, "is not a directory"),
+            ));
+        }
         std::fs::create_dir_all(dir).map_err(|e| LabError::io(dir, e))?;
         for (stem, fig) in &report.figures {
-            fig.save(&dir.join(stem), overwrite)?;
+            fig.stage(&dir.join(stem), outputs)?;
         }
     }
-    eft_lab::output::write_atomic(out, report.html.as_bytes(), overwrite)
+    outputs.put(out, report.html.clone().into_bytes())
 }
 
 /// HTML-escape text.

@@ -196,9 +196,22 @@ impl RtReport {
 /// latency (ns) and compute time (ns).
 const TIMING_COLUMNS: [&str; 3] = ["period", "wake_latency_ns", "compute_ns"];
 
+/// Deepest ring the writer thread may be given (records): 16 s at 65 kHz.
+pub const MAX_RING: usize = 1 << 20;
+
 /// Run `config` on `record` paced in real time at the configured controller rate.
 pub fn run(record: &Record, config: &LabConfig, options: &RtOptions) -> Result<RtReport, LabError> {
     eft_lab::config::validate(config)?;
+    if options.ring_capacity > MAX_RING {
+        return Err(LabError::field(
+            "ring",
+            format!(
+                "{} records; at most {MAX_RING} (the writer drains the ring every period, so \
+                 a deeper ring only holds memory)",
+                options.ring_capacity
+            ),
+        ));
+    }
     eft_lab::with_masses!(config.masses(), store run_n(record, config, options))
 }
 

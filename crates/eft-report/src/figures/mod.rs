@@ -126,8 +126,19 @@ pub struct Figure {
 impl Figure {
     /// Write `{stem}.svg` and `{stem}.png` atomically.
     pub fn save(&self, stem: &std::path::Path, overwrite: bool) -> Result<(), LabError> {
-        eft_lab::output::write_atomic(&stem.with_extension("svg"), self.svg.as_bytes(), overwrite)?;
-        eft_lab::output::write_atomic(&stem.with_extension("png"), &self.png, overwrite)
+        let mut outputs = eft_lab::output::Outputs::new(&[], overwrite);
+        self.stage(stem, &mut outputs)?;
+        outputs.commit()
+    }
+
+    /// `{stem}.svg` and `{stem}.png` as outputs of a command, committed with the others.
+    pub fn stage(
+        &self,
+        stem: &std::path::Path,
+        outputs: &mut eft_lab::output::Outputs,
+    ) -> Result<(), LabError> {
+        outputs.put(&stem.with_extension("svg"), self.svg.clone().into_bytes())?;
+        outputs.put(&stem.with_extension("png"), self.png.clone())
     }
 }
 
