@@ -4,6 +4,7 @@ and never crashes the interpreter (a Rust panic would surface as eft.InternalErr
 no row may raise). Row ids match the doc and crates/eft-cli/tests/bad_input.rs."""
 
 import pathlib
+import re
 
 import pytest
 
@@ -138,6 +139,21 @@ CONFIG_ROWS = [
 def test_r64_a_huge_dt_is_refused_before_any_allocation():
     rec = eft.Record.from_array([0.1, 0.2], 1e10)
     with pytest.raises(eft.ConfigError, match="at most 4294967296"):
+        eft.run(rec, eft.Config())
+
+
+@pytest.mark.parametrize(
+    "samples, dt, words",
+    [
+        ([0.1], 0.01, "1 sample(s)"),
+        ([0.1, 0.2, 0.1, 0.0], 1e-300, "shorter than one controller period"),
+        ([0.0] * 100, 0.01, "peak ground acceleration 0e0"),
+        ([1e-170] * 100, 0.01, "at least 1e-9 m/s^2"),
+    ],
+)
+def test_r76_records_without_a_finite_metric_are_refused(samples, dt, words):
+    rec = eft.Record.from_array(samples, dt)
+    with pytest.raises(eft.ConfigError, match=re.escape(words)):
         eft.run(rec, eft.Config())
 
 

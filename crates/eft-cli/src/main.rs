@@ -52,6 +52,7 @@ enum Command {
 fn main() {
     let cli = Cli::parse();
     remove_temporaries_on_signal();
+    quiet_on_closed_pipe();
     let result = match cli.command {
         Command::Run(args) => cmd_run::run(&args),
         Command::Batch(args) => cmd_batch::run(&args),
@@ -86,6 +87,27 @@ fn remove_temporaries_on_signal() {
             }
         });
     }
+}
+
+/// A closed stdout (`eft run | head`) ends the command quietly, as `ls | head` does: Rust
+/// ignores SIGPIPE, so `println!` panics on the broken pipe; this hook turns that panic
+/// into exit 141 (128 + SIGPIPE) after removing temporary outputs. Other panics keep the
+/// default report.
+fn quiet_on_closed_pipe() {
+    let default = std::panic::take_hook();
+    std::panic::set_hook(Box::new(move |info| {
+        let payload = info.payload();
+        let message = payload
+            .downcast_ref::<String>()
+            .map(String::as_str)
+            .or_else(|| payload.downcast_ref::<&str>().copied())
+            .unwrap_or("");
+        if message.starts_with("failed printing to stdout") && message.contains("Broken pipe") {
+            eft_lab::output::remove_temporaries();
+            std::process::exit(141);
+        }
+        default(info);
+    }));
 }
 
 /// The process exit code of an error: 2 for bad input (including a missing path or a

@@ -38,7 +38,11 @@ pub struct Setup<'r, const N: usize> {
 impl<'r, const N: usize> Setup<'r, N> {
     /// Resolve `config` for `record` over the record's duration: `floor(duration rate) + 1`
     /// periods, the last one at or before the record's end.
+    ///
+    /// Refuses a record that cannot give a finite result: fewer than two samples, shorter
+    /// than one controller period, or a peak ground acceleration below [`MIN_PGA`].
     pub fn new(config: &LabConfig, record: &'r Record) -> Result<Self, LabError> {
+        check_record(config, record)?;
         Self::on_samples(config, record.dt(), record.accel())
     }
 
@@ -183,6 +187,41 @@ impl<'r, const N: usize> Setup<'r, N> {
     ) -> Result<Simulation<N, C, S>, LabError> {
         Simulation::with_store(&self.config, command).map_err(LabError::core)
     }
+}
+
+/// Smallest peak ground acceleration a run accepts (m/s^2, 1e-10 g): far below any
+/// accelerometer's noise floor, and far above the range where `-m ag` and the metrics'
+/// squares underflow to zero (a record scaled by 1e-170 made every metric 0/0).
+pub const MIN_PGA: f64 = 1e-9;
+
+/// The record checks of [`Setup::new`], naming the record and what is wrong.
+fn check_record(config: &LabConfig, record: &Record) -> Result<(), LabError> {
+    let (n, dt) = (record.npts(), record.dt());
+    let bad = |message: String| LabError::Config {
+        path: format!("record {}", record.provenance().path),
+        message,
+    };
+    if n < 2 {
+        return Err(bad(format!(
+            "{n} sample(s) after processing; a run needs at least two (one interval)"
+        )));
+    }
+    let duration = (n - 1) as f64 * dt;
+    let rate = config.controller.rate_hz;
+    if duration * rate < 1.0 {
+        return Err(bad(format!(
+            "lasts {duration:e} s ({n} samples at dt = {dt:e} s), shorter than one \
+             controller period at {rate} Hz"
+        )));
+    }
+    let pga = record.accel().iter().fold(0.0_f64, |m, a| m.max(a.abs()));
+    if !(pga >= MIN_PGA) {
+        return Err(bad(format!(
+            "peak ground acceleration {pga:e} m/s^2 (after any scaling): the command -m ag \
+             is zero to rounding and no tracking metric is defined; at least {MIN_PGA:e} m/s^2"
+        )));
+    }
+    Ok(())
 }
 
 /// Most controller periods one run may take: 2^32, 12 days at 4096 Hz. Beyond it the step
