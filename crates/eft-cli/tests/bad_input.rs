@@ -1164,7 +1164,15 @@ fn r75_a_closed_stdout_ends_the_command_quietly() {
     let rec = elcentro();
     for args in [
         vec!["config", "--dump"],
-        vec!["run", "--record", rec.as_str(), "--to", "1", "--single", "--no-mcap"],
+        vec![
+            "run",
+            "--record",
+            rec.as_str(),
+            "--to",
+            "1",
+            "--single",
+            "--no-mcap",
+        ],
     ] {
         let mut child = Command::new(env!("CARGO_BIN_EXE_eft"))
             .args(&args)
@@ -1187,19 +1195,43 @@ fn r76_records_that_cannot_give_a_finite_metric_are_refused() {
     let row = Row::new();
     let tiny = row.write(
         "tiny.AT2",
-        at2(G_UNITS, "NPTS=    4, DT= 1E-300 SEC,", &[" .1E-01 .2E-01 .1E-01 .0E-01"]),
+        at2(
+            G_UNITS,
+            "NPTS=    4, DT= 1E-300 SEC,",
+            &[" .1E-01 .2E-01 .1E-01 .0E-01"],
+        ),
     );
     let one = row.write("one.txt", "0.1\n");
     let rec = elcentro();
     let cases: [(Vec<&str>, &[&str]); 5] = [
-        (vec![&tiny], &["tiny.AT2", "shorter than one controller period"]),
         (
-            vec![&one, "--format", "single-column", "--dt", "0.01", "--units", "g"],
+            vec![&tiny],
+            &["tiny.AT2", "shorter than one controller period"],
+        ),
+        (
+            vec![
+                &one,
+                "--format",
+                "single-column",
+                "--dt",
+                "0.01",
+                "--units",
+                "g",
+            ],
             &["one.txt", "1 sample(s)", "at least two"],
         ),
-        (vec![&rec, "--scale", "0"], &["elcentro.csv", "peak ground acceleration 0e0"]),
-        (vec![&rec, "--scale", "1e-170"], &["elcentro.csv", "at least 1e-9 m/s^2"]),
-        (vec![&rec, "--resample", "1e6"], &["elcentro.csv", "1 sample(s)"]),
+        (
+            vec![&rec, "--scale", "0"],
+            &["elcentro.csv", "peak ground acceleration 0e0"],
+        ),
+        (
+            vec![&rec, "--scale", "1e-170"],
+            &["elcentro.csv", "at least 1e-9 m/s^2"],
+        ),
+        (
+            vec![&rec, "--resample", "1e6"],
+            &["elcentro.csv", "1 sample(s)"],
+        ),
     ];
     for (rec_args, words) in cases {
         let (file, extra) = rec_args.split_first().unwrap();

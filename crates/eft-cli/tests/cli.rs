@@ -515,3 +515,50 @@ fn envelope_verdicts_for_el_centro() {
         "{text}"
     );
 }
+
+#[test]
+fn a_changed_sweep_reruns_into_the_same_directory_and_cleans_temporaries() {
+    // Issue #12, item 1: the journal used to match finished runs on the swept keys and the
+    // record path only, so changing `to_s` (or a base key) and rerunning into the same
+    // --out gave back the old results.csv byte for byte.
+    let dir = tempfile::tempdir().unwrap();
+    let d = dir.path();
+    let sweep = |to_s: f64| {
+        format!(
+            "records = [\"{}\"]\nto_s = {to_s:?}\n[sweep]\n\"controller.correction\" = [\"none\", \"linear\"]\n",
+            record("elcentro.csv")
+        )
+    };
+    // Each row's steps, from results.jsonl's summaries.
+    let batch = |text: String| -> Vec<u64> {
+        std::fs::write(d.join("sweep.toml"), text).unwrap();
+        let o = eft(
+            &["batch", "sweep.toml", "--out", "out", "--threads", "1"],
+            d,
+        );
+        assert!(o.status.success(), "{}", String::from_utf8_lossy(&o.stderr));
+        let jsonl = std::fs::read_to_string(d.join("out/results.jsonl")).unwrap();
+        jsonl
+            .lines()
+            .map(|l| {
+                let row: serde_json::Value = serde_json::from_str(l).unwrap();
+                row["summary"]["steps"].as_u64().unwrap()
+            })
+            .collect()
+    };
+    let short = batch(sweep(2.0));
+    // An interrupted sweep's MCAP temporary and a finished journal row of the old sweep.
+    std::fs::create_dir_all(d.join("out/runs")).unwrap();
+    std::fs::write(d.join("out/runs/.run0.mcap.tmp-1-0"), b"partial").unwrap();
+    let jsonl = std::fs::read_to_string(d.join("out/results.jsonl")).unwrap();
+    std::fs::write(d.join("out/journal.jsonl"), jsonl).unwrap();
+    let long = batch(sweep(4.0));
+    assert!(!d.join("out/runs/.run0.mcap.tmp-1-0").exists());
+    // Each row is the 4 s run, not the 2 s one: twice the periods at 4096 Hz (8193 against
+    // 16385 controller periods: floor(duration x rate) + 1).
+    assert_eq!(short, [8193, 8193]);
+    assert_eq!(long, [16385, 16385]);
+    // Unchanged, a rerun keeps every row (resumed from results.jsonl) and its results.
+    let again = batch(sweep(4.0));
+    assert_eq!(again, long);
+}

@@ -102,6 +102,10 @@ pub struct Row {
     pub summary: Option<RunSummary>,
     /// The error, when it failed.
     pub error: Option<String>,
+    /// Fingerprint of everything that determined this row ([`Sweep::fingerprint`]); a
+    /// resumed sweep keeps a finished row only if it still matches.
+    #[serde(default)]
+    pub key: String,
 }
 
 /// Parse a sweep file and load its records and base configuration.
@@ -264,6 +268,7 @@ impl Sweep {
             }
             Ok(out)
         });
+        let key = self.fingerprint(spec);
         match result {
             Ok(out) => Row {
                 id: spec.id,
@@ -271,6 +276,7 @@ impl Sweep {
                 params,
                 summary: Some(out.summary),
                 error: None,
+                key,
             },
             Err(e) => Row {
                 id: spec.id,
@@ -278,8 +284,52 @@ impl Sweep {
                 params,
                 summary: None,
                 error: Some(e.to_string()),
+                key,
             },
         }
+    }
+
+    /// A fingerprint of everything that determines `spec`'s row: its whole resolved
+    /// configuration, its record's samples and interval (after processing and scaling),
+    /// the MCAP decimation, and the eft version. 64-bit FNV-1a, as 16 hex digits.
+    pub fn fingerprint(&self, spec: &RunSpec) -> String {
+        let mut h = Fnv::default();
+        h.write(env!("CARGO_PKG_VERSION").as_bytes());
+        match self.config_of(spec) {
+            Ok((cfg, scale)) => {
+                h.write(crate::config::to_toml(&cfg).unwrap_or_default().as_bytes());
+                h.write(&scale.to_bits().to_le_bytes());
+            }
+            Err(e) => h.write(e.to_string().as_bytes()),
+        }
+        if let Some(rec) = self.records.get(spec.record) {
+            h.write(&rec.dt().to_bits().to_le_bytes());
+            for a in rec.accel() {
+                h.write(&a.to_bits().to_le_bytes());
+            }
+        }
+        h.write(&self.mcap_decimate.map_or(0, |d| d as u64 + 1).to_le_bytes());
+        format!("{:016x}", h.0)
+    }
+}
+
+/// 64-bit FNV-1a: a stable, dependency-free hash for [`Sweep::fingerprint`] (not for
+/// security: it only tells a changed sweep from the one that wrote the journal).
+struct Fnv(u64);
+
+impl Default for Fnv {
+    fn default() -> Self {
+        Fnv(0xcbf2_9ce4_8422_2325)
+    }
+}
+
+impl Fnv {
+    fn write(&mut self, bytes: &[u8]) {
+        for b in bytes {
+            self.0 = (self.0 ^ u64::from(*b)).wrapping_mul(0x0000_0100_0000_01b3);
+        }
+        // A separator, so that ("ab", "c") and ("a", "bc") differ.
+        self.0 = (self.0 ^ 0xff).wrapping_mul(0x0000_0100_0000_01b3);
     }
 }
 
@@ -319,6 +369,21 @@ impl BatchOutput {
     }
 }
 
+/// Remove `.run*.mcap.tmp-*` left in `dir` by an interrupted sweep (killed before its
+/// temporary files could be removed).
+fn remove_stale_temporaries(dir: &Path) {
+    let Ok(entries) = std::fs::read_dir(dir) else {
+        return;
+    };
+    for entry in entries.flatten() {
+        let name = entry.file_name();
+        let name = name.to_string_lossy();
+        if name.starts_with(".run") && name.contains(".mcap.tmp-") {
+            let _ = std::fs::remove_file(entry.path());
+        }
+    }
+}
+
 /// Run every spec not yet finished, `threads` at once (0 = all cores), calling `progress`
 /// with (finished, total) after each. Returns every row in id order.
 pub fn run_sweep(
@@ -329,17 +394,16 @@ pub fn run_sweep(
 ) -> Result<Vec<Row>, LabError> {
     std::fs::create_dir_all(&out.dir).map_err(|e| LabError::io(&out.dir, e))?;
     let mut done = out.finished();
-    // A row from another sweep with the same id would be wrong: keep it only if it matches.
+    // A row is kept only if everything that determined it is unchanged (the whole
+    // configuration, the record's samples, the eft version): a changed sweep reruns what
+    // changed, and a journal from before the fingerprint reruns everything.
     done.retain(|id, row| {
-        sweep.runs.get(*id).is_some_and(|spec| {
-            let params: BTreeMap<String, String> = spec
-                .params
-                .iter()
-                .map(|(k, v)| (k.clone(), param_text(v)))
-                .collect();
-            params == row.params && sweep.records[spec.record].provenance().path == row.record
-        })
+        sweep
+            .runs
+            .get(*id)
+            .is_some_and(|spec| !row.key.is_empty() && row.key == sweep.fingerprint(spec))
     });
+    remove_stale_temporaries(&out.dir.join("runs"));
     let todo: Vec<&RunSpec> = sweep
         .runs
         .iter()

@@ -108,6 +108,8 @@ pub fn run_specs(
                     params,
                     summary,
                     error,
+                    // Studies run in memory and are never resumed.
+                    key: String::new(),
                 }
             })
             .collect()
