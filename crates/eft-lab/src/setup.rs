@@ -215,7 +215,8 @@ fn check_record(config: &LabConfig, record: &Record) -> Result<(), LabError> {
         )));
     }
     let pga = record.accel().iter().fold(0.0_f64, |m, a| m.max(a.abs()));
-    if !(pga >= MIN_PGA) {
+    // `fold` with `max` skips NaN, and records are finite (the readers refuse NaN).
+    if pga < MIN_PGA {
         return Err(bad(format!(
             "peak ground acceleration {pga:e} m/s^2 (after any scaling): the command -m ag \
              is zero to rounding and no tracking metric is defined; at least {MIN_PGA:e} m/s^2"
