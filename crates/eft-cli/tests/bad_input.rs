@@ -1239,3 +1239,35 @@ fn r76_records_that_cannot_give_a_finite_metric_are_refused() {
         fails(&row, &out, 2, words, &["tiny.AT2", "one.txt"]);
     }
 }
+
+#[test]
+fn r78_a_streamed_file_reports_and_a_corrupt_one_is_refused() {
+    let row = Row::new();
+    let rec = elcentro();
+    let made = row.eft(&[
+        "run", "--record", &rec, "--to", "1", "--single", "--stream", "--out", "s.mcap",
+    ]);
+    assert!(made.status.success(), "{}", stderr(&made));
+    // Every MCAP eft writes is readable by every eft reader (was: `missing field
+    // description`).
+    let out = row.eft(&["report", "s.mcap", "--out", "s.html"]);
+    assert!(out.status.success(), "{}", stderr(&out));
+    assert!(
+        std::fs::read_to_string(row.path().join("s.html"))
+            .unwrap()
+            .contains("<svg")
+    );
+    // One bit flipped in the middle: the chunk's CRC no longer matches (was: exit 0).
+    let mut bytes = std::fs::read(row.path().join("s.mcap")).unwrap();
+    let mid = bytes.len() / 2;
+    bytes[mid] ^= 4;
+    let bad = row.write("bad.mcap", bytes);
+    let out = row.eft(&["report", &bad, "--out", "bad.html"]);
+    fails(
+        &row,
+        &out,
+        2,
+        &["bad.mcap: not a readable MCAP file", "CRC"],
+        &["s.mcap", "s.html", "bad.mcap"],
+    );
+}

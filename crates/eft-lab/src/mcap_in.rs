@@ -39,7 +39,10 @@ pub struct StoredFile {
 }
 
 fn bad(path: &Path, what: String) -> LabError {
-    LabError::field(&path.display().to_string(), what)
+    LabError::Config {
+        path: path.display().to_string(),
+        message: what,
+    }
 }
 
 /// Read an eft MCAP file. Errors name the file and what is missing or malformed.
@@ -56,8 +59,28 @@ pub fn read(path: &Path) -> Result<StoredFile, LabError> {
     // (variant, kind, index) -> (log times, columns)
     type Columns = (Vec<u64>, Vec<Vec<f64>>);
     let mut data: BTreeMap<(String, &'static str, usize), Columns> = BTreeMap::new();
-    for rec in mcap::read::ChunkFlattener::new(&bytes).map_err(mcap_err)? {
-        match rec.map_err(mcap_err)? {
+    // Every CRC the writer stores is checked: each chunk's before any of its messages, the
+    // data section's and the summary section's.
+    let mut reader = mcap::sans_io::LinearReader::new_with_options(
+        mcap::sans_io::LinearReaderOptions::default()
+            .with_prevalidate_chunk_crcs(true)
+            .with_validate_data_section_crc(true)
+            .with_validate_summary_section_crc(true)
+            .with_record_length_limit(bytes.len()),
+    );
+    let mut rest: &[u8] = &bytes;
+    while let Some(event) = reader.next_event() {
+        let (opcode, body) = match event.map_err(mcap_err)? {
+            mcap::sans_io::LinearReadEvent::ReadRequest(need) => {
+                let n = need.min(rest.len());
+                reader.insert(n).copy_from_slice(&rest[..n]);
+                reader.notify_read(n);
+                rest = &rest[n..];
+                continue;
+            }
+            mcap::sans_io::LinearReadEvent::Record { data, opcode } => (opcode, data),
+        };
+        match mcap::parse_record(opcode, body).map_err(mcap_err)? {
             McapRecord::Schema { header, .. } => {
                 schemas.insert(header.id, header.name);
             }
@@ -143,13 +166,23 @@ pub fn read(path: &Path) -> Result<StoredFile, LabError> {
         let json = summaries
             .get(&name)
             .ok_or_else(|| bad(path, format!("variant {name:?} has no eft.summary")))?;
-        let summary: RunSummary = serde_json::from_str(json)
-            .map_err(|e| bad(path, format!("eft.summary of {name:?}: {e}")))?;
+        // A whole run's summary, or a streamed run's (peaks only), whose metrics are
+        // computed below from the stored signals.
+        let stored = match serde_json::from_str::<RunSummary>(json) {
+            Ok(s) => Stored::Run(s),
+            Err(e) => Stored::Stream(
+                serde_json::from_str::<crate::stream::StreamSummary>(json)
+                    .map_err(|_| bad(path, format!("eft.summary of {name:?}: {e}")))?,
+            ),
+        };
         let config = crate::config::parse_config(
             &config_toml,
             &format!("{} (eft.config {name})", path.display()),
         )?;
-        let n = summary.actuators.len();
+        let (n, rate_hz) = match &stored {
+            Stored::Run(s) => (s.actuators.len(), s.rate_hz),
+            Stored::Stream(s) => (config.masses(), s.rate_hz),
+        };
         let mut take = |kind: &str, i: usize| data.remove(&(name.clone(), kind_name(kind), i));
         let mut time = Vec::new();
         let mut actuators = Vec::with_capacity(n);
@@ -185,19 +218,26 @@ pub fn read(path: &Path) -> Result<StoredFile, LabError> {
             });
         }
         let len = time.len();
-        runs.push(StoredRun {
-            signals: Signals {
-                dt: decimate / summary.rate_hz,
-                ground_accel: if ground.len() == len {
-                    ground.clone()
-                } else {
-                    Vec::new()
-                },
-                tripped: vec![false; len],
-                time,
-                actuators,
-                masses,
+        let signals = Signals {
+            dt: decimate / rate_hz,
+            ground_accel: if ground.len() == len {
+                ground.clone()
+            } else {
+                Vec::new()
             },
+            tripped: vec![false; len],
+            time,
+            actuators,
+            masses,
+        };
+        let summary = match stored {
+            Stored::Run(s) => s,
+            Stored::Stream(s) => {
+                crate::run::summary_of_signals(&config, &name, &signals, s.steps, s.interlock)?
+            }
+        };
+        runs.push(StoredRun {
+            signals,
             name,
             config_toml,
             config,
@@ -209,6 +249,14 @@ pub fn read(path: &Path) -> Result<StoredFile, LabError> {
         output,
         runs,
     })
+}
+
+/// A variant's `eft.summary` as stored.
+enum Stored {
+    /// A whole run's summary.
+    Run(RunSummary),
+    /// A streamed run's summary (peaks and trip only).
+    Stream(crate::stream::StreamSummary),
 }
 
 /// The `'static` schema name matching `kind`.

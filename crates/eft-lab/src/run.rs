@@ -252,6 +252,104 @@ pub fn run_all(record: &Record, variants: &[Variant]) -> Result<Vec<RunOutput>, 
         .collect()
 }
 
+/// The first natural frequency of `cfg`'s structure (Hz).
+fn first_frequency_hz<const N: usize>(cfg: &eft_core::Config<N>) -> f64 {
+    cfg.plant.structure.natural_frequencies()[0] / (2.0 * std::f64::consts::PI)
+}
+
+/// Each actuator's tracking metrics and peaks over `sig` (sample interval `dt`).
+fn actuator_summaries<const N: usize>(
+    cfg: &eft_core::Config<N>,
+    sig: &Signals,
+    dt: f64,
+    fn_hz: f64,
+) -> Vec<ActuatorSummary> {
+    let peak = |v: &[f64]| v.iter().map(|x| x.abs()).fold(0.0, f64::max);
+    (0..N)
+        .map(|i| {
+            let a = &sig.actuators[i];
+            let m = &sig.masses[i];
+            let act = &cfg.plant.actuators[i];
+            let valve = &cfg.plant.valves[i];
+            let force = tracking(&a.force, &a.force_cmd, dt, 0.1);
+            let displacement = tracking(&m.x, &m.x_expected, dt, 0.1);
+            ActuatorSummary {
+                force,
+                displacement,
+                rths_force: RthsCriteria::from_tracking(&force, dt),
+                rths_displacement: RthsCriteria::from_tracking(&displacement, dt),
+                fourier_ratio_near_fn: band_amplitude_ratio(
+                    &a.force,
+                    &a.force_cmd,
+                    dt,
+                    0.9 * fn_hz,
+                    1.1 * fn_hz,
+                ),
+                peak_force_n: peak(&a.force),
+                force_capacity_n: act.force_capacity(),
+                peak_velocity_m_per_s: peak(&m.v),
+                velocity_capacity_m_per_s: valve.q_max / act.area,
+                peak_flow_m3_per_s: peak(&a.flow),
+                flow_capacity_m3_per_s: valve.q_max,
+                peak_spool: peak(&a.spool),
+                peak_displacement_m: peak(&m.x),
+                peak_expected_displacement_m: peak(&m.x_expected),
+            }
+        })
+        .collect()
+}
+
+/// The summary of a run of `config` from its stored `signals` (a streamed MCAP file, which
+/// keeps peaks only): the metrics over the stored samples (every `decimate`-th period),
+/// `steps` and `interlock` as the run reported them.
+pub fn summary_of_signals(
+    config: &LabConfig,
+    variant: &str,
+    signals: &Signals,
+    steps: usize,
+    interlock: Option<TripSummary>,
+) -> Result<RunSummary, LabError> {
+    crate::dispatch::with_masses!(
+        config.masses(),
+        store summary_n(config, variant, signals, steps, interlock)
+    )
+}
+
+fn summary_n<const N: usize, S: eft_core::PropagatorStore<N>>(
+    config: &LabConfig,
+    variant: &str,
+    signals: &Signals,
+    steps: usize,
+    interlock: Option<TripSummary>,
+) -> Result<RunSummary, LabError> {
+    if signals.actuators.len() != N || signals.masses.len() != N {
+        return Err(LabError::internal(format!(
+            "{} actuators and {} masses stored for a {N}-mass configuration",
+            signals.actuators.len(),
+            signals.masses.len()
+        )));
+    }
+    // The simulation of the configuration on rest, for its integrator and stability facts.
+    let dt = crate::setup::controller_period(config.controller.rate_hz)?;
+    let rest = [0.0; 2];
+    let setup = Setup::<N>::on_samples(config, dt, &rest)?.with_expected()?;
+    let sim = setup.simulation::<S>()?;
+    let cfg = &setup.config;
+    let fn_hz = first_frequency_hz(cfg);
+    Ok(RunSummary {
+        variant: variant.into(),
+        description: describe(config),
+        steps,
+        rate_hz: cfg.clock.rate,
+        duration_s: steps as f64 * dt,
+        natural_frequency_hz: fn_hz,
+        propagator: sim.uses_propagator(),
+        fastest_eigenvalue_per_s: sim.fastest_eigenvalue(),
+        actuators: actuator_summaries(cfg, signals, signals.dt, fn_hz),
+        interlock,
+    })
+}
+
 /// Run `config` on `record` for the record's duration.
 pub fn run(record: &Record, config: &LabConfig, variant: &str) -> Result<RunOutput, LabError> {
     crate::dispatch::with_masses!(config.masses(), store run_n(record, config, variant))
@@ -315,40 +413,8 @@ fn run_n<const N: usize, S: eft_core::PropagatorStore<N>>(
             m.v_expected.push(v_exp[k][i]);
         }
     }
-    let fn_hz = cfg.plant.structure.natural_frequencies()[0] / (2.0 * std::f64::consts::PI);
-    let peak = |v: &[f64]| v.iter().map(|x| x.abs()).fold(0.0, f64::max);
-    let actuators = (0..N)
-        .map(|i| {
-            let a = &sig.actuators[i];
-            let m = &sig.masses[i];
-            let act = &cfg.plant.actuators[i];
-            let valve = &cfg.plant.valves[i];
-            let force = tracking(&a.force, &a.force_cmd, dt, 0.1);
-            let displacement = tracking(&m.x, &m.x_expected, dt, 0.1);
-            ActuatorSummary {
-                force,
-                displacement,
-                rths_force: RthsCriteria::from_tracking(&force, dt),
-                rths_displacement: RthsCriteria::from_tracking(&displacement, dt),
-                fourier_ratio_near_fn: band_amplitude_ratio(
-                    &a.force,
-                    &a.force_cmd,
-                    dt,
-                    0.9 * fn_hz,
-                    1.1 * fn_hz,
-                ),
-                peak_force_n: peak(&a.force),
-                force_capacity_n: act.force_capacity(),
-                peak_velocity_m_per_s: peak(&m.v),
-                velocity_capacity_m_per_s: valve.q_max / act.area,
-                peak_flow_m3_per_s: peak(&a.flow),
-                flow_capacity_m3_per_s: valve.q_max,
-                peak_spool: peak(&a.spool),
-                peak_displacement_m: peak(&m.x),
-                peak_expected_displacement_m: peak(&m.x_expected),
-            }
-        })
-        .collect();
+    let fn_hz = first_frequency_hz(cfg);
+    let actuators = actuator_summaries(cfg, &sig, dt, fn_hz);
     let interlock = sim.trip().map(|t| TripSummary {
         limit: t.limit,
         actuator: t.actuator,
