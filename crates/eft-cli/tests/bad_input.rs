@@ -1271,3 +1271,89 @@ fn r78_a_streamed_file_reports_and_a_corrupt_one_is_refused() {
         &["s.mcap", "s.html", "bad.mcap"],
     );
 }
+
+#[cfg(unix)]
+#[test]
+fn r79_inputs_that_are_not_regular_files_or_not_text_are_refused() {
+    let row = Row::new();
+    let fifo = row.path().join("fifo");
+    assert!(
+        Command::new("mkfifo")
+            .arg(&fifo)
+            .status()
+            .unwrap()
+            .success()
+    );
+    // /dev/zero used to grow past 4 GB, a FIFO with no writer to block forever, and a
+    // UTF-16 config to exit 4.
+    let utf16 = row.write("u16.toml", b"\xff\xfe[\x00c\x00]\x00");
+    let rec = elcentro();
+    let cases: [(Vec<&str>, &[&str]); 4] = [
+        (
+            vec!["run", "--record", "/dev/zero", "--no-mcap"],
+            &["/dev/zero", "not a regular file"],
+        ),
+        (
+            vec!["run", "--record", "fifo", "--no-mcap"],
+            &["fifo", "not a regular file"],
+        ),
+        (
+            vec![
+                "run",
+                "--record",
+                &rec,
+                "--config",
+                "/dev/zero",
+                "--no-mcap",
+            ],
+            &["/dev/zero", "not a regular file"],
+        ),
+        (
+            vec!["run", "--record", &rec, "--config", &utf16, "--no-mcap"],
+            &["u16.toml", "not UTF-8 text"],
+        ),
+    ];
+    for (args, words) in cases {
+        let out = row.eft(&args);
+        fails(&row, &out, 2, words, &["fifo", "u16.toml"]);
+    }
+}
+
+#[test]
+fn r80_a_run_too_large_for_memory_is_refused_pointing_to_stream() {
+    // 1e8 Hz over El Centro: 3.1e9 periods, 527 GB of signals (was: growing without limit).
+    let row = Row::new();
+    let out = row.run(&elcentro(), &["--rate", "1e8"]);
+    fails(
+        &row,
+        &out,
+        2,
+        &[
+            "controller.rate_hz",
+            "3118000001 periods",
+            "at most 4.3 GB",
+            "--stream",
+        ],
+        &[],
+    );
+}
+
+#[test]
+fn r81_a_sweep_of_a_hundred_million_runs_is_refused_before_building_them() {
+    let row = Row::new();
+    let values: Vec<String> = (0..100).map(|i| format!("{}", 1000 + i)).collect();
+    let values = values.join(",");
+    let mut sweep = format!("records = [\"{}\"]\n[sweep]\n", elcentro());
+    for key in ["rate_hz", "cf_v_per_n", "correction_gain", "min_root"] {
+        sweep.push_str(&format!("\"controller.{key}\" = [{values}]\n"));
+    }
+    let file = row.write("s.toml", sweep);
+    let out = row.eft(&["batch", &file, "--out", "o"]);
+    fails(
+        &row,
+        &out,
+        2,
+        &["sweep", "1.000e8 runs", "at most 1000000"],
+        &["s.toml"],
+    );
+}

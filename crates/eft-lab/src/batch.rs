@@ -110,7 +110,7 @@ pub struct Row {
 
 /// Parse a sweep file and load its records and base configuration.
 pub fn load_sweep(path: &Path) -> Result<Sweep, LabError> {
-    let text = std::fs::read_to_string(path).map_err(|e| LabError::io(path, e))?;
+    let text = crate::inputs::read_text(path).map_err(|e| LabError::io(path, e))?;
     let file: SweepFile =
         toml::from_str(&text).map_err(|e| LabError::config(&path.display().to_string(), &e))?;
     let dir = path.parent().unwrap_or(Path::new("."));
@@ -161,6 +161,21 @@ impl Sweep {
             }
         }
         let keys: Vec<String> = sweep.keys().cloned().collect();
+        // The count before building any run: the product of the value counts.
+        let count = sweep
+            .values()
+            .fold(records.len() as f64, |n, values| n * values.len() as f64);
+        if count > MAX_RUNS as f64 {
+            return Err(LabError::field(
+                "sweep",
+                format!(
+                    "{count:.3e} runs ({} record(s) x the values of {} key(s)); at most \
+                     {MAX_RUNS} per sweep: split it into several sweeps",
+                    records.len(),
+                    keys.len()
+                ),
+            ));
+        }
         let mut runs = Vec::new();
         for r in 0..records.len() {
             let mut combos: Vec<Vec<(String, toml::Value)>> = vec![Vec::new()];
@@ -340,6 +355,9 @@ fn param_text(v: &toml::Value) -> String {
         other => other.to_string(),
     }
 }
+
+/// Most runs one sweep may hold (each is a configuration built and validated up front).
+pub const MAX_RUNS: usize = 1_000_000;
 
 /// Where a sweep writes: `results.csv`, `results.jsonl`, and a journal while running.
 #[derive(Clone, Debug)]

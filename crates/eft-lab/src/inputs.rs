@@ -1,7 +1,7 @@
 //! What a front end asks for, in one place: a record file with its reading options and
 //! processing (segment, scale), and configuration overrides from flags.
 
-use std::path::PathBuf;
+use std::path::{Path, PathBuf};
 
 use crate::config::LabConfig;
 use crate::error::LabError;
@@ -122,4 +122,37 @@ impl Overrides {
         }
         Ok(())
     }
+}
+
+/// Read an input file (record, configuration, sweep, MCAP) whole, refusing anything but a
+/// regular file: `/dev/zero` would grow without bound and a FIFO with no writer would
+/// block forever. The error is `InvalidInput`, a bad input (exit 2).
+pub fn read_file(path: &Path) -> std::io::Result<Vec<u8>> {
+    let meta = std::fs::metadata(path)?;
+    if meta.is_dir() {
+        return Err(std::io::Error::new(
+            std::io::ErrorKind::IsADirectory,
+            "is a directory",
+        ));
+    }
+    if !meta.is_file() {
+        return Err(std::io::Error::new(
+            std::io::ErrorKind::InvalidInput,
+            "is not a regular file (a device, FIFO or socket); eft reads its inputs from files",
+        ));
+    }
+    std::fs::read(path)
+}
+
+/// [`read_file`] as UTF-8 text.
+pub fn read_text(path: &Path) -> std::io::Result<String> {
+    String::from_utf8(read_file(path)?).map_err(|e| {
+        std::io::Error::new(
+            std::io::ErrorKind::InvalidData,
+            format!(
+                "is not UTF-8 text (byte {} of the file)",
+                e.utf8_error().valid_up_to()
+            ),
+        )
+    })
 }

@@ -47,7 +47,7 @@ fn bad(path: &Path, what: String) -> LabError {
 
 /// Read an eft MCAP file. Errors name the file and what is missing or malformed.
 pub fn read(path: &Path) -> Result<StoredFile, LabError> {
-    let bytes = std::fs::read(path).map_err(|e| LabError::io(path, e))?;
+    let bytes = crate::inputs::read_file(path).map_err(|e| LabError::io(path, e))?;
     let mcap_err = |e: mcap::McapError| bad(path, format!("not a readable MCAP file: {e}"));
     let mut schemas: BTreeMap<u16, String> = BTreeMap::new();
     // channel id -> (schema name, variant, index)

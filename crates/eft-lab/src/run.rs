@@ -252,6 +252,36 @@ pub fn run_all(record: &Record, variants: &[Variant]) -> Result<Vec<RunOutput>, 
         .collect()
 }
 
+/// Most memory one in-memory run may hold for its signals and expected responses (bytes,
+/// 4 GiB): beyond it a run is refused before it allocates, pointing to `--stream`, whose
+/// memory does not grow with the run.
+pub const MAX_RUN_BYTES: f64 = 4.0 * 1024.0 * 1024.0 * 1024.0;
+
+/// Bytes a run of `periods` controller periods and `n` masses holds: 13 signals per
+/// actuator and mass, time, ground acceleration and the trip flag, and the controller's
+/// and the true structure's expected responses (2 x 3 values per mass).
+fn run_bytes(periods: usize, n: usize) -> f64 {
+    periods as f64 * (8.0 * (13.0 * n as f64 + 2.0 + 6.0 * n as f64) + 1.0)
+}
+
+/// Refuse a run whose signals would not fit [`MAX_RUN_BYTES`].
+fn check_memory(periods: usize, n: usize) -> Result<(), LabError> {
+    let bytes = run_bytes(periods, n);
+    if bytes > MAX_RUN_BYTES {
+        return Err(LabError::field(
+            "controller.rate_hz",
+            format!(
+                "{periods} periods of {n} mass(es) would hold {:.1} GB of signals in memory \
+                 (at most {:.1} GB per run); run it with `--single --stream`, whose memory \
+                 does not grow with the run, or lower the rate or shorten the record",
+                bytes / 1e9,
+                MAX_RUN_BYTES / 1e9
+            ),
+        ));
+    }
+    Ok(())
+}
+
 /// The first natural frequency of `cfg`'s structure (Hz).
 fn first_frequency_hz<const N: usize>(cfg: &eft_core::Config<N>) -> f64 {
     cfg.plant.structure.natural_frequencies()[0] / (2.0 * std::f64::consts::PI)
@@ -360,7 +390,9 @@ fn run_n<const N: usize, S: eft_core::PropagatorStore<N>>(
     config: &LabConfig,
     variant: &str,
 ) -> Result<RunOutput, LabError> {
-    let setup = Setup::<N>::new(config, record)?.with_expected()?;
+    let setup = Setup::<N>::new(config, record)?;
+    check_memory(setup.periods, N)?;
+    let setup = setup.with_expected()?;
     let (cfg, dt, steps) = (&setup.config, setup.period, setup.periods);
     let rate = cfg.clock.rate;
     let core_record = setup.record();

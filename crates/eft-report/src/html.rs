@@ -31,7 +31,7 @@ pub fn report(input: &Path) -> Result<Report, LabError> {
     match input.extension().and_then(|e| e.to_str()) {
         Some("mcap") => run_report(&eft_lab::mcap_in::read(input)?, &source),
         Some("csv") => {
-            let text = std::fs::read_to_string(input).map_err(|e| LabError::io(input, e))?;
+            let text = eft_lab::inputs::read_text(input).map_err(|e| LabError::io(input, e))?;
             sweep_report(&text, &source)
         }
         _ => Err(LabError::field(
