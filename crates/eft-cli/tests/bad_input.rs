@@ -1357,3 +1357,132 @@ fn r81_a_sweep_of_a_hundred_million_runs_is_refused_before_building_them() {
         &["s.toml"],
     );
 }
+
+#[test]
+fn r82_exit_codes_and_fields_name_the_real_cause() {
+    let row = Row::new();
+    let rec = elcentro();
+    row.write("afile", "");
+    let sweep = row.write(
+        "s.toml",
+        format!(
+            "records = [\"{rec}\"]\nto_s = 1.0\n[sweep]\n\"controller.correction\" = [\"none\"]\n"
+        ),
+    );
+    let drop = row.write(
+        "drop.toml",
+        "[valve]\npreset = \"custom\"\nrating_drop_pa = -1\n",
+    );
+    let big = row.write(
+        "big.AT2",
+        at2(
+            G_UNITS,
+            "NPTS=    3, DT= 0.01 SEC,",
+            &[" .1E-01 1E306 .1E-01"],
+        ),
+    );
+    let bits = row.write("bits.toml", "[sensors.lvdt]\nbits = 100\n");
+    let range = row.write("range.toml", "[sensors.velocity]\nrange = -1\n");
+    let hyst = row.write(
+        "hyst.toml",
+        "[[specimen.hysteresis]]\nstory = 0\nlaw = \"bilinear\"\npost_yield_ratio = 0.1\n\
+         yield_drift_m = 0.01\n[[specimen.hysteresis]]\nstory = 0\nlaw = \"bouc-wen\"\n\
+         post_yield_ratio = 0.2\nyield_drift_m = 0.02\n",
+    );
+    let inputs = [
+        "afile",
+        "s.toml",
+        "drop.toml",
+        "big.AT2",
+        "bits.toml",
+        "range.toml",
+        "hyst.toml",
+    ];
+    let cases: [(Vec<&str>, &[&str]); 7] = [
+        // Was exit 4 (`File exists`).
+        (
+            vec!["batch", &sweep, "--out", "afile"],
+            &["afile", "is not a directory"],
+        ),
+        // Was blamed on valve.rated_flow_gpm.
+        (
+            vec!["run", "--record", &rec, "--config", &drop, "--no-mcap"],
+            &["valve.rating_drop_pa", "-1 Pa"],
+        ),
+        // Was "NaN at index 1" without the file.
+        (
+            vec!["run", "--record", &big, "--no-mcap"],
+            &["big.AT2", "sample 2 (t = 0.01 s)", "check the units"],
+        ),
+        // Were "sensors" alone; a negative range was accepted.
+        (
+            vec!["run", "--record", &rec, "--config", &bits, "--no-mcap"],
+            &["sensors.lvdt.bits", "at most 52"],
+        ),
+        (
+            vec!["run", "--record", &rec, "--config", &range, "--no-mcap"],
+            &["sensors.velocity.range", "-1"],
+        ),
+        // Two laws on one story used to keep one silently.
+        (
+            vec!["run", "--record", &rec, "--config", &hyst, "--no-mcap"],
+            &["specimen.hysteresis.story", "story 0 has two laws"],
+        ),
+        // Was exit 4.
+        (
+            vec!["report", "a.mcap", "--figures", "afile"],
+            &["afile", "is not a directory"],
+        ),
+    ];
+    let made = row.eft(&[
+        "run", "--record", &rec, "--to", "1", "--single", "--out", "a.mcap",
+    ]);
+    assert!(made.status.success(), "{}", stderr(&made));
+    let mut inputs = inputs.to_vec();
+    inputs.push("a.mcap");
+    for (args, words) in cases {
+        let out = row.eft(&args);
+        fails(&row, &out, 2, words, &inputs);
+    }
+}
+
+#[test]
+fn r83_a_csv_clock_far_from_zero_and_a_segment_past_the_end_read_as_given() {
+    // Times from 1e9 s at 0.01 s (a logger's epoch clock) used to be refused as off-grid;
+    // `--to 1000` on a 31 s record was logged as "segment 0.000-1000.000 s".
+    let row = Row::new();
+    let mut csv = String::from("time,accel\n");
+    for k in 0..500 {
+        csv.push_str(&format!(
+            "{:.2},{}\n",
+            1e9 + k as f64 * 0.01,
+            0.01 * ((k % 7) as f64 - 3.0)
+        ));
+    }
+    let late = row.write("late.csv", csv);
+    let out = row.eft(&[
+        "run",
+        "--record",
+        &late,
+        "--units",
+        "g",
+        "--single",
+        "--no-mcap",
+    ]);
+    assert!(out.status.success(), "{}", stderr(&out));
+    let text = String::from_utf8_lossy(&out.stdout);
+    assert!(text.contains("500 samples"), "{text}");
+    assert!(text.contains("re-based to 0"), "{text}");
+    let out = row.eft(&[
+        "run",
+        "--record",
+        &elcentro(),
+        "--to",
+        "1000",
+        "--single",
+        "--no-mcap",
+    ]);
+    assert!(out.status.success(), "{}", stderr(&out));
+    let text = String::from_utf8_lossy(&out.stdout);
+    assert!(text.contains("segment 0.000-31.180 s"), "{text}");
+}

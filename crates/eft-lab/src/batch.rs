@@ -410,6 +410,15 @@ pub fn run_sweep(
     threads: usize,
     progress: &(dyn Fn(usize, usize) + Sync),
 ) -> Result<Vec<Row>, LabError> {
+    if out.dir.exists() && !out.dir.is_dir() {
+        return Err(LabError::io(
+            &out.dir,
+            std::io::Error::new(
+                std::io::ErrorKind::NotADirectory,
+                "is not a directory (--out names the sweep's output directory)",
+            ),
+        ));
+    }
     std::fs::create_dir_all(&out.dir).map_err(|e| LabError::io(&out.dir, e))?;
     let mut done = out.finished();
     // A row is kept only if everything that determined it is unchanged (the whole

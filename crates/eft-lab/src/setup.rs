@@ -194,6 +194,11 @@ impl<'r, const N: usize> Setup<'r, N> {
 /// squares underflow to zero (a record scaled by 1e-170 made every metric 0/0).
 pub const MIN_PGA: f64 = 1e-9;
 
+/// Largest ground acceleration a run accepts (m/s^2, about 1e5 g): far beyond any
+/// earthquake, and far below where `-m ag` and its rate overflow (a value of 1e306 g used to
+/// surface as a NaN in the core).
+pub const MAX_PGA: f64 = 1e6;
+
 /// The record checks of [`Setup::new`], naming the record and what is wrong.
 fn check_record(config: &LabConfig, record: &Record) -> Result<(), LabError> {
     let (n, dt) = (record.npts(), record.dt());
@@ -214,7 +219,21 @@ fn check_record(config: &LabConfig, record: &Record) -> Result<(), LabError> {
              controller period at {rate} Hz"
         )));
     }
-    let pga = record.accel().iter().fold(0.0_f64, |m, a| m.max(a.abs()));
+    let (peak_at, pga) = record
+        .accel()
+        .iter()
+        .enumerate()
+        .fold((0, 0.0_f64), |(k, m), (i, a)| {
+            if a.abs() > m { (i, a.abs()) } else { (k, m) }
+        });
+    if pga > MAX_PGA {
+        return Err(bad(format!(
+            "sample {} (t = {} s) is {pga:e} m/s^2 (after any scaling), beyond any ground \
+             motion (at most {MAX_PGA:e} m/s^2, about 1e5 g): check the units",
+            peak_at + 1,
+            peak_at as f64 * dt
+        )));
+    }
     // `fold` with `max` skips NaN, and records are finite (the readers refuse NaN).
     if pga < MIN_PGA {
         return Err(bad(format!(

@@ -306,6 +306,17 @@ impl ValveConfig {
             },
         };
         let law = self.flow;
+        // q_max = ks sqrt(ps / pd) needs a positive rating drop; checked here so that the
+        // error names it, not the rated flow the core sees turn into NaN.
+        if !(self.rating_drop_pa.is_finite() && self.rating_drop_pa > 0.0) {
+            return Err(LabError::field(
+                "valve.rating_drop_pa",
+                format!(
+                    "{} Pa; expected a pressure drop > 0 Pa",
+                    self.rating_drop_pa
+                ),
+            ));
+        }
         let q_max = q_max_from_rating(self.rated_flow_gpm * GPM, ps, self.rating_drop_pa);
         Ok(eft_core::Valve {
             drive,
@@ -481,6 +492,49 @@ impl Default for SensorConfig {
 }
 
 impl SensorConfig {
+    /// The checks of `eft_core::SensorParams::validate`, naming the channel and key
+    /// (`sensors.lvdt.bits`); a range must be a finite number >= 0 even without an ADC.
+    fn check(&self, channel: &str) -> Result<(), LabError> {
+        let key = |k: &str| format!("sensors.{channel}.{k}");
+        let fail = |k: &str, message: String| Err(LabError::field(&key(k), message));
+        if !(self.gain.is_finite() && self.gain > 0.0) {
+            return fail("gain", format!("{}; expected a finite gain > 0", self.gain));
+        }
+        if !(self.noise_std.is_finite() && self.noise_std >= 0.0) {
+            return fail(
+                "noise_std",
+                format!("{}; expected a finite std >= 0", self.noise_std),
+            );
+        }
+        if self.bits > 52 {
+            return fail(
+                "bits",
+                format!("{}; at most 52 ADC bits (0 = none)", self.bits),
+            );
+        }
+        let range_ok = self.range.is_finite() && self.range >= 0.0;
+        if !range_ok || (self.bits > 0 && self.range == 0.0) {
+            return fail(
+                "range",
+                format!(
+                    "{}; expected a finite full scale > 0 (>= 0 without an ADC)",
+                    self.range
+                ),
+            );
+        }
+        if self.delay_periods > eft_core::DELAY_CAPACITY {
+            return fail(
+                "delay_periods",
+                format!(
+                    "{}; at most {} samples",
+                    self.delay_periods,
+                    eft_core::DELAY_CAPACITY
+                ),
+            );
+        }
+        Ok(())
+    }
+
     fn to_core(&self) -> eft_core::SensorParams {
         eft_core::SensorParams {
             gain: self.gain,
@@ -735,7 +789,18 @@ impl LabConfig {
             structure.stories[i] =
                 eft_core::Story::linear(s.story_stiffness_n_per_m[i], s.story_damping_n_s_per_m[i]);
         }
-        for h in &s.hysteresis {
+        for (k, h) in s.hysteresis.iter().enumerate() {
+            if let Some(first) = s.hysteresis[..k].iter().position(|o| o.story == h.story) {
+                return Err(LabError::field(
+                    "specimen.hysteresis.story",
+                    format!(
+                        "story {} has two laws (entries {} and {}); give one per story",
+                        h.story,
+                        first + 1,
+                        k + 1
+                    ),
+                ));
+            }
             let Some(story) = structure.stories.get_mut(h.story) else {
                 return Err(LabError::field(
                     "specimen.hysteresis.story",
@@ -784,6 +849,15 @@ impl LabConfig {
         ctrl.min_root = c.min_root;
         ctrl.area *= c.assumed_area_scale;
         let (timing, integrator) = (c.timing, c.integrator);
+        let ss = &self.sensors;
+        for (name, channel) in [
+            ("load_cell", &ss.load_cell),
+            ("lvdt", &ss.lvdt),
+            ("velocity", &ss.velocity),
+            ("accelerometer", &ss.accelerometer),
+        ] {
+            channel.check(name)?;
+        }
         let sensors = eft_core::SensorSet {
             force: self.sensors.load_cell.to_core(),
             displacement: self.sensors.lvdt.to_core(),

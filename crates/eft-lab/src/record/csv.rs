@@ -15,7 +15,8 @@ pub(crate) const TIME_TOLERANCE: f64 = 1e-6;
 /// the units come from the acceleration column's name (`accel_g`, `accel_m/s2`,
 /// `accel (cm/s/s)`, `gal`, ...) unless [`ReadOptions::units`] overrides them. A header-less
 /// file (first row numeric) needs [`ReadOptions::units`]. Blank and `#` lines are skipped.
-/// dt is `t1 - t0`; every time must lie within 1e-6 dt of `t0 + k * dt`. A time column that
+/// dt is `t1 - t0`; every time must lie within 1e-6 dt of `t0 + k * dt`, plus k times the
+/// rounding of the times (for clocks far from zero). A time column that
 /// does not start at 0 is re-based to 0 (noted in [`super::Provenance::processing`]).
 pub fn parse_csv(bytes: &[u8], path: &str, options: &ReadOptions) -> Result<Record, RecordError> {
     let text = decode(bytes);
@@ -67,7 +68,12 @@ pub fn parse_csv(bytes: &[u8], path: &str, options: &ReadOptions) -> Result<Reco
             (_, None) => dt = Some(check_dt(t - t0, path, Some(n))?),
             (_, Some(step)) => {
                 let expected = t0 + k as f64 * step;
-                if (t - expected).abs() > TIME_TOLERANCE * step {
+                // Plus the rounding of the times themselves: at 1e9 s a time carries 1e-7 s,
+                // so dt = t1 - t0 is off by up to two such roundings and the grid
+                // t0 + k dt drifts by k of them (negligible for times near zero).
+                let rounding = 2.0 * f64::EPSILON * t0.abs().max(t.abs());
+                let tolerance = TIME_TOLERANCE * step + (k as f64 + 1.0) * rounding;
+                if (t - expected).abs() > tolerance {
                     return Err(RecordError::NonUniformTime {
                         path: path.to_string(),
                         line: n,

@@ -65,7 +65,11 @@ impl Record {
         if accel.is_empty() {
             return Err(invalid("segment", "no samples selected".to_string()));
         }
-        let step = format!("segment {}-{} s", num(from_s, 3), num(to_s, 3));
+        // The segment as taken: `--to 1000` on a 31 s record ends at the record's end.
+        // (Within a sample of the end asked for, the end asked for is shown.)
+        let taken_to = (first_k + accel.len() - 1) as f64 * dt;
+        let shown_to = if to_s - taken_to < dt { to_s } else { taken_to };
+        let step = format!("segment {}-{} s", num(from_s, 3), num(shown_to, 3));
         Ok(self.derived(dt, accel, step))
     }
 
