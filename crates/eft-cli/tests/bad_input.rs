@@ -1291,11 +1291,11 @@ fn r79_inputs_that_are_not_regular_files_or_not_text_are_refused() {
     let cases: [(Vec<&str>, &[&str]); 4] = [
         (
             vec!["run", "--record", "/dev/zero", "--no-mcap"],
-            &["/dev/zero", "not a regular file"],
+            &["/dev/zero", "more than 256 MiB"],
         ),
         (
             vec!["run", "--record", "fifo", "--no-mcap"],
-            &["fifo", "not a regular file"],
+            &["fifo", "file is empty"],
         ),
         (
             vec![
@@ -1306,7 +1306,7 @@ fn r79_inputs_that_are_not_regular_files_or_not_text_are_refused() {
                 "/dev/zero",
                 "--no-mcap",
             ],
-            &["/dev/zero", "not a regular file"],
+            &["/dev/zero", "more than 256 MiB"],
         ),
         (
             vec!["run", "--record", &rec, "--config", &utf16, "--no-mcap"],
@@ -1317,6 +1317,25 @@ fn r79_inputs_that_are_not_regular_files_or_not_text_are_refused() {
         let out = row.eft(&args);
         fails(&row, &out, 2, words, &["fifo", "u16.toml"]);
     }
+    // A FIFO with a writer (a shell's `--config <(...)`) is read like a file.
+    let writer = std::thread::spawn({
+        let fifo = fifo.clone();
+        move || std::fs::write(fifo, "[controller]\nrate_hz = 2048.0\n").unwrap()
+    });
+    let out = row.eft(&[
+        "run",
+        "--record",
+        &rec,
+        "--to",
+        "1",
+        "--single",
+        "--no-mcap",
+        "--config",
+        "fifo",
+    ]);
+    writer.join().unwrap();
+    assert!(out.status.success(), "{}", stderr(&out));
+    assert!(String::from_utf8_lossy(&out.stdout).contains("digital 2048 Hz"));
 }
 
 #[test]

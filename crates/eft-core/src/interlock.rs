@@ -31,6 +31,11 @@ pub struct Limits {
     pub spool: f64,
     /// Largest |load pressure| (Pa).
     pub pressure: f64,
+    /// Load assistance of the velocity limit (1/Pa): the limit at load pressure p is
+    /// `velocity * sqrt(1 + |p| * velocity_assist)`. A nonlinear valve (eq. 13) delivers
+    /// `q_max sqrt(1 - sgn(alpha) p / ps)`, up to `q_max sqrt(1 + |p| / ps)` when the load
+    /// assists the motion, so its physical limit has `1 / ps` here; 0 = a fixed limit.
+    pub velocity_assist: f64,
 }
 
 impl Limits {
@@ -41,11 +46,13 @@ impl Limits {
         velocity: f64::INFINITY,
         spool: f64::INFINITY,
         pressure: f64::INFINITY,
+        velocity_assist: 0.0,
     };
 
     /// The physical limits of an actuator and valve: force A ps, half the stroke
-    /// (4 beta C12 / A), no-load velocity q_max / A, full spool opening,
-    /// supply pressure.
+    /// (4 beta C12 / A), the velocity the valve can deliver (q_max / A at no load, times
+    /// sqrt(1 + |p| / ps) for a nonlinear valve under an assisting load), full spool
+    /// opening, supply pressure.
     pub fn physical(actuator: &Actuator, valve: &Valve) -> Self {
         Limits {
             force: actuator.force_capacity(),
@@ -53,6 +60,20 @@ impl Limits {
             velocity: valve.q_max / actuator.area,
             spool: 1.0,
             pressure: actuator.supply_pressure,
+            velocity_assist: match valve.law {
+                crate::FlowLaw::Nonlinear => 1.0 / actuator.supply_pressure,
+                crate::FlowLaw::Linear => 0.0,
+            },
+        }
+    }
+
+    /// The velocity limit at load pressure `p` (m/s).
+    #[inline]
+    pub fn velocity_at(&self, p: f64) -> f64 {
+        if self.velocity_assist > 0.0 {
+            self.velocity * libm::sqrt(1.0 + libm::fabs(p) * self.velocity_assist)
+        } else {
+            self.velocity
         }
     }
 
@@ -74,6 +95,14 @@ impl Limits {
                 });
             }
         }
+        if !(self.velocity_assist.is_finite() && self.velocity_assist >= 0.0) {
+            return Err(Error::Invalid {
+                field: Field::Interlock,
+                index: i,
+                value: self.velocity_assist,
+                expected: "a velocity assist >= 0 (1/Pa)",
+            });
+        }
         Ok(())
     }
 
@@ -86,7 +115,7 @@ impl Limits {
             Some((Limit::Force, force))
         } else if over(x, self.stroke) {
             Some((Limit::Stroke, x))
-        } else if over(v, self.velocity) {
+        } else if over(v, self.velocity_at(p)) {
             Some((Limit::Velocity, v))
         } else if over(alpha, self.spool) {
             Some((Limit::Spool, alpha))
@@ -97,12 +126,12 @@ impl Limits {
         }
     }
 
-    /// The threshold of `limit`.
-    pub fn threshold(&self, limit: Limit) -> f64 {
+    /// The threshold of `limit` at load pressure `p` (only the velocity limit depends on it).
+    pub fn threshold(&self, limit: Limit, p: f64) -> f64 {
         match limit {
             Limit::Force => self.force,
             Limit::Stroke => self.stroke,
-            Limit::Velocity => self.velocity,
+            Limit::Velocity => self.velocity_at(p),
             Limit::Spool => self.spool,
             Limit::Pressure => self.pressure,
         }

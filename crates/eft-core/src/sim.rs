@@ -963,7 +963,7 @@ impl<const N: usize, C: Command<N>, S: PropagatorStore<N>> Simulation<N, C, S> {
                         actuator: i,
                         time: t,
                         value,
-                        threshold: limits.threshold(limit),
+                        threshold: limits.threshold(limit, s.p[i]),
                     });
                 }
             }

@@ -105,3 +105,29 @@ fn nonsense_limits_are_rejected() {
         );
     }
 }
+
+#[test]
+fn the_physical_velocity_limit_is_what_the_valve_can_deliver_at_the_load_pressure() {
+    // Eq. 13 at full opening: q = q_max sqrt(1 - sgn(alpha) p / ps), largest when the load
+    // assists the motion (sgn(alpha) p = -|p|): q_max sqrt(1 + |p| / ps). At |p| = ps / 2
+    // that is q_max sqrt(1.5) = 1.2247 q_max (issue #12, item 12: a 30 gpm run tripped at
+    // 0.17195 m/s against a fixed q_max / A of 0.17181).
+    let a = eft_core::Actuator::paper();
+    let nonlinear = Valve::gpm30(FlowLaw::Nonlinear);
+    let l = eft_core::Limits::physical(&a, &nonlinear);
+    let v0 = nonlinear.q_max / a.area;
+    let ps = a.supply_pressure;
+    for p in [0.5 * ps, -0.5 * ps] {
+        let expected = v0 * 1.5_f64.sqrt();
+        assert!((l.velocity_at(p) - expected).abs() <= 1e-12 * expected);
+        assert_eq!(l.check(0.0, 0.0, 0.999 * expected, 0.5, p), None);
+        assert_eq!(
+            l.check(0.0, 0.0, -1.001 * expected, 0.5, p).map(|(k, _)| k),
+            Some(Limit::Velocity)
+        );
+    }
+    assert_eq!(l.velocity_at(0.0), v0);
+    // A linear valve (eq. 14) delivers Kv alpha - Gv p: no load assistance in the limit.
+    let linear = eft_core::Limits::physical(&a, &Valve::gpm30(FlowLaw::Linear));
+    assert_eq!(linear.velocity_at(0.5 * ps), v0);
+}

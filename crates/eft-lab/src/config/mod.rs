@@ -570,7 +570,8 @@ pub struct InterlockConfig {
     pub force_n: f64,
     /// |displacement| limit (m); 0 = half the stroke, < 0 = off.
     pub stroke_m: f64,
-    /// |velocity| limit (m/s); 0 = q_max/A, < 0 = off.
+    /// |velocity| limit (m/s); 0 = what the valve can deliver, q_max/A (times sqrt(1 + |p|/ps)
+    /// under an assisting load for a nonlinear valve), < 0 = off.
     pub velocity_m_per_s: f64,
     /// |spool opening| limit; 0 = 1, < 0 = off.
     pub spool: f64,
@@ -881,6 +882,13 @@ impl LabConfig {
             velocity: pick(il.velocity_m_per_s, physical.velocity),
             spool: pick(il.spool, physical.spool),
             pressure: pick(il.pressure_pa, physical.pressure),
+            // A velocity limit given in the config is fixed; the physical one follows what
+            // the valve can deliver at the load pressure.
+            velocity_assist: if il.velocity_m_per_s == 0.0 {
+                physical.velocity_assist
+            } else {
+                0.0
+            },
         };
         if !(c.assumed_mass_scale.is_finite() && c.assumed_mass_scale > 0.0) {
             return Err(LabError::field(
