@@ -38,8 +38,10 @@ pub(crate) fn run(args: &EnvelopeArgs) -> Result<(), LabError> {
     } else {
         catalogue()
     };
+    let inputs = crate::inputs::input_paths(&args.record, &args.config);
+    let mut outputs = eft_lab::output::Outputs::new(&inputs, args.force);
     if let Some(path) = &args.summary {
-        eft_lab::output::check_target(path, args.force)?;
+        outputs.reserve(path)?;
     }
     let report = analyse(&rec, &cfg, &valves, args.alpha)?;
     println!(
@@ -77,7 +79,8 @@ pub(crate) fn run(args: &EnvelopeArgs) -> Result<(), LabError> {
     if let Some(path) = &args.summary {
         let json =
             serde_json::to_string_pretty(&report).map_err(|e| LabError::Internal(e.to_string()))?;
-        eft_lab::output::write_atomic(path, json.as_bytes(), args.force)?;
+        outputs.set(path, json.into_bytes())?;
+        outputs.commit()?;
         println!("summary {}", path.display());
     }
     Ok(())

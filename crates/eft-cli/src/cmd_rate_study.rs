@@ -38,8 +38,7 @@ pub(crate) struct RateStudyArgs {
 
 /// Run the study.
 pub(crate) fn run(args: &RateStudyArgs) -> Result<(), LabError> {
-    let mut inputs = vec![args.record.record.as_path()];
-    inputs.extend(args.config.config.as_deref());
+    let inputs = crate::inputs::input_paths(&args.record, &args.config);
     let outputs = args.output.reserve(&inputs)?;
     let rec = args.record.request().load()?;
     let cfg = args.config.load()?;

@@ -41,8 +41,7 @@ fn parse_predictions(s: &str) -> Result<Vec<PredictionChoice>, String> {
 
 /// Run the study.
 pub(crate) fn run(args: &RobustnessArgs) -> Result<(), LabError> {
-    let mut inputs = vec![args.record.record.as_path()];
-    inputs.extend(args.config.config.as_deref());
+    let inputs = crate::inputs::input_paths(&args.record, &args.config);
     let outputs = args.output.reserve(&inputs)?;
     let rec = args.record.request().load()?;
     let mut cfg = args.config.load()?;

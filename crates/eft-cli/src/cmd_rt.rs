@@ -45,6 +45,12 @@ pub(crate) struct RtArgs {
 
 /// Pace the loop and print its report.
 pub(crate) fn run(args: &RtArgs) -> Result<(), LabError> {
+    // The MCAP output is checked here (not an input, not a directory, writable) before the
+    // paced run; eft-rt writes and commits it.
+    if let Some(out) = &args.out {
+        let inputs = crate::inputs::input_paths(&args.record, &args.config);
+        eft_lab::output::Outputs::new(&inputs, args.force).reserve(out)?;
+    }
     let rec = args.record.request().load()?;
     let cfg = args.config.load()?;
     let options = RtOptions {

@@ -11,7 +11,7 @@ use eft_lab::record::Record;
 use eft_lab::report::Summary;
 use eft_lab::run::{Variant, comparison_set};
 
-use crate::inputs::{ConfigArgs, RecordArgs};
+use crate::inputs::{ConfigArgs, RecordArgs, input_paths};
 
 /// Arguments of `eft run`.
 #[derive(Args)]
@@ -63,7 +63,7 @@ pub(crate) fn run(args: &RunArgs) -> Result<(), LabError> {
     };
     // Refuse bad outputs (existing, a directory, unwritable, an input, each other) before
     // the work, and commit them together after it.
-    let mut files = Outputs::new(&args.inputs(), args.force);
+    let mut files = Outputs::new(&input_paths(&args.record, &args.config), args.force);
     if !args.no_mcap {
         files.reserve(&args.out)?;
     }
@@ -109,15 +109,6 @@ pub(crate) fn run(args: &RunArgs) -> Result<(), LabError> {
         println!("{line}");
     }
     Ok(())
-}
-
-impl RunArgs {
-    /// The files this command reads, which no output may be.
-    fn inputs(&self) -> Vec<&std::path::Path> {
-        let mut inputs = vec![self.record.record.as_path()];
-        inputs.extend(self.config.config.as_deref());
-        inputs
-    }
 }
 
 /// `--stream`: simulate and write the MCAP file sample by sample.

@@ -2,7 +2,7 @@
 
 use clap::builder::TypedValueParser;
 use eft_core::{Choice, Correction, FlowLaw, Timing};
-use std::path::PathBuf;
+use std::path::{Path, PathBuf};
 
 use clap::Args;
 use eft_lab::config::{LabConfig, PredictionChoice};
@@ -145,4 +145,12 @@ impl ConfigArgs {
         .apply(&mut cfg)?;
         Ok(cfg)
     }
+}
+
+/// The files a command reads (its record and its configuration, if any): no output may be
+/// one of them (`eft_lab::output::Outputs`).
+pub(crate) fn input_paths<'a>(record: &'a RecordArgs, config: &'a ConfigArgs) -> Vec<&'a Path> {
+    let mut inputs = vec![record.record.as_path()];
+    inputs.extend(config.config.as_deref());
+    inputs
 }

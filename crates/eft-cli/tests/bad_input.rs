@@ -993,6 +993,32 @@ fn r70_an_output_that_is_an_input_is_refused_by_inode() {
         &["c.toml", "is the same file as the input c.toml"],
         &["in.csv", "link.csv", "c.toml"],
     );
+    // The same for `eft envelope --summary` and `eft rt --out`.
+    for args in [
+        vec!["envelope", "--record", &rec, "--summary", &rec, "--force"],
+        vec![
+            "rt",
+            "--record",
+            &rec,
+            "--controller-only",
+            "--duration",
+            "0.1",
+            "--no-rt",
+            "--out",
+            &rec,
+            "--force",
+        ],
+    ] {
+        let out = row.eft(&args);
+        fails(
+            &row,
+            &out,
+            2,
+            &["in.csv", "is the same file as the input in.csv"],
+            &["in.csv", "link.csv", "c.toml"],
+        );
+        assert_eq!(std::fs::read(row.path().join("in.csv")).unwrap(), text);
+    }
 }
 
 #[cfg(unix)]

@@ -474,12 +474,14 @@ pub fn run_sweep(
         jsonl.push_str(&serde_json::to_string(row).map_err(LabError::internal)?);
         jsonl.push('\n');
     }
-    crate::output::write_atomic(&out.dir.join("results.jsonl"), jsonl.as_bytes(), true)?;
-    crate::output::write_atomic(
+    // Both results files committed together (the journal stays until they are).
+    let mut results = crate::output::Outputs::new(&[], true);
+    results.put(&out.dir.join("results.jsonl"), jsonl.into_bytes())?;
+    results.put(
         &out.dir.join("results.csv"),
-        to_csv(&sweep.keys, &rows).as_bytes(),
-        true,
+        to_csv(&sweep.keys, &rows).into_bytes(),
     )?;
+    results.commit()?;
     let _ = std::fs::remove_file(out.journal());
     Ok(rows)
 }
