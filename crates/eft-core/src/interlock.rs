@@ -67,6 +67,18 @@ impl Limits {
         }
     }
 
+    /// Whether `v` exceeds the velocity limit at load pressure `p` (NaN does): squares
+    /// instead of [`Limits::velocity_at`]'s root, to keep a square root off the step path.
+    #[inline]
+    fn over_velocity(&self, v: f64, p: f64) -> bool {
+        if self.velocity_assist > 0.0 {
+            let limit2 = self.velocity * self.velocity;
+            v.is_nan() || v * v > limit2 * (1.0 + libm::fabs(p) * self.velocity_assist)
+        } else {
+            v.is_nan() || v.abs() > self.velocity
+        }
+    }
+
     /// The velocity limit at load pressure `p` (m/s).
     #[inline]
     pub fn velocity_at(&self, p: f64) -> f64 {
@@ -115,7 +127,7 @@ impl Limits {
             Some((Limit::Force, force))
         } else if over(x, self.stroke) {
             Some((Limit::Stroke, x))
-        } else if over(v, self.velocity_at(p)) {
+        } else if self.over_velocity(v, p) {
             Some((Limit::Velocity, v))
         } else if over(alpha, self.spool) {
             Some((Limit::Spool, alpha))

@@ -60,7 +60,8 @@ pub fn read(path: &Path) -> Result<StoredFile, LabError> {
     type Columns = (Vec<u64>, Vec<Vec<f64>>);
     let mut data: BTreeMap<(String, &'static str, usize), Columns> = BTreeMap::new();
     // Every CRC the writer stores is checked: each chunk's before any of its messages, the
-    // data section's and the summary section's.
+    // data section's and the summary section's. mcap's `ChunkFlattener` offers only the
+    // chunk check, so its sans-io reader is driven here with all three.
     let mut reader = mcap::sans_io::LinearReader::new_with_options(
         mcap::sans_io::LinearReaderOptions::default()
             .with_prevalidate_chunk_crcs(true)

@@ -104,10 +104,8 @@ impl AtomicFile {
     /// Flush and rename onto the target.
     pub fn commit(mut self) -> Result<(), LabError> {
         let path = self.path.clone();
-        self.file.flush().map_err(|e| LabError::io(&path, e))?;
+        self.sync().map_err(|e| LabError::io(&path, e))?;
         if let Some((dest, temp)) = &self.rename {
-            // A full disk often reports only at the sync.
-            self.file.sync_data().map_err(|e| LabError::io(&path, e))?;
             if self.overwrite {
                 fs::rename(temp, dest).map_err(|e| LabError::io(&path, e))?;
             } else {

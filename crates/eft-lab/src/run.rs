@@ -261,7 +261,8 @@ pub const MAX_RUN_BYTES: f64 = 4.0 * 1024.0 * 1024.0 * 1024.0;
 /// actuator and mass, time, ground acceleration and the trip flag, and the controller's
 /// and the true structure's expected responses (2 x 3 values per mass).
 fn run_bytes(periods: usize, n: usize) -> f64 {
-    periods as f64 * (8.0 * (13.0 * n as f64 + 2.0 + 6.0 * n as f64) + 1.0)
+    let per_mass = (ActuatorSignals::NAMES.len() + MassSignals::NAMES.len() + 6) as f64;
+    periods as f64 * (8.0 * (per_mass * n as f64 + 2.0) + 1.0)
 }
 
 /// Refuse a run whose signals would not fit [`MAX_RUN_BYTES`].

@@ -219,22 +219,17 @@ fn check_record(config: &LabConfig, record: &Record) -> Result<(), LabError> {
              controller period at {rate} Hz"
         )));
     }
-    let (peak_at, pga) = record
-        .accel()
-        .iter()
-        .enumerate()
-        .fold((0, 0.0_f64), |(k, m), (i, a)| {
-            if a.abs() > m { (i, a.abs()) } else { (k, m) }
-        });
+    // The provenance keeps the peak of the samples as processed (scaled, segmented).
+    let p = record.provenance();
+    let pga = p.pga;
     if pga > MAX_PGA {
         return Err(bad(format!(
             "sample {} (t = {} s) is {pga:e} m/s^2 (after any scaling), beyond any ground \
              motion (at most {MAX_PGA:e} m/s^2, about 1e5 g): check the units",
-            peak_at + 1,
-            peak_at as f64 * dt
+            p.pga_index + 1,
+            p.pga_time
         )));
     }
-    // `fold` with `max` skips NaN, and records are finite (the readers refuse NaN).
     if pga < MIN_PGA {
         return Err(bad(format!(
             "peak ground acceleration {pga:e} m/s^2 (after any scaling): the command -m ag \
