@@ -184,6 +184,7 @@ fn building<const N: usize>(integrator: Integrator) -> Config<N> {
         },
         integrator,
         seed: 1,
+        shutdown: eft_core::Shutdown::Close,
     }
 }
 

@@ -122,3 +122,32 @@ def test_mcap_from_python_reads_back_with_the_mcap_reader(tmp_path):
     assert sorted(stats["messages"]) == sorted(
         ["/ground_motion"] + [f"/{v}/{k}0" for v in ("no-correction", "linear", "best") for k in ("actuator", "mass")]
     )
+
+
+def test_tracking_metrics_stop_at_the_trip_and_post_trip_peaks_are_apart():
+    """A three-story building trips (90 gpm, El Centro x 3): the summary's NRMS and peaks
+    are numpy's over the samples before the first tripped one, the post-trip peaks numpy's
+    over the rest, and the relief valves (1.1 ps) hold the force near 1.1 A ps."""
+    cfg = eft.Config()
+    cfg["specimen.preset"] = "custom"
+    cfg["specimen.masses_kg"] = [M, M, M]
+    cfg["specimen.story_stiffness_n_per_m"] = [K, K, K]
+    cfg["specimen.story_damping_n_s_per_m"] = [C, C, C]
+    cfg["controller.correction"] = "linear"
+    res = eft.run(eft.Record.read(ELCENTRO).scale(3.0), cfg)
+    cut = int(np.argmax(res.tripped))
+    assert res.tripped[cut] and not res.tripped[:cut].any()
+    s = res.summary
+    assert s["interlock"]["time_s"] == res.time[cut]
+    capacity = cfg["actuator.area_m2"] * cfg["actuator.supply_pressure_pa"]
+    for i, a in enumerate(res.actuators):
+        f, fc = a["force"], a["force_cmd"]
+        e = f[:cut] - fc[:cut]
+        nrms = 100.0 * np.std(e) / np.std(fc[:cut])
+        got = s["actuators"][i]
+        assert got["force"]["normalised_error_pct"] == pytest.approx(nrms, rel=1e-9)
+        assert got["peak_force_n"] == np.max(np.abs(f[:cut]))
+        post = got["post_trip"]
+        assert post["peak_force_n"] == np.max(np.abs(f[cut:]))
+        assert post["peak_pressure_pa"] == np.max(np.abs(a["pressure"][cut:]))
+        assert post["peak_force_n"] < 1.1 * 1.1 * capacity

@@ -1531,3 +1531,105 @@ fn r83_a_csv_clock_far_from_zero_and_a_segment_past_the_end_read_as_given() {
     let text = String::from_utf8_lossy(&out.stdout);
     assert!(text.contains("segment 0.000-31.180 s"), "{text}");
 }
+
+#[test]
+fn r85_relief_pressures_and_ramps_that_are_not_physical_name_their_key() {
+    for (cfg, words) in [
+        (
+            "[actuator]\nrelief_pressure_pa = nan\n",
+            &["actuator.relief_pressure_pa", "NaN"][..],
+        ),
+        (
+            // A relief flow too stiff for the substep: named, not an RK4 message.
+            "[actuator]\nrelief_pressure_pa = 1e3\n",
+            &["actuator.relief_pressure_pa", "raise it or the substeps"],
+        ),
+        (
+            "[interlocks]\nramp_down_s = -1\n",
+            &["interlocks.ramp_down_s", "not a time >= 0 s"],
+        ),
+        (
+            "[interlocks]\nramp_down_s = nan\n",
+            &["interlocks.ramp_down_s", "not a time >= 0 s"],
+        ),
+    ] {
+        run_config(cfg, words);
+    }
+}
+
+/// A three-story building with the 90 gpm linear valve on El Centro times 3: the top
+/// actuator's spool interlock trips at 2.153 s.
+const THREE_STORIES: &str = "[specimen]\npreset = \"custom\"\nmasses_kg = [7940.0, 7940.0, 7940.0]\n\
+    story_stiffness_n_per_m = [11.8e6, 11.8e6, 11.8e6]\nstory_damping_n_s_per_m = [12.2e3, 12.2e3, 12.2e3]\n\
+    [valve]\npreset = \"90gpm\"\n";
+
+fn tripped_summary(row: &Row, extra: &str) -> serde_json::Value {
+    let c = row.write("c.toml", format!("{THREE_STORIES}{extra}"));
+    let out = row.eft(&[
+        "run",
+        "--record",
+        &elcentro(),
+        "--scale",
+        "3",
+        "--config",
+        &c,
+        "--single",
+        "--correction",
+        "linear",
+        "--no-mcap",
+        "--summary",
+        "s.json",
+        "--force",
+    ]);
+    assert!(out.status.success(), "{}", stderr(&out));
+    let text = std::fs::read_to_string(row.path().join("s.json")).unwrap();
+    let s: serde_json::Value = serde_json::from_str(&text).unwrap();
+    s["runs"][0].clone()
+}
+
+#[test]
+fn r86_a_trip_is_physical_and_the_tracking_stops_at_it() {
+    // The post-trip oil column used to build to 1.93 A ps (-577 kN on a 3-story run) and
+    // the tracking metrics included it (NRMS 420-2800 %).
+    let row = Row::new();
+    let relief = tripped_summary(&row, "");
+    let none = tripped_summary(&row, "[actuator]\nrelief_pressure_pa = -1\n");
+    let ramp = tripped_summary(&row, "[interlocks]\nramp_down_s = 0.1\n");
+    let trip = &relief["interlock"];
+    assert_eq!(trip["limit"], "spool");
+    assert_eq!(trip["actuator"], 2);
+    let t = trip["time_s"].as_f64().unwrap();
+    assert!((t - 2.153).abs() < 1e-3, "trip at {t}");
+    let capacity = relief["actuators"][0]["force_capacity_n"].as_f64().unwrap();
+    let worst_after = |run: &serde_json::Value| {
+        (0..3)
+            .map(|i| {
+                run["actuators"][i]["post_trip"]["peak_force_n"]
+                    .as_f64()
+                    .unwrap()
+            })
+            .fold(0.0, f64::max)
+            / capacity
+    };
+    // Relief at 1.1 ps: the force stays within the relief pressure plus its override
+    // (10 % of it at the valve's full flow, less at the top mass's 0.8 of it).
+    let (with, without, ramped) = (worst_after(&relief), worst_after(&none), worst_after(&ramp));
+    assert!(with > 1.1 && with < 1.1 * 1.1, "with relief {with}");
+    // Without relief the closed column passes ps (the low chamber cavitates) towards 2 ps.
+    assert!(without > 1.5 && without < 2.0, "without relief {without}");
+    assert!(ramped < 0.8, "ramped down over 0.1 s {ramped}");
+    for i in 0..3 {
+        let a = &relief["actuators"][i];
+        let nrms = a["force"]["normalised_error_pct"].as_f64().unwrap();
+        assert!(nrms < 20.0, "actuator {i}: NRMS {nrms} % up to the trip");
+        // What happens after the trip changes none of the metrics before it.
+        for other in [&none, &ramp] {
+            let b = &other["actuators"][i];
+            for key in ["force", "displacement"] {
+                assert_eq!(a[key], b[key], "actuator {i} {key}");
+            }
+            assert_eq!(a["peak_force_n"], b["peak_force_n"]);
+            assert_ne!(a["post_trip"], b["post_trip"]);
+        }
+    }
+}

@@ -25,6 +25,10 @@ pub enum Field {
     SupplyPressure,
     /// Oil bulk modulus (Pa).
     BulkModulus,
+    /// Cross-port relief pressure (Pa).
+    ReliefPressure,
+    /// Ramp-down time after a trip (s).
+    Shutdown,
     /// Valve drive chain gain (Kd, Gain1, Gain2, Ksp, R).
     ValveDrive,
     /// Valve flow gain Kv or maximum flow q_max (m^3/s).
@@ -67,6 +71,8 @@ impl Field {
             Field::Leakage => "actuator leakage",
             Field::SupplyPressure => "supply pressure",
             Field::BulkModulus => "oil bulk modulus",
+            Field::ReliefPressure => "relief pressure",
+            Field::Shutdown => "ramp-down time",
             Field::ValveDrive => "valve drive gain",
             Field::ValveFlow => "valve flow gain",
             Field::ValvePressureCoefficient => "valve flow-pressure coefficient",

@@ -21,6 +21,11 @@ pub const PAPER_BULK_MODULUS: f64 = 686e6;
 /// Width of `1 - sgn(alpha) p / ps` around zero where the square root of eq. 13 is replaced
 /// by a straight line, so the flow stays Lipschitz (and RK4 stable) at the supply pressure.
 pub const FLOW_ROOT_REGULARISATION: f64 = 0.01;
+/// Default cross-port relief pressure as a multiple of the supply pressure (1.1 ps).
+pub const RELIEF_OVER_SUPPLY: f64 = 1.1;
+/// Pressure override at which a relief valve passes the servovalve's maximum flow q_max, as
+/// a fraction of its relief pressure: the relief conductance is `q_max / (0.1 p_relief)`.
+pub const RELIEF_OVERRIDE: f64 = 0.1;
 
 /// The volts-to-spool-opening chain of the valve and its driver (block c of Fig. 8).
 #[derive(Clone, Copy, Debug, PartialEq)]
@@ -210,11 +215,14 @@ pub struct Actuator {
     pub supply_pressure: f64,
     /// Oil bulk modulus beta (Pa): with C12 = V / (4 beta) it gives the stroke.
     pub bulk_modulus: f64,
+    /// Cross-port relief pressure (Pa): above it, oil crosses the piston from the high to
+    /// the low chamber; `f64::INFINITY` = no relief valves.
+    pub relief_pressure: f64,
 }
 
 impl Actuator {
     /// The paper's 340 kN actuator (Table 2): A = 0.0174 m^2, C12 = 1.93e-12 m^5/N, G = 0,
-    /// ps = 17.2 MPa, beta = 686 MPa.
+    /// ps = 17.2 MPa, beta = 686 MPa; cross-port relief at 1.1 ps (not in the paper).
     pub const fn paper() -> Self {
         Actuator {
             area: 0.0174,
@@ -222,6 +230,7 @@ impl Actuator {
             leakage: 0.0,
             supply_pressure: PAPER_SUPPLY_PRESSURE,
             bulk_modulus: PAPER_BULK_MODULUS,
+            relief_pressure: RELIEF_OVER_SUPPLY * PAPER_SUPPLY_PRESSURE,
         }
     }
 
@@ -231,7 +240,16 @@ impl Actuator {
         positive(Field::Compressibility, i, self.compressibility)?;
         non_negative(Field::Leakage, i, self.leakage)?;
         positive(Field::SupplyPressure, i, self.supply_pressure)?;
-        positive(Field::BulkModulus, i, self.bulk_modulus)
+        positive(Field::BulkModulus, i, self.bulk_modulus)?;
+        if self.relief_pressure.is_nan() || self.relief_pressure <= 0.0 {
+            return Err(Error::Invalid {
+                field: Field::ReliefPressure,
+                index: i,
+                value: self.relief_pressure,
+                expected: "a relief pressure > 0 Pa",
+            });
+        }
+        Ok(())
     }
 
     /// Hydraulic stiffness kh = A^2 / C12 (N/m).
@@ -267,6 +285,12 @@ pub fn force_loop_pole(actuator: &Actuator, valve: &Valve, cf: f64) -> f64 {
     )
 }
 
+/// Relief conductance `K_r` (m^5/(N s)) of a relief valve at `relief_pressure` beside
+/// `valve`: it passes the valve's maximum flow q_max at 10 % override (0 with no relief).
+pub fn relief_conductance(valve: &Valve, relief_pressure: f64) -> f64 {
+    valve.q_max / (RELIEF_OVERRIDE * relief_pressure)
+}
+
 /// The hydraulics of `N` actuators with their constants derived once, stored per quantity
 /// so the step path's loop over actuators vectorises: the spool opening, the flow laws
 /// (eqs. 13-14) and the oil column (eq. 16). The one implementation of these equations:
@@ -295,6 +319,9 @@ pub struct Hydraulics<const N: usize> {
     area_rate: [f64; N],
     /// Valves following the nonlinear law.
     nonlinear: [bool; N],
+    /// Cross-port relief pressure (Pa) and relief conductance over C12 (1/s).
+    relief_pressure: [f64; N],
+    relief_rate: [f64; N],
 }
 
 /// `a[i]`, or 0 past the end (callers loop over `0..N`, where the check compiles away).
@@ -319,6 +346,10 @@ impl<const N: usize> Hydraulics<N> {
             leakage_rate: core::array::from_fn(|i| a[i].leakage / a[i].compressibility),
             area_rate: core::array::from_fn(|i| a[i].area / a[i].compressibility),
             nonlinear: core::array::from_fn(|i| v[i].law == FlowLaw::Nonlinear),
+            relief_pressure: core::array::from_fn(|i| a[i].relief_pressure),
+            relief_rate: core::array::from_fn(|i| {
+                relief_conductance(&v[i], a[i].relief_pressure) / a[i].compressibility
+            }),
         }
     }
 
@@ -382,6 +413,27 @@ impl<const N: usize> Hydraulics<N> {
             scaled_q * root - (at(&self.leakage_rate, i) * p + at(&self.area_rate, i) * v)
         } else {
             self.linear_pressure_rate(i, ve, p, v)
+        }
+    }
+
+    /// [`Hydraulics::pressure_rate`] once an interlock has tripped, where the load pressure
+    /// is no longer held near the tracking range: cross-port relief valves pass
+    /// `K_r (|p| - p_relief)` from the high to the low chamber, and beyond `|p| = ps` the low
+    /// chamber cavitates (its pressure `(ps - |p|) / 2` would fall below zero), so only the
+    /// high chamber's capacitance `2 C12` resists and the rate halves (docs/model.md).
+    #[inline(always)]
+    pub fn tripped_pressure_rate(&self, i: usize, ve: f64, p: f64, v: f64) -> f64 {
+        let over = p.abs() - at(&self.relief_pressure, i);
+        let relief = if over > 0.0 {
+            at(&self.relief_rate, i) * over.copysign(p)
+        } else {
+            0.0
+        };
+        let rate = self.pressure_rate(i, ve, p, v) - relief;
+        if p.abs() * at(&self.inv_supply, i) > 1.0 {
+            0.5 * rate
+        } else {
+            rate
         }
     }
 

@@ -150,6 +150,38 @@ impl Limits {
     }
 }
 
+/// What the valves do once an interlock trips.
+#[derive(Clone, Copy, Debug, PartialEq)]
+pub enum Shutdown {
+    /// Every valve closes at once (zero drive volts from the trip's period on).
+    Close,
+    /// Each valve's drive ramps linearly from its value at the trip to zero over `seconds`,
+    /// held over each controller period.
+    Ramp {
+        /// Ramp-down time (s).
+        seconds: f64,
+    },
+}
+
+impl Shutdown {
+    /// The share of the drive at the trip still applied `elapsed` seconds after it.
+    #[inline]
+    pub fn remaining(&self, elapsed: f64) -> f64 {
+        match *self {
+            Shutdown::Close => 0.0,
+            Shutdown::Ramp { seconds } => (1.0 - elapsed / seconds).clamp(0.0, 1.0),
+        }
+    }
+
+    /// Check that a ramp's time is finite and positive.
+    pub fn validate(&self) -> Result<(), Error> {
+        match *self {
+            Shutdown::Close => Ok(()),
+            Shutdown::Ramp { seconds } => crate::error::positive(Field::Shutdown, 0, seconds),
+        }
+    }
+}
+
 /// A tripped interlock: which limit, on which actuator, when, and the value that tripped it.
 #[derive(Clone, Copy, Debug, PartialEq)]
 pub struct Trip {

@@ -43,7 +43,7 @@ pub use controller::{
 pub use error::{Error, Field, StateVar};
 pub use hydraulics::{Actuator, FlowLaw, Valve, ValveDrive};
 pub use hysteresis::StoryLaw;
-pub use interlock::{Limit, Limits, Trip};
+pub use interlock::{Limit, Limits, Shutdown, Trip};
 pub use plant::Plant;
 pub use sensors::{DELAY_CAPACITY, SensorParams};
 pub use sim::{

@@ -20,7 +20,7 @@ use crate::integrate::{
     Derivative, HeldPropagator, Propagator, RK4_CHECK_RADIUS, StepInputs, fastest_eigenvalue,
     rk4_step_with,
 };
-use crate::interlock::{Limits, Trip};
+use crate::interlock::{Limits, Shutdown, Trip};
 use crate::math::sqrt;
 use crate::plant::Plant;
 use crate::sensors::{DELAY_CAPACITY, DelayLine, Sensor, SensorParams};
@@ -124,6 +124,8 @@ pub struct Config<const N: usize> {
     pub integrator: Integrator,
     /// Seed of the sensor noise.
     pub seed: u64,
+    /// What the valves do once an interlock trips.
+    pub shutdown: Shutdown,
 }
 
 impl Config<1> {
@@ -153,6 +155,7 @@ impl Config<1> {
             },
             integrator: Integrator::Auto,
             seed: 1,
+            shutdown: Shutdown::Close,
         }
     }
 }
@@ -219,6 +222,9 @@ pub struct Sample<const N: usize> {
 trait DriveMode {
     /// Whether the derivative reads the command, which then changes within the period.
     const READS_COMMAND: bool;
+    /// Whether an interlock has tripped: the oil column then has its relief valves and
+    /// cavitation bound ([`Hydraulics::tripped_pressure_rate`]).
+    const TRIPPED: bool = false;
     /// The drive volts of valve `i`.
     fn volts<const N: usize>(
         model: &Model<N>,
@@ -231,8 +237,10 @@ trait DriveMode {
     ) -> f64;
 }
 
-/// Volts held over the period: digital timing, and every timing once tripped (zero volts).
+/// Volts held over the period: digital timing, and the inner loop's periods.
 struct Held;
+/// Every timing once an interlock has tripped: the shutdown's volts, held.
+struct Tripped;
 /// The mixed timing's analog force loop around held volts.
 struct Mixed;
 /// The analog controller, evaluated continuously.
@@ -240,6 +248,23 @@ struct Analog;
 
 impl DriveMode for Held {
     const READS_COMMAND: bool = false;
+    #[inline(always)]
+    fn volts<const N: usize>(
+        _: &Model<N>,
+        i: usize,
+        held: &[f64; N],
+        _: &PlantState<N>,
+        _: &[f64; N],
+        _: &[f64; N],
+        _: &CommandSample<N>,
+    ) -> f64 {
+        held[i]
+    }
+}
+
+impl DriveMode for Tripped {
+    const READS_COMMAND: bool = false;
+    const TRIPPED: bool = true;
     #[inline(always)]
     fn volts<const N: usize>(
         _: &Model<N>,
@@ -291,15 +316,17 @@ impl DriveMode for Analog {
 #[derive(Clone, Copy, Debug, PartialEq, Eq)]
 enum Mode {
     Held,
+    Tripped,
     Mixed,
     Analog,
 }
 
 impl Mode {
-    /// The mode of `timing`, or [`Mode::Held`] (zero volts) once tripped.
+    /// The mode of `timing`, or [`Mode::Tripped`] once an interlock has tripped.
     const fn of(timing: Timing, safe: bool) -> Mode {
         match (safe, timing) {
-            (true, _) | (false, Timing::Digital) => Mode::Held,
+            (true, _) => Mode::Tripped,
+            (false, Timing::Digital) => Mode::Held,
             (false, Timing::Mixed) => Mode::Mixed,
             (false, Timing::Analog) => Mode::Analog,
         }
@@ -307,7 +334,7 @@ impl Mode {
 }
 
 /// `$recv.$f::<mode, LS, LF>($args)` for the mode and model flags chosen at run time: the
-/// one place the twelve monomorphised derivatives are enumerated.
+/// one place the sixteen monomorphised derivatives are enumerated.
 macro_rules! dispatch {
     ($mode:expr, $ls:expr, $lf:expr, $recv:ident.$f:ident($($arg:expr),*)) => {
         match ($mode, $ls, $lf) {
@@ -315,6 +342,10 @@ macro_rules! dispatch {
             (Mode::Held, true, false) => $recv.$f::<Held, true, false>($($arg),*),
             (Mode::Held, false, true) => $recv.$f::<Held, false, true>($($arg),*),
             (Mode::Held, false, false) => $recv.$f::<Held, false, false>($($arg),*),
+            (Mode::Tripped, true, true) => $recv.$f::<Tripped, true, true>($($arg),*),
+            (Mode::Tripped, true, false) => $recv.$f::<Tripped, true, false>($($arg),*),
+            (Mode::Tripped, false, true) => $recv.$f::<Tripped, false, true>($($arg),*),
+            (Mode::Tripped, false, false) => $recv.$f::<Tripped, false, false>($($arg),*),
             (Mode::Mixed, true, true) => $recv.$f::<Mixed, true, true>($($arg),*),
             (Mode::Mixed, true, false) => $recv.$f::<Mixed, true, false>($($arg),*),
             (Mode::Mixed, false, true) => $recv.$f::<Mixed, false, true>($($arg),*),
@@ -438,7 +469,9 @@ impl<const N: usize> Model<N> {
         for i in 0..N {
             let ve = M::volts(self, i, held, s, &out.v, &force, cmd);
             let h = &self.k.hyd;
-            out.p[i] = if LF {
+            out.p[i] = if M::TRIPPED {
+                h.tripped_pressure_rate(i, ve, s.p[i], s.v[i])
+            } else if LF {
                 h.linear_pressure_rate(i, ve, s.p[i], s.v[i])
             } else {
                 h.pressure_rate(i, ve, s.p[i], s.v[i])
@@ -446,7 +479,7 @@ impl<const N: usize> Model<N> {
         }
     }
 
-    /// The derivative with the mode and model chosen at run time; `safe` closes every valve.
+    /// The derivative with the mode and model chosen at run time; `safe` once tripped.
     fn derivative_dyn(
         &self,
         s: &PlantState<N>,
@@ -455,8 +488,6 @@ impl<const N: usize> Model<N> {
         safe: bool,
         out: &mut PlantState<N>,
     ) {
-        let zero = [0.0; N];
-        let held = if safe { &zero } else { held };
         let (ls, lf) = (self.k.linear_structure, self.k.linear_flow);
         dispatch!(
             Mode::of(self.timing, safe),
@@ -558,6 +589,9 @@ pub struct Simulation<const N: usize, C, S = Dense<N>> {
     limits: [Limits; N],
     bounds: [StateBounds; N],
     trip: Option<Trip>,
+    shutdown: Shutdown,
+    /// Each valve's drive volts at the trip, which the shutdown ramps down.
+    trip_volts: [f64; N],
     propagator: S,
     fastest_eigenvalue: f64,
     /// Offsets `(s1, s2)` of the window where a sample's output acts.
@@ -657,6 +691,7 @@ impl<const N: usize, C: Command<N>, S: PropagatorStore<N>> Simulation<N, C, S> {
             |s: &PlantState<N>, h: &[f64; N], c: &CommandSample<N>, o: &mut PlantState<N>| {
                 model.derivative_dyn(s, h, c, false, o);
             };
+        config.shutdown.validate()?;
         let fastest = fastest_eigenvalue(&deriv).max(worst_flow_eigenvalue(&config.plant));
         if fastest * substep > RK4_CHECK_RADIUS {
             return Err(Error::UnstableStep {
@@ -664,6 +699,18 @@ impl<const N: usize, C: Command<N>, S: PropagatorStore<N>> Simulation<N, C, S> {
                 fastest_eigenvalue: fastest,
                 max_substep: RK4_CHECK_RADIUS / fastest,
             });
+        }
+        // The relief valves open only after a trip, but integrate with the same substep.
+        for (i, a) in config.plant.actuators.iter().enumerate() {
+            if relief_eigenvalue(a, &config.plant.valves[i]) * substep > RK4_CHECK_RADIUS {
+                return Err(invalid(
+                    Field::ReliefPressure,
+                    i,
+                    a.relief_pressure,
+                    "a relief pressure whose relief flow q_max (p - p_relief) / (0.1 p_relief) \
+                     the substep integrates stably (raise it or the substeps)",
+                ));
+            }
         }
         let linear = config.plant.is_linear()
             && (clock.timing != Timing::Analog
@@ -727,6 +774,8 @@ impl<const N: usize, C: Command<N>, S: PropagatorStore<N>> Simulation<N, C, S> {
                 StateBounds::of(&config.plant.actuators[i], &config.plant.valves[i])
             }),
             trip: None,
+            shutdown: config.shutdown,
+            trip_volts: [0.0; N],
             propagator,
             fastest_eigenvalue: fastest,
             window: Lead::of(&clock, 0).window(),
@@ -969,12 +1018,17 @@ impl<const N: usize, C: Command<N>, S: PropagatorStore<N>> Simulation<N, C, S> {
             }
         }
         let safe = self.trip.is_some();
-        if safe {
-            held = [0.0; N];
+        if let Some(trip) = self.trip {
+            if trip.time == t {
+                // Tripped at this sample: every actuator's drive is now known.
+                self.trip_volts = out.drive_volts;
+            }
+            let share = self.shutdown.remaining(t - trip.time);
             out.tripped = true;
             for i in 0..N {
-                out.drive_volts[i] = 0.0;
-                let (alpha, q) = self.model.k.hyd.valve(i, 0.0, s.p[i]);
+                held[i] = share * self.trip_volts[i];
+                out.drive_volts[i] = held[i];
+                let (alpha, q) = self.model.k.hyd.valve(i, held[i], s.p[i]);
                 out.spool[i] = alpha;
                 out.flow[i] = q;
             }
@@ -1061,8 +1115,6 @@ impl<const N: usize, C: Command<N>, S: PropagatorStore<N>> Simulation<N, C, S> {
                 None => {}
             }
         }
-        let zero = [0.0; N];
-        let held = if safe { &zero } else { held };
         let (ls, lf) = (self.model.k.linear_structure, self.model.k.linear_flow);
         let n = self.substeps;
         dispatch!(
@@ -1151,4 +1203,11 @@ fn worst_flow_eigenvalue<const N: usize>(plant: &Plant<N>) -> f64 {
         }
     }
     worst
+}
+
+/// Rate (1/s) of the pressure equation of `actuator` through its relief valves past their
+/// relief pressure, `(K_r + G) / C12`: the tripped oil column's fastest eigenvalue.
+fn relief_eigenvalue(actuator: &Actuator, valve: &Valve) -> f64 {
+    (crate::hydraulics::relief_conductance(valve, actuator.relief_pressure) + actuator.leakage)
+        / actuator.compressibility
 }

@@ -105,6 +105,8 @@ fn a_substep_rk4_cannot_integrate_is_refused() {
     // An oil column 10^4 times stiffer: its mode and the loop pole move far out.
     cfg.plant.actuators[0].compressibility = 1.93e-16;
     cfg.controllers[0].compressibility = 1.93e-16;
+    // No relief valves: their own (tripped) rate is checked apart, in tests/trip.rs.
+    cfg.plant.actuators[0].relief_pressure = f64::INFINITY;
     let cmd = SineForce {
         amplitude: [1e3],
         omega: 10.0,

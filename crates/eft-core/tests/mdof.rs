@@ -73,6 +73,7 @@ fn decoupled_config(integrator: Integrator) -> Config<2> {
         clock: one.clock,
         integrator,
         seed: one.seed,
+        shutdown: one.shutdown,
     }
 }
 
@@ -143,6 +144,7 @@ fn mdof_effective_force_testing_reproduces_the_base_excited_response() {
         },
         integrator: Integrator::Auto,
         seed: 0,
+        shutdown: eft_core::Shutdown::Close,
     };
     let steps = 12 * 4096;
     let samples = common::run(

@@ -158,6 +158,8 @@ fn config_key(field: eft_core::Field) -> &'static str {
         F::Leakage => "actuator.leakage_m5_per_n_s",
         F::SupplyPressure => "actuator.supply_pressure_pa",
         F::BulkModulus => "actuator.bulk_modulus_pa",
+        F::ReliefPressure => "actuator.relief_pressure_pa",
+        F::Shutdown => "interlocks.ramp_down_s",
         F::ValveDrive => "valve (kd_per_a, gain1, gain2, ksp_per_v, r_ohm)",
         F::ValveFlow => "valve.rated_flow_gpm",
         F::ValvePressureCoefficient => "valve.pressure_coeff_m5_per_n_s",

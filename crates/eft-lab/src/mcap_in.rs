@@ -23,7 +23,8 @@ pub struct StoredRun {
     pub config: LabConfig,
     /// Its summary.
     pub summary: RunSummary,
-    /// Its signals at the kept samples; `tripped` is not stored and reads false.
+    /// Its signals at the kept samples; `tripped` is not stored: it reads true from the
+    /// summary's trip time on.
     pub signals: Signals,
 }
 
@@ -48,6 +49,11 @@ fn bad(path: &Path, what: String) -> LabError {
 /// Read an eft MCAP file. Errors name the file and what is missing or malformed.
 pub fn read(path: &Path) -> Result<StoredFile, LabError> {
     let bytes = crate::inputs::read_file(path).map_err(|e| LabError::io(path, e))?;
+    parse(&bytes, path)
+}
+
+/// [`read`] on the bytes of a file; `path` names it in errors.
+pub fn parse(bytes: &[u8], path: &Path) -> Result<StoredFile, LabError> {
     let mcap_err = |e: mcap::McapError| bad(path, format!("not a readable MCAP file: {e}"));
     let mut schemas: BTreeMap<u16, String> = BTreeMap::new();
     // channel id -> (schema name, variant, index)
@@ -69,7 +75,7 @@ pub fn read(path: &Path) -> Result<StoredFile, LabError> {
             .with_validate_summary_section_crc(true)
             .with_record_length_limit(bytes.len()),
     );
-    let mut rest: &[u8] = &bytes;
+    let mut rest: &[u8] = bytes;
     while let Some(event) = reader.next_event() {
         let (opcode, body) = match event.map_err(mcap_err)? {
             mcap::sans_io::LinearReadEvent::ReadRequest(need) => {
@@ -186,6 +192,13 @@ pub fn read(path: &Path) -> Result<StoredFile, LabError> {
         };
         let mut take = |kind: &str, i: usize| data.remove(&(name.clone(), kind_name(kind), i));
         let mut time = Vec::new();
+        let mut tripped = Vec::new();
+        let trip_ns = match &stored {
+            Stored::Run(s) => s.interlock.as_ref(),
+            Stored::Stream(s) => s.interlock.as_ref(),
+        }
+        // The writer's own rounding of a sample time to nanoseconds.
+        .map(|t| (t.time_s * 1e9).round() as u64);
         let mut actuators = Vec::with_capacity(n);
         let mut masses = Vec::with_capacity(n);
         for i in 0..n {
@@ -195,6 +208,10 @@ pub fn read(path: &Path) -> Result<StoredFile, LabError> {
                 .ok_or_else(|| bad(path, format!("no messages on /{name}/mass{i}")))?;
             if i == 0 {
                 time = t.iter().map(|ns| *ns as f64 * 1e-9).collect();
+                tripped = t
+                    .iter()
+                    .map(|ns| trip_ns.is_some_and(|k| *ns >= k))
+                    .collect();
             }
             let mut a = a.into_iter();
             let mut col = || a.next().unwrap_or_default();
@@ -226,7 +243,7 @@ pub fn read(path: &Path) -> Result<StoredFile, LabError> {
             } else {
                 Vec::new()
             },
-            tripped: vec![false; len],
+            tripped,
             time,
             actuators,
             masses,

@@ -133,6 +133,16 @@ impl Summary {
                     a.peak_spool,
                     trip
                 ));
+                if let Some(p) = &a.post_trip {
+                    out.push_str(&format!(
+                        "{:<17} after the trip: peak force {:.2} of capacity, pressure {:.2} MPa, velocity {:.3} m/s, displacement {:.2} mm\n",
+                        "",
+                        p.peak_force_n / a.force_capacity_n,
+                        p.peak_pressure_pa * 1e-6,
+                        p.peak_velocity_m_per_s,
+                        p.peak_displacement_m * 1e3
+                    ));
+                }
             }
         }
         out.push_str("\nvariants:\n");

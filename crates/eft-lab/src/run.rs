@@ -114,7 +114,22 @@ pub struct TripSummary {
     pub threshold: f64,
 }
 
-/// The numbers of one actuator and its mass.
+/// Peaks of one actuator and its mass after an interlock trip, kept apart from the tracking
+/// metrics and peaks, which stop at the trip.
+#[derive(Clone, Copy, Debug, PartialEq, Serialize, Deserialize)]
+pub struct PostTripPeaks {
+    /// Peak |F| (N).
+    pub peak_force_n: f64,
+    /// Peak |p| (Pa).
+    pub peak_pressure_pa: f64,
+    /// Peak |v| (m/s).
+    pub peak_velocity_m_per_s: f64,
+    /// Peak |x| (m).
+    pub peak_displacement_m: f64,
+}
+
+/// The numbers of one actuator and its mass: tracking metrics and peaks up to an interlock
+/// trip (over the whole run without one), and the peaks after it apart.
 #[derive(Clone, Debug, PartialEq, Serialize, Deserialize)]
 pub struct ActuatorSummary {
     /// Force F against the command f_cmd.
@@ -147,6 +162,9 @@ pub struct ActuatorSummary {
     pub peak_displacement_m: f64,
     /// Peak |expected x| (m).
     pub peak_expected_displacement_m: f64,
+    /// Peaks after the interlock trip, if one happened (absent from the JSON otherwise).
+    #[serde(default, skip_serializing_if = "Option::is_none")]
+    pub post_trip: Option<PostTripPeaks>,
 }
 
 /// The summary of one run (one variant).
@@ -288,7 +306,8 @@ fn first_frequency_hz<const N: usize>(cfg: &eft_core::Config<N>) -> f64 {
     cfg.plant.structure.natural_frequencies()[0] / (2.0 * std::f64::consts::PI)
 }
 
-/// Each actuator's tracking metrics and peaks over `sig` (sample interval `dt`).
+/// Each actuator's tracking metrics and peaks over `sig` (sample interval `dt`) up to the
+/// first tripped sample, and its peaks from there on apart.
 fn actuator_summaries<const N: usize>(
     cfg: &eft_core::Config<N>,
     sig: &Signals,
@@ -296,35 +315,51 @@ fn actuator_summaries<const N: usize>(
     fn_hz: f64,
 ) -> Vec<ActuatorSummary> {
     let peak = |v: &[f64]| v.iter().map(|x| x.abs()).fold(0.0, f64::max);
+    // The tracking stops where the interlock tripped: after it the valves shut down and
+    // nothing follows the command.
+    let trip = sig.tripped.iter().position(|&t| t);
+    let cut = trip.unwrap_or(usize::MAX);
+    fn upto(v: &[f64], cut: usize) -> &[f64] {
+        &v[..cut.min(v.len())]
+    }
+    let after = |v: &Vec<f64>| peak(&v[cut.min(v.len())..]);
     (0..N)
         .map(|i| {
-            let a = &sig.actuators[i];
-            let m = &sig.masses[i];
+            let (a, m) = (&sig.actuators[i], &sig.masses[i]);
+            let post_trip = trip.map(|_| PostTripPeaks {
+                peak_force_n: after(&a.force),
+                peak_pressure_pa: after(&a.pressure),
+                peak_velocity_m_per_s: after(&m.v),
+                peak_displacement_m: after(&m.x),
+            });
             let act = &cfg.plant.actuators[i];
             let valve = &cfg.plant.valves[i];
-            let force = tracking(&a.force, &a.force_cmd, dt, 0.1);
-            let displacement = tracking(&m.x, &m.x_expected, dt, 0.1);
+            let (force, force_cmd) = (upto(&a.force, cut), upto(&a.force_cmd, cut));
+            let (x, x_expected) = (upto(&m.x, cut), upto(&m.x_expected, cut));
+            let force = tracking(force, force_cmd, dt, 0.1);
+            let displacement = tracking(x, x_expected, dt, 0.1);
             ActuatorSummary {
                 force,
                 displacement,
                 rths_force: RthsCriteria::from_tracking(&force, dt),
                 rths_displacement: RthsCriteria::from_tracking(&displacement, dt),
                 fourier_ratio_near_fn: band_amplitude_ratio(
-                    &a.force,
-                    &a.force_cmd,
+                    upto(&a.force, cut),
+                    upto(&a.force_cmd, cut),
                     dt,
                     0.9 * fn_hz,
                     1.1 * fn_hz,
                 ),
-                peak_force_n: peak(&a.force),
+                peak_force_n: peak(upto(&a.force, cut)),
                 force_capacity_n: act.force_capacity(),
-                peak_velocity_m_per_s: peak(&m.v),
+                peak_velocity_m_per_s: peak(upto(&m.v, cut)),
                 velocity_capacity_m_per_s: valve.q_max / act.area,
-                peak_flow_m3_per_s: peak(&a.flow),
+                peak_flow_m3_per_s: peak(upto(&a.flow, cut)),
                 flow_capacity_m3_per_s: valve.q_max,
-                peak_spool: peak(&a.spool),
-                peak_displacement_m: peak(&m.x),
-                peak_expected_displacement_m: peak(&m.x_expected),
+                peak_spool: peak(upto(&a.spool, cut)),
+                peak_displacement_m: peak(upto(&m.x, cut)),
+                peak_expected_displacement_m: peak(upto(&m.x_expected, cut)),
+                post_trip,
             }
         })
         .collect()

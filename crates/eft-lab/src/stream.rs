@@ -52,6 +52,12 @@ pub struct StreamSummary {
     pub peak_displacement_m: Vec<f64>,
     /// Peak |x - x_expected| per mass (m).
     pub peak_displacement_error_m: Vec<f64>,
+    /// Peak |F| per actuator after the interlock trip (N); the peaks above stop at it.
+    #[serde(default)]
+    pub post_trip_peak_force_n: Vec<f64>,
+    /// Peak |x| per mass after the interlock trip (m).
+    #[serde(default)]
+    pub post_trip_peak_displacement_m: Vec<f64>,
     /// The interlock trip, if any.
     pub interlock: Option<TripSummary>,
     /// Messages written.
@@ -203,6 +209,8 @@ fn run_n<const N: usize, S: eft_core::PropagatorStore<N>>(
         peak_spool: vec![0.0; N],
         peak_displacement_m: vec![0.0; N],
         peak_displacement_error_m: vec![0.0; N],
+        post_trip_peak_force_n: vec![0.0; N],
+        post_trip_peak_displacement_m: vec![0.0; N],
         interlock: None,
         messages: 0,
     };
@@ -226,6 +234,11 @@ fn run_n<const N: usize, S: eft_core::PropagatorStore<N>>(
         let s = sim.step().map_err(LabError::core)?;
         let (x_exp, v_exp, _) = expected.next_sample();
         for i in 0..N {
+            if s.tripped {
+                keep(&mut summary.post_trip_peak_force_n[i], s.force[i]);
+                keep(&mut summary.post_trip_peak_displacement_m[i], s.x[i]);
+                continue;
+            }
             keep(&mut summary.peak_force_n[i], s.force[i]);
             keep(
                 &mut summary.peak_force_error_n[i],

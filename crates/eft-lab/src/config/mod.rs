@@ -158,6 +158,9 @@ pub struct ActuatorConfig {
     pub supply_pressure_pa: f64,
     /// Oil bulk modulus beta, for the stroke 4 beta C12 / A (Pa).
     pub bulk_modulus_pa: f64,
+    /// Cross-port relief pressure (Pa), acting once an interlock has tripped; 0 = 1.1 ps,
+    /// < 0 = no relief valves.
+    pub relief_pressure_pa: f64,
 }
 
 impl Default for ActuatorConfig {
@@ -177,6 +180,7 @@ impl ActuatorConfig {
             leakage_m5_per_n_s: a.leakage,
             supply_pressure_pa: a.supply_pressure,
             bulk_modulus_pa: PAPER_BULK_MODULUS,
+            relief_pressure_pa: 0.0,
         }
     }
 
@@ -192,6 +196,14 @@ impl ActuatorConfig {
             leakage: self.leakage_m5_per_n_s,
             supply_pressure: self.supply_pressure_pa,
             bulk_modulus: self.bulk_modulus_pa,
+            relief_pressure: if self.relief_pressure_pa == 0.0 {
+                eft_core::hydraulics::RELIEF_OVER_SUPPLY * self.supply_pressure_pa
+            } else if self.relief_pressure_pa < 0.0 {
+                f64::INFINITY
+            } else {
+                // NaN stays NaN, for the core's check to name.
+                self.relief_pressure_pa
+            },
         }
     }
 }
@@ -564,7 +576,7 @@ pub struct SensorsConfig {
 #[derive(Clone, Debug, PartialEq, Serialize, Deserialize, schemars::JsonSchema)]
 #[serde(deny_unknown_fields, default)]
 pub struct InterlockConfig {
-    /// Check the interlocks (a trip closes every valve).
+    /// Check the interlocks (a trip shuts every valve down, `ramp_down_s`).
     pub enabled: bool,
     /// |force| limit (N); 0 = A ps, < 0 = off.
     pub force_n: f64,
@@ -577,6 +589,9 @@ pub struct InterlockConfig {
     pub spool: f64,
     /// |load pressure| limit (Pa); 0 = ps, < 0 = off.
     pub pressure_pa: f64,
+    /// Time over which a trip ramps every valve's drive from its value at the trip to zero
+    /// (s); 0 = close every valve at once.
+    pub ramp_down_s: f64,
 }
 
 impl Default for InterlockConfig {
@@ -588,6 +603,7 @@ impl Default for InterlockConfig {
             velocity_m_per_s: 0.0,
             spool: 0.0,
             pressure_pa: 0.0,
+            ramp_down_s: 0.0,
         }
     }
 }
@@ -937,6 +953,21 @@ impl LabConfig {
                 },
                 integrator,
                 seed: c.seed,
+                shutdown: if !(il.ramp_down_s.is_finite() && il.ramp_down_s >= 0.0) {
+                    return Err(LabError::field(
+                        "interlocks.ramp_down_s",
+                        format!(
+                            "{} is not a time >= 0 s (0 closes the valves at once)",
+                            il.ramp_down_s
+                        ),
+                    ));
+                } else if il.ramp_down_s == 0.0 {
+                    eft_core::Shutdown::Close
+                } else {
+                    eft_core::Shutdown::Ramp {
+                        seconds: il.ramp_down_s,
+                    }
+                },
             },
             command_masses,
         })
