@@ -105,7 +105,55 @@ fn run_n<const N: usize, S: eft_core::PropagatorStore<N>>(
     out: &crate::output::AtomicFile,
     options: &McapOptions,
 ) -> Result<(StreamSummary, u64), LabError> {
-    let path = out.path();
+    check_options(options)?;
+    // Streamed: the metrics' expected response is stepped alongside, not stored, so the
+    // command carries none (a precorrected velocity source is refused by the core).
+    let setup = crate::setup::Setup::<N>::new(config, record)?;
+    let (cfg, dt, steps) = (&setup.config, setup.period, setup.periods);
+    let core_record = setup.record();
+    let mut expected = eft_core::offline::ExpectedStepper::new(
+        &cfg.plant.structure,
+        core_record,
+        dt,
+        cfg.clock.substeps.max(1),
+    )
+    .map_err(LabError::core)?;
+    let mut sim = setup.simulation::<S>()?;
+    let mut stream = Stream::open(record, config, out, options, N, steps, (cfg.clock.rate, dt))?;
+    for k in 0..steps {
+        let s = sim.step().map_err(LabError::core)?;
+        let (x_exp, v_exp, _) = expected.next_sample();
+        stream.sample(
+            k,
+            &Row {
+                time: s.time,
+                tripped: s.tripped,
+                ground_accel: core_record.at(s.time),
+                actuator: [
+                    &s.force_cmd,
+                    &s.command_volts,
+                    &s.correction_volts,
+                    &s.drive_volts,
+                    &s.spool,
+                    &s.flow,
+                    &s.pressure,
+                    &s.force,
+                ],
+                mass: [&s.x, &s.v, &s.a, &x_exp, &v_exp],
+            },
+        )?;
+    }
+    let trip = sim.trip().map(|t| TripSummary {
+        limit: t.limit,
+        actuator: t.actuator,
+        time_s: t.time,
+        value: t.value,
+        threshold: t.threshold,
+    });
+    stream.finish(trip)
+}
+
+fn check_options(options: &McapOptions) -> Result<(), LabError> {
     if options.decimate == 0 {
         return Err(LabError::field(
             "mcap.decimate",
@@ -118,108 +166,180 @@ fn run_n<const N: usize, S: eft_core::PropagatorStore<N>>(
             "a streamed run is written uncompressed; decimate it to shrink it".into(),
         ));
     }
-    // Streamed: the metrics' expected response is stepped alongside, not stored, so the
-    // command carries none (a precorrected velocity source is refused by the core).
-    let setup = crate::setup::Setup::<N>::new(config, record)?;
-    let (cfg, dt, steps) = (&setup.config, setup.period, setup.periods);
-    let rate = cfg.clock.rate;
-    let core_record = setup.record();
-    let mut expected = eft_core::offline::ExpectedStepper::new(
-        &cfg.plant.structure,
-        core_record,
-        dt,
-        cfg.clock.substeps.max(1),
-    )
-    .map_err(LabError::core)?;
-    let mut sim = setup.simulation::<S>()?;
+    Ok(())
+}
 
-    let err = |e| mcap_error(path, e);
-    let mut w = mcap::WriteOptions::new()
-        .compression(None)
-        .chunk_size(Some(CHUNK_SIZE))
-        .disable_seeking(true)
-        .library(format!("eft-lab {}", env!("CARGO_PKG_VERSION")))
-        .create(NoSeek::new(BufWriter::with_capacity(1 << 16, out.file())))
-        .map_err(err)?;
-    w.write_metadata(&crate::mcap_out::record_metadata(record.provenance()))
-        .map_err(err)?;
-    let meta = |name: &str, pairs: &[(&str, String)]| Metadata {
-        name: name.into(),
-        metadata: pairs
-            .iter()
-            .map(|(k, v)| (k.to_string(), v.clone()))
-            .collect(),
-    };
-    let toml = toml::to_string(config).map_err(LabError::internal)?;
-    w.write_metadata(&meta(
-        "eft.config",
-        &[("variant", VARIANT.into()), ("toml", toml)],
-    ))
-    .map_err(err)?;
-    w.write_metadata(&meta(
-        "eft.output",
-        &[
-            ("decimate", options.decimate.to_string()),
-            ("compression", "none".into()),
-            ("ground_motion_variant", VARIANT.into()),
-            ("writer", format!("eft-lab {}", env!("CARGO_PKG_VERSION"))),
-            ("streamed", "true".into()),
-        ],
-    ))
-    .map_err(err)?;
-    let crate::mcap_out::Layout {
-        actuator_schema,
-        mass_schema,
-        ground_channel: ground,
-    } = crate::mcap_out::add_layout(&mut w).map_err(err)?;
-    let mut channels = [(0u16, 0u16); N];
-    for (i, ch) in channels.iter_mut().enumerate() {
-        let channel_meta = |t: &MessageType| {
-            BTreeMap::from([
-                ("units".to_string(), t.units()),
-                ("variant".to_string(), VARIANT.to_string()),
-                ("index".to_string(), i.to_string()),
-            ])
-        };
-        ch.0 = w
-            .add_channel(
-                actuator_schema,
-                &actuator_topic(VARIANT, i),
-                MESSAGE_ENCODING,
-                &channel_meta(&ACTUATOR),
-            )
+/// One controller sample as the stream writes it: per actuator the fields of
+/// [`ACTUATOR`], per mass those of [`MASS`], each a slice over the masses.
+struct Row<'s> {
+    time: f64,
+    tripped: bool,
+    ground_accel: f64,
+    actuator: [&'s [f64]; 8],
+    mass: [&'s [f64]; 5],
+}
+
+/// The streamed file being written: the MCAP writer, its channels and the summary's
+/// running peaks. Not generic over the mass count, so that only the stepping loop of
+/// [`run_n`] is compiled once per supported count.
+struct Stream<'a> {
+    w: Writer<'a>,
+    path: &'a Path,
+    ground: u16,
+    /// (actuator, mass) channel of each mass.
+    channels: Vec<(u16, u16)>,
+    summary: StreamSummary,
+    buf: Vec<u8>,
+    decimate: usize,
+}
+
+impl<'a> Stream<'a> {
+    /// Start the file: metadata, schemas and one actuator and one mass channel per mass
+    /// (`n` masses, `steps` periods at `rate` Hz of `dt` s).
+    fn open(
+        record: &Record,
+        config: &LabConfig,
+        out: &'a crate::output::AtomicFile,
+        options: &McapOptions,
+        n: usize,
+        steps: usize,
+        (rate, dt): (f64, f64),
+    ) -> Result<Self, LabError> {
+        let path = out.path();
+        let err = |e| mcap_error(path, e);
+        let mut w = mcap::WriteOptions::new()
+            .compression(None)
+            .chunk_size(Some(CHUNK_SIZE))
+            .disable_seeking(true)
+            .library(format!("eft-lab {}", env!("CARGO_PKG_VERSION")))
+            .create(NoSeek::new(BufWriter::with_capacity(1 << 16, out.file())))
             .map_err(err)?;
-        ch.1 = w
-            .add_channel(
-                mass_schema,
-                &mass_topic(VARIANT, i),
-                MESSAGE_ENCODING,
-                &channel_meta(&MASS),
-            )
+        w.write_metadata(&crate::mcap_out::record_metadata(record.provenance()))
             .map_err(err)?;
+        let toml = toml::to_string(config).map_err(LabError::internal)?;
+        w.write_metadata(&meta(
+            "eft.config",
+            &[("variant", VARIANT.into()), ("toml", toml)],
+        ))
+        .map_err(err)?;
+        w.write_metadata(&meta(
+            "eft.output",
+            &[
+                ("decimate", options.decimate.to_string()),
+                ("compression", "none".into()),
+                ("ground_motion_variant", VARIANT.into()),
+                ("writer", format!("eft-lab {}", env!("CARGO_PKG_VERSION"))),
+                ("streamed", "true".into()),
+            ],
+        ))
+        .map_err(err)?;
+        let crate::mcap_out::Layout {
+            actuator_schema,
+            mass_schema,
+            ground_channel: ground,
+        } = crate::mcap_out::add_layout(&mut w).map_err(err)?;
+        let mut channels = Vec::with_capacity(n);
+        for i in 0..n {
+            let channel_meta = |t: &MessageType| {
+                BTreeMap::from([
+                    ("units".to_string(), t.units()),
+                    ("variant".to_string(), VARIANT.to_string()),
+                    ("index".to_string(), i.to_string()),
+                ])
+            };
+            let act = w
+                .add_channel(
+                    actuator_schema,
+                    &actuator_topic(VARIANT, i),
+                    MESSAGE_ENCODING,
+                    &channel_meta(&ACTUATOR),
+                )
+                .map_err(err)?;
+            let mass = w
+                .add_channel(
+                    mass_schema,
+                    &mass_topic(VARIANT, i),
+                    MESSAGE_ENCODING,
+                    &channel_meta(&MASS),
+                )
+                .map_err(err)?;
+            channels.push((act, mass));
+        }
+        Ok(Stream {
+            w,
+            path,
+            ground,
+            channels,
+            summary: StreamSummary {
+                variant: VARIANT.into(),
+                steps,
+                rate_hz: rate,
+                duration_s: steps as f64 * dt,
+                peak_force_n: vec![0.0; n],
+                peak_force_error_n: vec![0.0; n],
+                peak_spool: vec![0.0; n],
+                peak_displacement_m: vec![0.0; n],
+                peak_displacement_error_m: vec![0.0; n],
+                post_trip_peak_force_n: vec![0.0; n],
+                post_trip_peak_displacement_m: vec![0.0; n],
+                interlock: None,
+                messages: 0,
+            },
+            buf: Vec::with_capacity(ACTUATOR.payload_len().max(MASS.payload_len())),
+            decimate: options.decimate,
+        })
     }
 
-    let mut summary = StreamSummary {
-        variant: VARIANT.into(),
-        steps,
-        rate_hz: rate,
-        duration_s: steps as f64 * dt,
-        peak_force_n: vec![0.0; N],
-        peak_force_error_n: vec![0.0; N],
-        peak_spool: vec![0.0; N],
-        peak_displacement_m: vec![0.0; N],
-        peak_displacement_error_m: vec![0.0; N],
-        post_trip_peak_force_n: vec![0.0; N],
-        post_trip_peak_displacement_m: vec![0.0; N],
-        interlock: None,
-        messages: 0,
-    };
-    let mut buf = Vec::with_capacity(ACTUATOR.payload_len().max(MASS.payload_len()));
-    let mut write = |w: &mut Writer<'_>, channel: u16, k: usize, t: u64, fields: &[f64]| {
-        buf.clear();
-        buf.extend_from_slice(&CDR_LE_HEADER);
+    /// Keep sample `k`'s peaks, and write it unless the decimation drops it.
+    fn sample(&mut self, k: usize, row: &Row<'_>) -> Result<(), LabError> {
+        let keep = |peak: &mut f64, x: f64| *peak = peak.max(x.abs());
+        let [force_cmd, _, _, _, spool, _, _, force] = row.actuator;
+        let [x, _, _, x_exp, _] = row.mass;
+        let s = &mut self.summary;
+        for i in 0..self.channels.len() {
+            if row.tripped {
+                keep(&mut s.post_trip_peak_force_n[i], force[i]);
+                keep(&mut s.post_trip_peak_displacement_m[i], x[i]);
+                continue;
+            }
+            keep(&mut s.peak_force_n[i], force[i]);
+            keep(&mut s.peak_force_error_n[i], force[i] - force_cmd[i]);
+            keep(&mut s.peak_spool[i], spool[i]);
+            keep(&mut s.peak_displacement_m[i], x[i]);
+            keep(&mut s.peak_displacement_error_m[i], x[i] - x_exp[i]);
+        }
+        if k % self.decimate != 0 {
+            return Ok(());
+        }
+        if !(row.time.is_finite() && row.time >= 0.0 && row.time * 1e9 < u64::MAX as f64) {
+            return Err(LabError::internal(format!(
+                "time {} s at sample {k} is not a valid MCAP time",
+                row.time
+            )));
+        }
+        let t = (row.time * 1e9).round() as u64;
+        self.write(self.ground, k, t, &mut [row.ground_accel].into_iter())?;
+        for i in 0..self.channels.len() {
+            let (act, mass) = self.channels[i];
+            self.write(act, k, t, &mut row.actuator.iter().map(|f| f[i]))?;
+            self.write(mass, k, t, &mut row.mass.iter().map(|f| f[i]))?;
+        }
+        self.summary.messages += 1 + 2 * self.channels.len() as u64;
+        Ok(())
+    }
+
+    /// One message of `fields` on `channel` at log time `t` (ns).
+    fn write(
+        &mut self,
+        channel: u16,
+        k: usize,
+        t: u64,
+        fields: &mut dyn Iterator<Item = f64>,
+    ) -> Result<(), LabError> {
+        self.buf.clear();
+        self.buf.extend_from_slice(&CDR_LE_HEADER);
         for f in fields {
-            buf.extend_from_slice(&f.to_le_bytes());
+            self.buf.extend_from_slice(&f.to_le_bytes());
         }
         let header = MessageHeader {
             channel_id: channel,
@@ -227,74 +347,41 @@ fn run_n<const N: usize, S: eft_core::PropagatorStore<N>>(
             log_time: t,
             publish_time: t,
         };
-        w.write_to_known_channel(&header, &buf)
-    };
-    let keep = |peak: &mut f64, x: f64| *peak = peak.max(x.abs());
-    for k in 0..steps {
-        let s = sim.step().map_err(LabError::core)?;
-        let (x_exp, v_exp, _) = expected.next_sample();
-        for i in 0..N {
-            if s.tripped {
-                keep(&mut summary.post_trip_peak_force_n[i], s.force[i]);
-                keep(&mut summary.post_trip_peak_displacement_m[i], s.x[i]);
-                continue;
-            }
-            keep(&mut summary.peak_force_n[i], s.force[i]);
-            keep(
-                &mut summary.peak_force_error_n[i],
-                s.force[i] - s.force_cmd[i],
-            );
-            keep(&mut summary.peak_spool[i], s.spool[i]);
-            keep(&mut summary.peak_displacement_m[i], s.x[i]);
-            keep(&mut summary.peak_displacement_error_m[i], s.x[i] - x_exp[i]);
-        }
-        if k % options.decimate != 0 {
-            continue;
-        }
-        if !(s.time.is_finite() && s.time >= 0.0 && s.time * 1e9 < u64::MAX as f64) {
-            return Err(LabError::internal(format!(
-                "time {} s at sample {k} is not a valid MCAP time",
-                s.time
-            )));
-        }
-        let t = (s.time * 1e9).round() as u64;
-        write(&mut w, ground, k, t, &[core_record.at(s.time)]).map_err(err)?;
-        for (i, &(act, mass)) in channels.iter().enumerate() {
-            let a = [
-                s.force_cmd[i],
-                s.command_volts[i],
-                s.correction_volts[i],
-                s.drive_volts[i],
-                s.spool[i],
-                s.flow[i],
-                s.pressure[i],
-                s.force[i],
-            ];
-            write(&mut w, act, k, t, &a).map_err(err)?;
-            let m = [s.x[i], s.v[i], s.a[i], x_exp[i], v_exp[i]];
-            write(&mut w, mass, k, t, &m).map_err(err)?;
-        }
-        summary.messages += 1 + 2 * N as u64;
+        self.w
+            .write_to_known_channel(&header, &self.buf)
+            .map_err(|e| mcap_error(self.path, e))
     }
-    summary.interlock = sim.trip().map(|t| TripSummary {
-        limit: t.limit,
-        actuator: t.actuator,
-        time_s: t.time,
-        value: t.value,
-        threshold: t.threshold,
-    });
-    let json = serde_json::to_string(&summary).map_err(LabError::internal)?;
-    w.write_metadata(&meta(
-        "eft.summary",
-        &[("variant", VARIANT.into()), ("json", json)],
-    ))
-    .map_err(err)?;
-    w.finish().map_err(err)?;
-    let mut inner = w.into_inner();
-    let bytes = inner.stream_position().map_err(|e| LabError::io(path, e))?;
-    inner
-        .into_inner()
-        .into_inner()
-        .map_err(|e| LabError::io(path, e.into_error()))?;
-    Ok((summary, bytes))
+
+    /// Write the summary with `trip`, close the file; returns the summary and its size.
+    fn finish(mut self, trip: Option<TripSummary>) -> Result<(StreamSummary, u64), LabError> {
+        let path = self.path;
+        let err = |e| mcap_error(path, e);
+        self.summary.interlock = trip;
+        let json = serde_json::to_string(&self.summary).map_err(LabError::internal)?;
+        self.w
+            .write_metadata(&meta(
+                "eft.summary",
+                &[("variant", VARIANT.into()), ("json", json)],
+            ))
+            .map_err(err)?;
+        self.w.finish().map_err(err)?;
+        let mut inner = self.w.into_inner();
+        let bytes = inner.stream_position().map_err(|e| LabError::io(path, e))?;
+        inner
+            .into_inner()
+            .into_inner()
+            .map_err(|e| LabError::io(path, e.into_error()))?;
+        Ok((self.summary, bytes))
+    }
+}
+
+/// A metadata record `name` holding `pairs`.
+fn meta(name: &str, pairs: &[(&str, String)]) -> Metadata {
+    Metadata {
+        name: name.into(),
+        metadata: pairs
+            .iter()
+            .map(|(k, v)| (k.to_string(), v.clone()))
+            .collect(),
+    }
 }

@@ -853,6 +853,61 @@ impl LabConfig {
                 eft_core::Rayleigh::from_modes(s.rayleigh_zeta, w1, w2)
             };
         }
+        let Common {
+            actuator,
+            valve,
+            ctrl,
+            sensors,
+            limits,
+            clock,
+            shutdown,
+        } = self.common()?;
+        let c = &self.controller;
+        let mut command_masses = structure.mass;
+        for m in command_masses.iter_mut() {
+            *m *= c.assumed_mass_scale;
+        }
+        // The structure the controller's predictions assume.
+        let mut assumed = crate::setup::assumed_structure(self, &structure).unwrap_or(structure);
+        assumed.mass = command_masses;
+        Ok(CoreParts {
+            config: eft_core::Config {
+                plant: eft_core::Plant {
+                    structure,
+                    actuators: [actuator; N],
+                    valves: [valve; N],
+                },
+                controllers: core::array::from_fn(|i| eft_core::ControllerParams {
+                    model: eft_core::MassModel::of(&assumed, i),
+                    ..ctrl
+                }),
+                sensors: [sensors; N],
+                limits: [limits; N],
+                clock,
+                integrator: c.integrator,
+                seed: c.seed,
+                shutdown,
+            },
+            command_masses,
+        })
+    }
+}
+
+/// The parts of the core configuration that do not depend on the mass count, built once
+/// outside the per-count code.
+struct Common {
+    actuator: eft_core::Actuator,
+    valve: eft_core::Valve,
+    ctrl: eft_core::ControllerParams,
+    sensors: eft_core::SensorSet,
+    limits: eft_core::Limits,
+    clock: eft_core::Clock,
+    shutdown: eft_core::Shutdown,
+}
+
+impl LabConfig {
+    /// Actuator, valve, controller, sensors, limits, clock and shutdown, checked.
+    fn common(&self) -> Result<Common, LabError> {
         let actuator = self.actuator.to_core();
         let valve = self.valve.to_core(actuator.supply_pressure)?;
         let c = &self.controller;
@@ -865,7 +920,6 @@ impl LabConfig {
         ctrl.correction_gain = c.correction_gain;
         ctrl.min_root = c.min_root;
         ctrl.area *= c.assumed_area_scale;
-        let (timing, integrator) = (c.timing, c.integrator);
         let ss = &self.sensors;
         for (name, channel) in [
             ("load_cell", &ss.load_cell),
@@ -924,52 +978,35 @@ impl LabConfig {
                 "must be >= 0".into(),
             ));
         }
-        let mut command_masses = structure.mass;
-        for m in command_masses.iter_mut() {
-            *m *= c.assumed_mass_scale;
-        }
-        // The structure the controller's predictions assume.
-        let mut assumed = crate::setup::assumed_structure(self, &structure).unwrap_or(structure);
-        assumed.mass = command_masses;
-        Ok(CoreParts {
-            config: eft_core::Config {
-                plant: eft_core::Plant {
-                    structure,
-                    actuators: [actuator; N],
-                    valves: [valve; N],
-                },
-                controllers: core::array::from_fn(|i| eft_core::ControllerParams {
-                    model: eft_core::MassModel::of(&assumed, i),
-                    ..ctrl
-                }),
-                sensors: [sensors; N],
-                limits: [limits; N],
-                clock: eft_core::Clock {
-                    timing,
-                    rate: c.rate_hz,
-                    substeps: c.substeps,
-                    delay: c.delay_periods,
-                    force_loop_multiple: c.force_loop_multiple,
-                },
-                integrator,
-                seed: c.seed,
-                shutdown: if !(il.ramp_down_s.is_finite() && il.ramp_down_s >= 0.0) {
-                    return Err(LabError::field(
-                        "interlocks.ramp_down_s",
-                        format!(
-                            "{} is not a time >= 0 s (0 closes the valves at once)",
-                            il.ramp_down_s
-                        ),
-                    ));
-                } else if il.ramp_down_s == 0.0 {
-                    eft_core::Shutdown::Close
-                } else {
-                    eft_core::Shutdown::Ramp {
-                        seconds: il.ramp_down_s,
-                    }
-                },
+        let shutdown = if !(il.ramp_down_s.is_finite() && il.ramp_down_s >= 0.0) {
+            return Err(LabError::field(
+                "interlocks.ramp_down_s",
+                format!(
+                    "{} is not a time >= 0 s (0 closes the valves at once)",
+                    il.ramp_down_s
+                ),
+            ));
+        } else if il.ramp_down_s == 0.0 {
+            eft_core::Shutdown::Close
+        } else {
+            eft_core::Shutdown::Ramp {
+                seconds: il.ramp_down_s,
+            }
+        };
+        Ok(Common {
+            actuator,
+            valve,
+            ctrl,
+            sensors,
+            limits,
+            clock: eft_core::Clock {
+                timing: c.timing,
+                rate: c.rate_hz,
+                substeps: c.substeps,
+                delay: c.delay_periods,
+                force_loop_multiple: c.force_loop_multiple,
             },
-            command_masses,
+            shutdown,
         })
     }
 }
