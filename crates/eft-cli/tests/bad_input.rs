@@ -1540,11 +1540,6 @@ fn r85_relief_pressures_and_ramps_that_are_not_physical_name_their_key() {
             &["actuator.relief_pressure_pa", "NaN"][..],
         ),
         (
-            // A relief flow too stiff for the substep: named, not an RK4 message.
-            "[actuator]\nrelief_pressure_pa = 1e3\n",
-            &["actuator.relief_pressure_pa", "raise it or the substeps"],
-        ),
-        (
             "[interlocks]\nramp_down_s = -1\n",
             &["interlocks.ramp_down_s", "not a time >= 0 s"],
         ),

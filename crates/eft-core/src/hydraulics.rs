@@ -416,6 +416,15 @@ impl<const N: usize> Hydraulics<N> {
         }
     }
 
+    /// Slow every relief valve whose rate `K_r / C12` exceeds `max` (1/s) to `max`: the
+    /// largest rate the integrator's substep takes stably (the relief then passes less
+    /// flow at a given override, and the pressure overshoots its relief pressure more).
+    pub fn cap_relief_rate(&mut self, max: f64) {
+        for r in &mut self.relief_rate {
+            *r = r.min(max);
+        }
+    }
+
     /// [`Hydraulics::pressure_rate`] once an interlock has tripped, where the load pressure
     /// is no longer held near the tracking range: cross-port relief valves pass
     /// `K_r (|p| - p_relief)` from the high to the low chamber, and beyond `|p| = ps` the low

@@ -685,8 +685,14 @@ impl<const N: usize, C: Command<N>, S: PropagatorStore<N>> Simulation<N, C, S> {
         }
         let controllers: [Controller; N] =
             core::array::from_fn(|i| Controller::from_validated(config.controller_params(i)));
-        let model = Model::new(config.plant, controllers, config.sensors, clock.timing);
+        let mut model = Model::new(config.plant, controllers, config.sensors, clock.timing);
         let substep = period / clock.substeps as f64;
+        // The relief valves open only after a trip but integrate with the same substep: a
+        // relief stiffer than half of what RK4 integrates at this substep is slowed to it.
+        model
+            .k
+            .hyd
+            .cap_relief_rate(0.5 * RK4_CHECK_RADIUS / substep);
         let deriv =
             |s: &PlantState<N>, h: &[f64; N], c: &CommandSample<N>, o: &mut PlantState<N>| {
                 model.derivative_dyn(s, h, c, false, o);
@@ -699,18 +705,6 @@ impl<const N: usize, C: Command<N>, S: PropagatorStore<N>> Simulation<N, C, S> {
                 fastest_eigenvalue: fastest,
                 max_substep: RK4_CHECK_RADIUS / fastest,
             });
-        }
-        // The relief valves open only after a trip, but integrate with the same substep.
-        for (i, a) in config.plant.actuators.iter().enumerate() {
-            if relief_eigenvalue(a, &config.plant.valves[i]) * substep > RK4_CHECK_RADIUS {
-                return Err(invalid(
-                    Field::ReliefPressure,
-                    i,
-                    a.relief_pressure,
-                    "a relief pressure whose relief flow q_max (p - p_relief) / (0.1 p_relief) \
-                     the substep integrates stably (raise it or the substeps)",
-                ));
-            }
         }
         let linear = config.plant.is_linear()
             && (clock.timing != Timing::Analog
@@ -1203,11 +1197,4 @@ fn worst_flow_eigenvalue<const N: usize>(plant: &Plant<N>) -> f64 {
         }
     }
     worst
-}
-
-/// Rate (1/s) of the pressure equation of `actuator` through its relief valves past their
-/// relief pressure, `(K_r + G) / C12`: the tripped oil column's fastest eigenvalue.
-fn relief_eigenvalue(actuator: &Actuator, valve: &Valve) -> f64 {
-    (crate::hydraulics::relief_conductance(valve, actuator.relief_pressure) + actuator.leakage)
-        / actuator.compressibility
 }

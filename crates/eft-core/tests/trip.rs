@@ -185,31 +185,30 @@ fn nonsense_relief_pressures_and_ramps_are_refused() {
 }
 
 #[test]
-fn a_relief_flow_too_stiff_for_the_substep_is_refused_by_name() {
-    // The relief adds (K_r + G) / C12 = q_max / (0.1 p_r C12) to the tripped column: at
-    // 1 kPa that is 4.6e7 1/s, far beyond RK4's 2.6 / h at 4 substeps of 4096 Hz.
-    let (dt, a) = common::elcentro();
-    let cmd = || GroundMotion::new(Record { dt, samples: &a }, [7940.0]).unwrap();
+fn a_relief_too_stiff_for_the_substep_is_slowed_to_half_its_rk4_limit() {
+    // At 100 Hz with one substep, the default relief's K_r / C12 = q_max / (0.1 p_r C12),
+    // 2456 1/s, is far past RK4's 2.6 / 1.05 / h = 248 1/s: it is slowed to half that,
+    // so the run integrates, and the peak bound holds with the slowed conductance.
     let mut cfg = config();
-    cfg.plant.actuators[0].relief_pressure = 1e3;
-    let err = Simulation::new(&cfg, cmd()).unwrap_err();
-    assert!(
-        matches!(
-            err,
-            eft_core::Error::Invalid {
-                field: eft_core::Field::ReliefPressure,
-                ..
-            }
-        ),
-        "{err}"
-    );
-    // The rate a substep h integrates: |lambda| h <= 2.616 / 1.05 (docs/model.md, Numerics).
-    let v = cfg.plant.valves[0];
-    let c12 = cfg.plant.actuators[0].compressibility;
-    let h = 1.0 / (4096.0 * 4.0);
-    let lowest = v.q_max / (0.1 * c12) * h / RK4_CHECK_RADIUS;
-    cfg.plant.actuators[0].relief_pressure = 1.01 * lowest;
-    assert!(Simulation::new(&cfg, cmd()).is_ok());
-    cfg.plant.actuators[0].relief_pressure = 0.99 * lowest;
-    assert!(Simulation::new(&cfg, cmd()).is_err());
+    cfg.plant.actuators[0].relief_pressure = 0.95 * cfg.plant.actuators[0].supply_pressure;
+    cfg.clock.rate = 100.0;
+    cfg.clock.substeps = 1;
+    cfg.clock.delay = 0;
+    let h = 1.0 / 100.0;
+    let a = cfg.plant.actuators[0];
+    let relief = a.relief_pressure;
+    let stiff = cfg.plant.valves[0].q_max / (0.1 * relief * a.compressibility);
+    let cap = 0.5 * RK4_CHECK_RADIUS / h;
+    assert!(stiff > 5.0 * cap);
+    let samples = run(&cfg, 8.0);
+    let after = after_trip(&samples);
+    assert!(after.iter().all(|s| s.pressure[0].is_finite()));
+    let kr = cap * a.compressibility;
+    let vmax = after.iter().map(|s| s.v[0].abs()).fold(0.0, f64::max);
+    let peak = after
+        .iter()
+        .map(|s| s.pressure[0].abs())
+        .fold(0.0, f64::max);
+    assert!(peak > relief, "the relief never opened: {peak:.4e}");
+    assert!(peak <= relief + a.area * vmax / kr, "peak {peak:.5e}");
 }
