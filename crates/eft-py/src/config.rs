@@ -96,6 +96,18 @@ impl PyConfig {
         })
     }
 
+    /// Pickling (Dask, multiprocessing, `copy`): the resolved TOML, parsed back as
+    /// `from_toml` parses it.
+    fn __reduce__<'py>(
+        slf: &Bound<'py, Self>,
+    ) -> PyResult<(Bound<'py, PyAny>, (String, &'static str))> {
+        let text = slf.borrow().to_toml()?;
+        Ok((
+            slf.get_type().getattr("from_toml")?,
+            (text, "<pickled Config>"),
+        ))
+    }
+
     /// Every key, as "section.key".
     fn keys(&self) -> PyResult<Vec<String>> {
         guard(|| self.inner.keys().map_err(lab_err))

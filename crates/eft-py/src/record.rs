@@ -210,6 +210,59 @@ impl PyRecord {
         self.inner.npts()
     }
 
+    /// Pickling (Dask, multiprocessing, `copy`): the samples and where they came from;
+    /// npts, dt and the PGA are recomputed when the record is rebuilt.
+    fn __reduce__<'py>(slf: &Bound<'py, Self>) -> PyResult<(Bound<'py, PyAny>, RecordState<'py>)> {
+        let py = slf.py();
+        let r = &slf.get().inner;
+        let p = r.provenance();
+        Ok((
+            slf.get_type().getattr("_restore")?,
+            (
+                r.dt(),
+                frozen_array(py, r.accel().to_vec())?,
+                p.path.clone(),
+                p.format.to_string(),
+                p.description.clone(),
+                p.source_units.to_string(),
+                p.processing.clone(),
+            ),
+        ))
+    }
+
+    /// The record `__reduce__` describes (samples in m/s^2), checked as `from_array`
+    /// checks its input.
+    #[staticmethod]
+    #[allow(clippy::too_many_arguments)]
+    fn _restore(
+        dt: f64,
+        accel: &Bound<'_, PyAny>,
+        path: String,
+        format: &str,
+        description: Option<String>,
+        units: &str,
+        processing: Vec<String>,
+    ) -> PyResult<Self> {
+        guard(|| {
+            let provenance = eft_lab::record::Provenance {
+                path,
+                format: format.parse().map_err(record_err)?,
+                description,
+                source_units: units.parse().map_err(record_err)?,
+                npts: 0,
+                dt,
+                pga: 0.0,
+                pga_sign: 1.0,
+                pga_index: 0,
+                pga_time: 0.0,
+                processing,
+            };
+            let inner =
+                eft_lab::Record::restore(dt, f64_vec(accel)?, provenance).map_err(record_err)?;
+            Ok(PyRecord { inner })
+        })
+    }
+
     fn __eq__(&self, other: &Bound<'_, PyAny>) -> bool {
         other
             .cast::<PyRecord>()
@@ -229,6 +282,18 @@ impl PyRecord {
         )
     }
 }
+
+/// What a pickled record holds: dt, samples (m/s^2), path, format, description, source
+/// units and processing steps.
+type RecordState<'py> = (
+    f64,
+    Bound<'py, PyArray1<f64>>,
+    String,
+    String,
+    Option<String>,
+    String,
+    Vec<String>,
+);
 
 pub(crate) fn register(m: &Bound<'_, PyModule>) -> PyResult<()> {
     m.add_class::<PyRecord>()

@@ -277,6 +277,101 @@ impl PyRunResult {
         Err(pyo3::exceptions::PyKeyError::new_err(name.to_string()))
     }
 
+    /// Pickling (Dask, multiprocessing, `copy`): the summary as JSON, the configuration
+    /// as TOML, the record, and every signal as an array.
+    fn __reduce__<'py>(slf: &Bound<'py, Self>) -> PyResult<(Bound<'py, PyAny>, RunState<'py>)> {
+        let py = slf.py();
+        let r = slf.get();
+        let summary =
+            serde_json::to_string(&r.summary).map_err(|e| crate::internal_err(e.to_string()))?;
+        let config = eft_lab::config::to_toml(&r.config).map_err(lab_err)?;
+        let sets = |s: &Vec<Vec<Py<PyArray1<f64>>>>| -> Vec<Vec<Py<PyArray1<f64>>>> {
+            s.iter()
+                .map(|cols| cols.iter().map(|c| c.clone_ref(py)).collect())
+                .collect()
+        };
+        Ok((
+            slf.get_type().getattr("_restore")?,
+            (
+                summary,
+                config,
+                PyRecord {
+                    inner: r.record.clone(),
+                },
+                r.dt,
+                [r.time.clone_ref(py), r.ground_accel.clone_ref(py)],
+                r.tripped.clone_ref(py),
+                sets(&r.actuators),
+                sets(&r.masses),
+            ),
+        ))
+    }
+
+    /// The result `__reduce__` describes; the signal sets must have their names' number
+    /// of columns, every signal one value per sample.
+    #[staticmethod]
+    #[allow(clippy::too_many_arguments)]
+    fn _restore(
+        py: Python<'_>,
+        summary: &str,
+        config: &str,
+        record: PyRef<'_, PyRecord>,
+        dt: f64,
+        clock: [Bound<'_, PyAny>; 2],
+        tripped: Vec<bool>,
+        actuators: Vec<Vec<Bound<'_, PyAny>>>,
+        masses: Vec<Vec<Bound<'_, PyAny>>>,
+    ) -> PyResult<Self> {
+        guard(|| {
+            let bad = |what: &str| crate::internal_err(format!("a pickled RunResult {what}"));
+            let summary: RunSummary = serde_json::from_str(summary)
+                .map_err(|e| bad(&format!("has an unreadable summary: {e}")))?;
+            let config =
+                eft_lab::config::parse_config(config, "<pickled RunResult>").map_err(lab_err)?;
+            let [time, ground] = clock;
+            let time = crate::record::f64_vec(&time)?;
+            let n = time.len();
+            // Each set's columns, every one a value per sample.
+            let columns = |set: &Vec<Bound<'_, PyAny>>, names: &[&str]| {
+                let cols = set
+                    .iter()
+                    .map(crate::record::f64_vec)
+                    .collect::<PyResult<Vec<_>>>()?;
+                if cols.len() != names.len() || cols.iter().any(|c| c.len() != n) {
+                    return Err(bad("has a signal set of the wrong shape"));
+                }
+                Ok(cols)
+            };
+            let missing = || bad("lost a column");
+            let actuators = actuators
+                .iter()
+                .map(|a| {
+                    ActuatorSignals::from_columns(columns(a, ACTUATOR_SIGNALS)?).ok_or_else(missing)
+                })
+                .collect::<PyResult<Vec<_>>>()?;
+            let masses = masses
+                .iter()
+                .map(|m| MassSignals::from_columns(columns(m, MASS_SIGNALS)?).ok_or_else(missing))
+                .collect::<PyResult<Vec<_>>>()?;
+            if tripped.len() != n
+                || actuators.len() != masses.len()
+                || actuators.len() != summary.actuators.len()
+            {
+                return Err(bad("has signals of different lengths"));
+            }
+            let signals = Signals {
+                dt,
+                time,
+                ground_accel: crate::record::f64_vec(&ground)?,
+                actuators,
+                masses,
+                tripped,
+            };
+            let record = record.inner.clone();
+            PyRunResult::new(py, RunOutput { summary, signals }, config, record)
+        })
+    }
+
     fn __repr__(&self) -> String {
         format!(
             "RunResult(variant={:?}, steps={}, rate_hz={}, masses={})",
@@ -287,6 +382,19 @@ impl PyRunResult {
         )
     }
 }
+
+/// What a pickled result holds: summary JSON, configuration TOML, record, dt, time and
+/// ground acceleration, tripped flags, and the actuator and mass signal sets.
+type RunState<'py> = (
+    String,
+    String,
+    PyRecord,
+    f64,
+    [Py<PyArray1<f64>>; 2],
+    Py<PyArray1<bool>>,
+    Vec<Vec<Py<PyArray1<f64>>>>,
+    Vec<Vec<Py<PyArray1<f64>>>>,
+);
 
 fn stats_dict<'py>(py: Python<'py>, s: &McapStats) -> PyResult<Bound<'py, PyDict>> {
     let d = PyDict::new(py);

@@ -341,6 +341,31 @@ impl Record {
         ))
     }
 
+    /// A record again from the parts [`Record::into_parts`] gave (e.g. a Python pickle):
+    /// `accel` already in m/s^2, checked as [`Record::from_samples`] checks it; npts, dt
+    /// and the PGA are recomputed from the samples, not taken from `provenance`.
+    pub fn restore(
+        dt: f64,
+        accel: Vec<f64>,
+        provenance: Provenance,
+    ) -> Result<Record, RecordError> {
+        let label = provenance.path.clone();
+        // Errors name the samples, not a line of the original file.
+        let samples = format!("{label} (restored samples)");
+        let checked = Record::from_samples(dt, accel, &samples, Units::MPerS2)?;
+        Ok(Record::from_parts(
+            dt,
+            checked.accel,
+            Source {
+                path: &label,
+                format: provenance.format,
+                description: provenance.description,
+                units: provenance.source_units,
+                processing: provenance.processing,
+            },
+        ))
+    }
+
     /// Time step in s.
     pub fn dt(&self) -> f64 {
         self.dt
