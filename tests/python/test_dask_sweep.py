@@ -34,7 +34,7 @@ def test_dask_sweep_rows_equal_direct_runs(tmp_path):
     points = sweep.sweep_points(list(records), ["30gpm", "90gpm"], [1024.0, 2048.0], ["none", "linear-pf"])
     assert len(points) == 16
     with distributed.LocalCluster(
-        n_workers=2, threads_per_worker=1, processes=False, dashboard_address=None
+        n_workers=2, threads_per_worker=1, processes=True, dashboard_address=None
     ) as cluster, distributed.Client(cluster) as client:
         table = sweep.run_sweep(client, records, points)
     out = tmp_path / "sweep.csv"

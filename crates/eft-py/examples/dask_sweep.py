@@ -5,8 +5,10 @@ correction modes, one ``eft.run`` per task, gathered into one table and written 
     python crates/eft-py/examples/dask_sweep.py --scheduler tcp://host:8786 \\
         --records records/elcentro.csv records/RSN6_IMPVALL_I-ELC180.AT2 --out sweep.csv
 
-Records are read here, on the client, and their samples travel with the tasks, so the
-workers need eft installed but not the record files. Each run is deterministic, so the
+Records are read here, on the client, and travel to the workers as they are (eft's
+records, configurations and results pickle), so the workers need eft installed but not
+the record files. The sweep is ``client.map(eft.run, records, configs)``; only each
+result's metrics come back to the client. Each run is deterministic, so the
 table does not depend on the number of workers or the order tasks finish in (rows are
 in sweep order). The CSV is written to a temporary file next to ``--out`` and renamed
 over it, so a reader never sees half a table.
@@ -20,13 +22,13 @@ from __future__ import annotations
 import argparse
 import csv
 import itertools
+import operator
 import os
 import pathlib
 import sys
 import tempfile
 from typing import Any, Optional, Sequence
 
-import numpy as np
 
 import eft
 
@@ -70,16 +72,6 @@ def point_config(base: eft.Config, point: dict[str, Any]) -> eft.Config:
     return cfg
 
 
-def run_point(
-    point: dict[str, Any], accel: np.ndarray, dt: float, base_toml: str
-) -> dict[str, Any]:
-    """One task: one ``eft.run`` of a sweep point, its row (point columns, then metrics)."""
-    record = eft.Record.from_array(accel, dt, name=point["record"])
-    cfg = point_config(eft.Config.from_toml(base_toml), point)
-    metrics = eft.run(record, cfg, variant=point["correction"]).metrics
-    return {**point, **metrics}
-
-
 def run_sweep(
     client: Any,
     records: dict[str, eft.Record],
@@ -88,17 +80,14 @@ def run_sweep(
 ) -> dict[str, list[Any]]:
     """Run every point on the dask ``client``; the table as a dict of columns, in sweep
     order. ``records`` maps each point's record name to the record."""
-    base_toml = (base or eft.Config()).to_toml()
-    # One copy of each record's samples on the cluster, shared by its tasks.
-    samples = {name: client.scatter(rec.accel, broadcast=True) for name, rec in records.items()}
-    futures = [
-        client.submit(
-            run_point, p, samples[p["record"]], records[p["record"]].dt, base_toml, pure=False
-        )
-        for p in points
-    ]
-    rows = client.gather(futures)
-    return to_table(rows)
+    base = base or eft.Config()
+    # One copy of each record on the cluster, shared by its tasks.
+    shared = {name: client.scatter(rec, broadcast=True) for name, rec in records.items()}
+    configs = [point_config(base, p) for p in points]
+    runs = client.map(eft.run, [shared[p["record"]] for p in points], configs, pure=False)
+    # The results stay on the workers; only their metrics travel back.
+    metrics = client.gather(client.map(operator.attrgetter("metrics"), runs, pure=False))
+    return to_table([{**p, **m} for p, m in zip(points, metrics, strict=True)])
 
 
 def to_table(rows: Sequence[dict[str, Any]]) -> dict[str, list[Any]]:

@@ -37,7 +37,9 @@ fn parse_units(s: Option<&str>) -> PyResult<Option<Units>> {
 /// A 1-D float64 copy of any array-like.
 pub(crate) fn f64_vec(obj: &Bound<'_, PyAny>) -> PyResult<Vec<f64>> {
     let np = obj.py().import("numpy")?;
-    let arr = np.call_method1("ascontiguousarray", (obj, "float64"))?;
+    // Contiguous and aligned: an array unpickled from an out-of-band buffer (Dask's
+    // protocol 5) may start at any byte.
+    let arr = np.call_method1("require", (obj, "float64", ("C", "A")))?;
     let ndim: usize = arr.getattr("ndim")?.extract()?;
     if ndim != 1 {
         return Err(pyo3::exceptions::PyValueError::new_err(format!(

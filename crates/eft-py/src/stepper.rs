@@ -480,7 +480,7 @@ fn ground_of(obj: &Bound<'_, PyAny>, n: usize, what: &str) -> PyResult<Vec<f64>>
 /// (periods, N) for one per actuator. Returns the rows, each of N values.
 fn ground_rows(obj: &Bound<'_, PyAny>, n: usize) -> PyResult<Vec<f64>> {
     let np = obj.py().import("numpy")?;
-    let arr = np.call_method1("ascontiguousarray", (obj, "float64"))?;
+    let arr = np.call_method1("require", (obj, "float64", ("C", "A")))?;
     let arr = arr
         .cast::<PyArrayDyn<f64>>()
         .map_err(|_| PyValueError::new_err("ag: expected a float64 array"))?;
