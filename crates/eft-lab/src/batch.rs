@@ -415,7 +415,7 @@ pub fn run_sweep(
             &out.dir,
             std::io::Error::new(
                 std::io::ErrorKind::NotADirectory,
-                "is not a directory (--out names the sweep's output directory)",
+                "is not a directory (the sweep's output directory)",
             ),
         ));
     }

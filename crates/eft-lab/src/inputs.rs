@@ -47,7 +47,7 @@ impl RecordRequest {
         if self.scale.is_some() && self.pga_g.is_some() {
             return Err(LabError::field(
                 "record",
-                "give --scale or --pga, not both".into(),
+                "give a scale or a PGA, not both".into(),
             ));
         }
         if let Some(s) = self.scale {

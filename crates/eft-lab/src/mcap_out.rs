@@ -213,6 +213,17 @@ pub fn write_run(
     write(path, record, &[McapRun { config, output }], options)
 }
 
+/// Check that `name` can be a variant's topic prefix: not empty, no '/' or whitespace.
+pub fn check_variant(name: &str) -> Result<(), LabError> {
+    if name.is_empty() || name.contains('/') || name.chars().any(char::is_whitespace) {
+        return Err(LabError::field(
+            "variant",
+            format!("{name:?} cannot be a topic prefix (empty, or has '/' or whitespace)"),
+        ));
+    }
+    Ok(())
+}
+
 /// Writes several runs of `record` (a comparison set) to `path`, one topic prefix per run.
 pub fn write(
     path: impl AsRef<Path>,
@@ -277,12 +288,7 @@ fn check_inputs(runs: &[McapRun<'_>], options: &McapOptions) -> Result<(), LabEr
     let mut names = std::collections::BTreeSet::new();
     for run in runs {
         let name = &run.output.summary.variant;
-        if name.is_empty() || name.contains('/') || name.chars().any(char::is_whitespace) {
-            return Err(LabError::field(
-                "variant",
-                format!("{name:?} cannot be a topic prefix (empty, or has '/' or whitespace)"),
-            ));
-        }
+        check_variant(name)?;
         if !names.insert(name.as_str()) {
             return Err(LabError::field(
                 "variant",

@@ -291,8 +291,8 @@ fn check_memory(periods: usize, n: usize) -> Result<(), LabError> {
             "controller.rate_hz",
             format!(
                 "{periods} periods of {n} mass(es) would hold {:.1} GB of signals in memory \
-                 (at most {:.1} GB per run); run it with `--single --stream`, whose memory \
-                 does not grow with the run, or lower the rate or shorten the record",
+                 (at most {:.1} GB per run); stream it to MCAP instead, whose memory does \
+                 not grow with the run, or lower the rate or shorten the record",
                 bytes / 1e9,
                 MAX_RUN_BYTES / 1e9
             ),

@@ -8,7 +8,7 @@ use pyo3::types::{PyDict, PyList};
 use eft_lab::config::LabConfig;
 use eft_lab::error::LabError;
 
-use crate::{guard, lab_err};
+use crate::{guard, lab_err, unknown_key_err};
 
 /// The configuration of a run: specimen, actuator, valve, controller, sensors, interlocks,
 /// in SI units (units in the key names), the same schema as the `eft` command's TOML.
@@ -24,8 +24,18 @@ pub(crate) struct PyConfig {
     pub(crate) inner: LabConfig,
 }
 
-/// `obj` as a TOML value (via serde).
+fn no_removal() -> PyErr {
+    pyo3::exceptions::PyTypeError::new_err(
+        "keys cannot be removed from a configuration; set a value (or a section's preset) instead",
+    )
+}
+
+/// `obj` as a TOML value (via serde); numpy scalars and arrays as their Python values.
 fn to_toml_value(obj: &Bound<'_, PyAny>) -> PyResult<toml::Value> {
+    let module: String = obj.get_type().getattr("__module__")?.extract()?;
+    if module == "numpy" && obj.hasattr("tolist")? {
+        return to_toml_value(&obj.call_method0("tolist")?);
+    }
     pythonize::depythonize::<toml::Value>(obj)
         .map_err(|e| pyo3::exceptions::PyTypeError::new_err(e.to_string()))
 }
@@ -126,19 +136,138 @@ impl PyConfig {
 
     fn __getitem__<'py>(&self, py: Python<'py>, key: &str) -> PyResult<Bound<'py, PyAny>> {
         guard(|| {
-            let node = self
-                .inner
-                .get(key)
-                .map_err(|_| pyo3::exceptions::PyKeyError::new_err(key.to_string()))?;
+            let node = self.inner.get(key).map_err(|_| unknown_key_err(key))?;
             Ok(pythonize::pythonize(py, &node)?)
         })
     }
 
+    /// Set one key (a dotted name); the value is checked at once. Raises
+    /// `UnknownKeyError` for a key that does not exist, `ConfigError` for a bad value.
     fn __setitem__(&mut self, key: &str, value: &Bound<'_, PyAny>) -> PyResult<()> {
         guard(|| {
+            if !self.inner.has_key(key) {
+                return Err(unknown_key_err(key));
+            }
             let value = to_toml_value(value)?;
             self.inner.set(key, value).map_err(lab_err)
         })
+    }
+
+    /// Keys cannot be removed (every key has a value); raises `TypeError`, or
+    /// `UnknownKeyError` for a key that does not exist.
+    fn __delitem__(&mut self, key: &str) -> PyResult<()> {
+        if !self.inner.has_key(key) {
+            return Err(unknown_key_err(key));
+        }
+        Err(pyo3::exceptions::PyTypeError::new_err(format!(
+            "`{key}` cannot be removed from a configuration; set a value (or a section's preset) instead"
+        )))
+    }
+
+    fn __contains__(&self, key: &Bound<'_, PyAny>) -> bool {
+        key.extract::<String>()
+            .is_ok_and(|k| self.inner.get(&k).is_ok())
+    }
+
+    fn __iter__<'py>(&self, py: Python<'py>) -> PyResult<Bound<'py, PyAny>> {
+        let keys = self.keys()?;
+        Ok(pyo3::types::PyList::new(py, keys)?.try_iter()?.into_any())
+    }
+
+    fn __len__(&self) -> PyResult<usize> {
+        Ok(self.keys()?.len())
+    }
+
+    /// The value of `key`, or `default` when it is not a key.
+    #[pyo3(signature = (key, default=None))]
+    fn get<'py>(
+        &self,
+        py: Python<'py>,
+        key: &str,
+        default: Option<Bound<'py, PyAny>>,
+    ) -> PyResult<Bound<'py, PyAny>> {
+        match self.inner.get(key) {
+            Ok(node) => Ok(pythonize::pythonize(py, &node)?),
+            Err(_) => Ok(default.unwrap_or_else(|| py.None().into_bound(py))),
+        }
+    }
+
+    /// Set several keys from a mapping (or pairs) and keyword arguments, in order; all or
+    /// nothing: on an error the configuration is unchanged.
+    #[pyo3(signature = (other=None, **kwargs))]
+    fn update(
+        &mut self,
+        other: Option<&Bound<'_, PyAny>>,
+        kwargs: Option<&Bound<'_, PyDict>>,
+    ) -> PyResult<()> {
+        let mut pairs: Vec<(String, Bound<'_, PyAny>)> = Vec::new();
+        if let Some(o) = other {
+            let items = if o.hasattr("keys")? {
+                o.call_method0("items")?
+            } else {
+                o.clone()
+            };
+            for item in items.try_iter()? {
+                pairs.push(item?.extract()?);
+            }
+        }
+        if let Some(kw) = kwargs {
+            for (k, v) in kw.iter() {
+                pairs.push((k.extract()?, v));
+            }
+        }
+        let mut next = self.clone();
+        for (k, v) in &pairs {
+            next.__setitem__(k, v)?;
+        }
+        *self = next;
+        Ok(())
+    }
+
+    /// Every (key, value) pair, in `keys()` order.
+    fn items<'py>(&self, py: Python<'py>) -> PyResult<Vec<(String, Bound<'py, PyAny>)>> {
+        self.keys()?
+            .into_iter()
+            .map(|k| {
+                let v = self.__getitem__(py, &k)?;
+                Ok((k, v))
+            })
+            .collect()
+    }
+
+    /// The value of `key` (every key has one, so `default` is never stored); raises
+    /// `UnknownKeyError` for a key that does not exist.
+    #[pyo3(signature = (key, default=None))]
+    fn setdefault<'py>(
+        &self,
+        py: Python<'py>,
+        key: &str,
+        default: Option<Bound<'py, PyAny>>,
+    ) -> PyResult<Bound<'py, PyAny>> {
+        let _ = default;
+        self.__getitem__(py, key)
+    }
+
+    /// Keys cannot be removed: raises `TypeError` (as `del`).
+    #[pyo3(signature = (key, default=None))]
+    fn pop(&mut self, key: &str, default: Option<Bound<'_, PyAny>>) -> PyResult<()> {
+        let _ = default;
+        self.__delitem__(key)
+    }
+
+    /// Keys cannot be removed: raises `TypeError`.
+    fn popitem(&mut self) -> PyResult<()> {
+        Err(no_removal())
+    }
+
+    /// Keys cannot be removed: raises `TypeError`.
+    fn clear(&mut self) -> PyResult<()> {
+        Err(no_removal())
+    }
+
+    /// Every value, in `keys()` order.
+    fn values<'py>(&self, py: Python<'py>) -> PyResult<Vec<Bound<'py, PyAny>>> {
+        Ok(self.items(py)?.into_iter().map(|(_, v)| v).collect())
     }
 
     fn __eq__(&self, other: &Bound<'_, PyAny>) -> bool {

@@ -27,6 +27,7 @@ struct Exceptions {
     eft: Py<PyType>,
     record: Py<PyType>,
     config: Py<PyType>,
+    unknown_key: Py<PyType>,
     numerical: Py<PyType>,
     interlock: Py<PyType>,
     io: Py<PyType>,
@@ -80,6 +81,12 @@ fn exceptions(py: Python<'_>) -> PyResult<&Exceptions> {
             Some("ValueError"),
             "A configuration does not parse, has an unknown key, or a value out of range (the message names the key).",
         )?;
+        let unknown_key = make_type(
+            py,
+            "UnknownKeyError",
+            vec![config.bind(py).clone().into_any(), b("KeyError")?],
+            "A configuration key that does not exist, on get, set or delete (also a KeyError, as a mapping raises).",
+        )?;
         let numerical = sub(
             "NumericalError",
             None,
@@ -116,6 +123,7 @@ fn exceptions(py: Python<'_>) -> PyResult<&Exceptions> {
             eft,
             record,
             config,
+            unknown_key,
             numerical,
             interlock,
             io,
@@ -195,6 +203,18 @@ pub(crate) fn record_err(e: RecordError) -> PyErr {
     lab_err(LabError::Record(e))
 }
 
+/// `eft.UnknownKeyError` for configuration key `key`.
+pub(crate) fn unknown_key_err(key: &str) -> PyErr {
+    Python::attach(|py| match exceptions(py) {
+        Ok(ex) => raise(
+            py,
+            &ex.unknown_key,
+            format!("`{key}` is not a configuration key"),
+        ),
+        Err(e) => e,
+    })
+}
+
 /// `eft.InternalError(msg)`.
 pub(crate) fn internal_err(msg: String) -> PyErr {
     lab_err(LabError::Internal(msg))
@@ -224,6 +244,7 @@ fn _eft(m: &Bound<'_, PyModule>) -> PyResult<()> {
         ("EftError", &ex.eft),
         ("RecordError", &ex.record),
         ("ConfigError", &ex.config),
+        ("UnknownKeyError", &ex.unknown_key),
         ("NumericalError", &ex.numerical),
         ("InterlockError", &ex.interlock),
         ("EftIOError", &ex.io),

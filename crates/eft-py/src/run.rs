@@ -423,6 +423,8 @@ fn run(
     raise_on_trip: bool,
 ) -> PyResult<PyRunResult> {
     guard(|| {
+        // The variant is a topic prefix in `to_mcap`: refused here, not there.
+        eft_lab::mcap_out::check_variant(variant).map_err(lab_err)?;
         let cfg = config.map(|c| c.inner.clone()).unwrap_or_default();
         let rec = record.inner.clone();
         let out = py
@@ -691,6 +693,20 @@ fn batch<'py>(
         let mut keys: BTreeMap<String, Vec<toml::Value>> = BTreeMap::new();
         for (k, values) in sweep.iter() {
             let k: String = k.extract()?;
+            // A string is iterable, but a sweep of its characters is never what was meant.
+            let values = if values.hasattr("tolist")? {
+                values.call_method0("tolist")?
+            } else {
+                values
+            };
+            if !(values.is_instance_of::<PyList>()
+                || values.is_instance_of::<pyo3::types::PyTuple>())
+            {
+                return Err(pyo3::exceptions::PyTypeError::new_err(format!(
+                    "sweep[{k:?}]: expected a list of values, got {}",
+                    values.get_type().name()?
+                )));
+            }
             let mut vals = Vec::new();
             for v in values.try_iter()? {
                 vals.push(

@@ -459,18 +459,40 @@ pub(crate) struct Stepper {
 /// The ground acceleration of one period for each of `n` actuators, from a float or a
 /// sequence of `n` floats.
 fn ground_of(obj: &Bound<'_, PyAny>, n: usize, what: &str) -> PyResult<Vec<f64>> {
-    if let Ok(v) = obj.extract::<f64>() {
-        return Ok(vec![v; n]);
-    }
-    let v: Vec<f64> = obj.extract().map_err(|_| {
+    let expected = || {
         PyValueError::new_err(format!(
             "{what}: expected a float or a sequence of {n} floats"
         ))
-    })?;
+    };
+    // numpy values are read as arrays: converting a one-element array to a float is
+    // deprecated in numpy.
+    let v: Vec<f64> = if obj.hasattr("ndim")? {
+        let ndim: usize = obj.getattr("ndim")?.extract()?;
+        if ndim == 0 {
+            vec![
+                obj.call_method0("item")?
+                    .extract()
+                    .map_err(|_| expected())?;
+                n
+            ]
+        } else {
+            crate::record::f64_vec(obj).map_err(|_| expected())?
+        }
+    } else if let Ok(v) = obj.extract::<f64>() {
+        vec![v; n]
+    } else {
+        obj.extract().map_err(|_| expected())?
+    };
     if v.len() != n {
         return Err(PyValueError::new_err(format!(
             "{what}: {} values for {n} actuators",
             v.len()
+        )));
+    }
+    if let Some(i) = v.iter().position(|a| !a.is_finite()) {
+        return Err(PyValueError::new_err(format!(
+            "{what}: value {} for actuator {i} is not finite",
+            v[i]
         )));
     }
     Ok(v)
@@ -486,6 +508,12 @@ fn ground_rows(obj: &Bound<'_, PyAny>, n: usize) -> PyResult<Vec<f64>> {
         .map_err(|_| PyValueError::new_err("ag: expected a float64 array"))?;
     let ro = arr.try_readonly()?;
     let data = ro.as_slice()?;
+    if let Some(k) = data.iter().position(|a| !a.is_finite()) {
+        return Err(PyValueError::new_err(format!(
+            "ag: value {} at flat index {k} is not finite",
+            data[k]
+        )));
+    }
     match *arr.shape() {
         [_] => Ok(data
             .iter()
@@ -898,9 +926,28 @@ fn input(
     acceleration: f64,
     window_force_cmd: Option<(f64, f64)>,
     window_expected_velocity: Option<f64>,
-) -> ControllerInput {
+) -> PyResult<ControllerInput> {
     let (f1, f2) = window_force_cmd.unwrap_or((force_cmd, force_cmd));
-    ControllerInput {
+    let w = window_expected_velocity.unwrap_or(expected_velocity);
+    // A NaN measurement would come back as NaN volts: refuse it by name instead.
+    for (name, v) in [
+        ("force_cmd", force_cmd),
+        ("force", force),
+        ("velocity", velocity),
+        ("force_cmd_rate", force_cmd_rate),
+        ("expected_velocity", expected_velocity),
+        ("expected_acceleration", expected_acceleration),
+        ("displacement", displacement),
+        ("acceleration", acceleration),
+        ("window_force_cmd", f1),
+        ("window_force_cmd", f2),
+        ("window_expected_velocity", w),
+    ] {
+        if !v.is_finite() {
+            return Err(PyValueError::new_err(format!("{name} = {v} is not finite")));
+        }
+    }
+    Ok(ControllerInput {
         force_cmd,
         force_cmd_rate,
         expected_velocity,
@@ -910,8 +957,8 @@ fn input(
         velocity,
         acceleration,
         window_force_cmd: [f1, f2],
-        window_expected_velocity: window_expected_velocity.unwrap_or(expected_velocity),
-    }
+        window_expected_velocity: w,
+    })
 }
 
 #[pymethods]
@@ -955,7 +1002,7 @@ impl Controller {
         acceleration: f64,
         window_force_cmd: Option<(f64, f64)>,
         window_expected_velocity: Option<f64>,
-    ) -> PyControllerOutput {
+    ) -> PyResult<PyControllerOutput> {
         let o = self.inner.update(&input(
             force_cmd,
             force,
@@ -967,13 +1014,13 @@ impl Controller {
             acceleration,
             window_force_cmd,
             window_expected_velocity,
-        ));
-        PyControllerOutput {
+        )?);
+        Ok(PyControllerOutput {
             command_volts: o.command_volts,
             correction_volts: o.correction_volts,
             feedback_volts: o.feedback_volts,
             drive_volts: o.drive_volts,
-        }
+        })
     }
 
     /// Command and correction volts (Vc, Vvfc): the part a digital controller sends
@@ -992,8 +1039,8 @@ impl Controller {
         acceleration: f64,
         window_force_cmd: Option<(f64, f64)>,
         window_expected_velocity: Option<f64>,
-    ) -> (f64, f64) {
-        self.inner.reference(&input(
+    ) -> PyResult<(f64, f64)> {
+        Ok(self.inner.reference(&input(
             force_cmd,
             force,
             velocity,
@@ -1004,7 +1051,7 @@ impl Controller {
             acceleration,
             window_force_cmd,
             window_expected_velocity,
-        ))
+        )?))
     }
 
     /// The window `(s1, s2)` (s after a sample) over which this sample's output acts:

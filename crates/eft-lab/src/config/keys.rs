@@ -54,6 +54,12 @@ impl LabConfig {
         Ok(node)
     }
 
+    /// Whether dotted `key` is a configuration key (one that holds a value, or an optional
+    /// one that [`LabConfig::set`] accepts).
+    pub fn has_key(&self, key: &str) -> bool {
+        OPTIONAL.contains(&key) || self.get(key).is_ok()
+    }
+
     /// Every dotted key that holds a value, in the TOML's order (sensor channels expanded).
     pub fn keys(&self) -> Result<Vec<String>, LabError> {
         let mut out = Vec::new();

@@ -11,6 +11,8 @@ step the loop (or the controller alone) one controller period at a time.
 >>> res.metrics["force_normalised_error_pct"]                # doctest: +SKIP
 """
 
+import collections.abc as _abc
+
 from eft._eft import (
     STEP_FIELDS,
     SUPPORTED_MASSES,
@@ -30,6 +32,7 @@ from eft._eft import (
     RunResult,
     Stepper,
     StepResult,
+    UnknownKeyError,
     __version__,
     batch,
     compare,
@@ -65,6 +68,7 @@ __all__ = [
     "RunResult",
     "StepResult",
     "Stepper",
+    "UnknownKeyError",
     "__version__",
     "batch",
     "compare",
@@ -80,3 +84,7 @@ __all__ = [
     "table",
     "write_mcap",
 ]
+
+# A Config is a mapping of dotted keys to values, with every mixin method a caller uses
+# (keys, items, values, get, update, `in`, iteration) implemented in Rust.
+_abc.MutableMapping.register(Config)

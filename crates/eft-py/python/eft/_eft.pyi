@@ -1,7 +1,7 @@
 """Type stubs of the compiled module ``eft._eft`` (re-exported by ``eft``)."""
 
 import os
-from typing import Any, Iterable, Optional, Sequence, Union
+from typing import Any, Iterable, Iterator, Optional, Sequence, Union
 
 import numpy as np
 import numpy.typing as npt
@@ -32,6 +32,7 @@ __all__ = [
     "SUPPORTED_MASSES",
     "StepResult",
     "Stepper",
+    "UnknownKeyError",
     "__version__",
     "batch",
     "compare",
@@ -60,6 +61,9 @@ class RecordError(EftError, ValueError):
 
 class ConfigError(EftError, ValueError):
     """A configuration does not parse, has an unknown key, or a value out of range."""
+
+class UnknownKeyError(ConfigError, KeyError):
+    """A configuration key that does not exist (also a KeyError)."""
 
 class NumericalError(EftError):
     """The run stopped: divergence, or a substep RK4 cannot integrate."""
@@ -160,7 +164,29 @@ class Config:
     def copy(self) -> Config:
         """A copy."""
     def __getitem__(self, key: str) -> Any: ...
-    def __setitem__(self, key: str, value: Any) -> None: ...
+    def __setitem__(self, key: str, value: Any) -> None:
+        """Set one key; the value is checked at once."""
+    def __delitem__(self, key: str) -> None:
+        """Keys cannot be removed: raises TypeError (UnknownKeyError for no such key)."""
+    def __contains__(self, key: object) -> bool: ...
+    def __iter__(self) -> Iterator[str]: ...
+    def __len__(self) -> int: ...
+    def get(self, key: str, default: Any = None) -> Any:
+        """The value of ``key``, or ``default`` when it is not a key."""
+    def update(self, other: Any = None, **kwargs: Any) -> None:
+        """Set several keys, all or nothing."""
+    def items(self) -> list[tuple[str, Any]]:
+        """Every (key, value) pair."""
+    def values(self) -> list[Any]:
+        """Every value."""
+    def setdefault(self, key: str, default: Any = None) -> Any:
+        """The value of ``key`` (every key has one)."""
+    def pop(self, key: str, default: Any = None) -> None:
+        """Keys cannot be removed: raises TypeError."""
+    def popitem(self) -> None:
+        """Keys cannot be removed: raises TypeError."""
+    def clear(self) -> None:
+        """Keys cannot be removed: raises TypeError."""
     def __eq__(self, other: object) -> bool: ...
 
 @final
