@@ -107,3 +107,19 @@ def test_python_errors_name_no_cli_flags(tmp_path):
         eft.Record.read(ELCENTRO, scale=2.0, pga_g=0.3)
     for err in (e.value, e2.value):
         assert "--" not in str(err), str(err)
+
+
+def test_reprs_read_as_python():
+    cfg = eft.Config()
+    assert "feedforward=False" in repr(cfg)
+    st = eft.Stepper(cfg)
+    assert repr(st).endswith("tripped=False)")
+    assert "tripped=False" in repr(st.step(0.0))
+    ctrl = eft.Controller(cfg)
+    c = {k.split(".")[1]: v for k, v in cfg.items() if k.startswith("controller.")}
+    head, cf = repr(ctrl).rsplit(", cf=", 1)
+    assert head == (
+        f'Controller(correction="{c["correction"]}", velocity_source="{c["velocity_source"]}", '
+        'prediction="none", feedforward=False'
+    )
+    assert float(cf.removesuffix(" V/N)")) == c["cf_v_per_n"]

@@ -287,7 +287,7 @@ impl PyConfig {
             c.controller.rate_hz,
             c.controller.correction,
             c.controller.prediction.name(),
-            c.controller.feedforward
+            crate::py_bool(c.controller.feedforward)
         )
     }
 }

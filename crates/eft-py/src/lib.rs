@@ -215,6 +215,11 @@ pub(crate) fn unknown_key_err(key: &str) -> PyErr {
     })
 }
 
+/// A bool as Python prints it, for reprs.
+pub(crate) fn py_bool(b: bool) -> &'static str {
+    if b { "True" } else { "False" }
+}
+
 /// `eft.InternalError(msg)`.
 pub(crate) fn internal_err(msg: String) -> PyErr {
     lab_err(LabError::Internal(msg))

@@ -431,7 +431,7 @@ impl StepResult {
             show(8)?,
             show(9)?,
             show(4)?,
-            self.tripped
+            crate::py_bool(self.tripped)
         ))
     }
 }
@@ -872,7 +872,7 @@ impl Stepper {
             sim.period(),
             sim.time(),
             sim.steps(),
-            sim.trip().is_some()
+            crate::py_bool(sim.trip().is_some())
         ))
     }
 }
@@ -981,6 +981,18 @@ impl Controller {
             })?;
             Ok(Controller { inner })
         })
+    }
+
+    fn __repr__(&self) -> String {
+        let p = self.inner.params();
+        format!(
+            "Controller(correction=\"{}\", velocity_source=\"{}\", prediction=\"{}\", feedforward={}, cf={} V/N)",
+            p.correction,
+            p.velocity_source,
+            p.prediction.name(),
+            crate::py_bool(p.feedforward),
+            p.cf
+        )
     }
 
     /// The whole controller: command volts, correction volts, feedback volts and the
