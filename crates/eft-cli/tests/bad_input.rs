@@ -1628,3 +1628,49 @@ fn r86_a_trip_is_physical_and_the_tracking_stops_at_it() {
         }
     }
 }
+
+#[test]
+fn r87_a_length_prefix_past_its_record_is_refused_without_allocating_it() {
+    // Found by fuzz/fuzz_targets/mcap.rs: mcap 0.26 reserved a string's length before
+    // checking it, so a 20 kB file with one corrupt prefix asked for 2.5 GB.
+    let row = Row::new();
+    let made = row.eft(&[
+        "run",
+        "--record",
+        &elcentro(),
+        "--to",
+        "0.2",
+        "--single",
+        "--out",
+        "a.mcap",
+    ]);
+    assert!(made.status.success(), "{}", stderr(&made));
+    let mut bytes = std::fs::read(row.path().join("a.mcap")).unwrap();
+    // The `eft.record` metadata record's name: a u32 length of 10, then the name.
+    let name = b"\x0a\x00\x00\x00eft.record";
+    let at = bytes
+        .windows(name.len())
+        .position(|w| w == name)
+        .expect("the eft.record metadata");
+    bytes[at..at + 4].copy_from_slice(&0x9700_0000u32.to_le_bytes());
+    let bad = row.write("bad.mcap", bytes);
+    let out = Command::new("sh")
+        .arg("-c")
+        .arg(format!(
+            "ulimit -v 1000000 && exec '{}' report {bad} --out bad.html",
+            env!("CARGO_BIN_EXE_eft")
+        ))
+        .current_dir(row.path())
+        .output()
+        .unwrap();
+    fails(
+        &row,
+        &out,
+        2,
+        &[
+            "bad.mcap: not a readable MCAP file",
+            "longer than the record",
+        ],
+        &["a.mcap", "bad.mcap"],
+    );
+}

@@ -5,7 +5,7 @@
 use std::collections::BTreeMap;
 use std::path::Path;
 
-use mcap::records::Record as McapRecord;
+use mcap::records::{Record as McapRecord, op};
 
 use crate::config::LabConfig;
 use crate::error::LabError;
@@ -87,6 +87,19 @@ pub fn parse(bytes: &[u8], path: &Path) -> Result<StoredFile, LabError> {
             }
             mcap::sans_io::LinearReadEvent::Record { data, opcode } => (opcode, data),
         };
+        // Only the records eft reads are parsed, and only once their length prefixes fit.
+        if !READ_OPS.contains(&opcode) {
+            continue;
+        }
+        if !prefixes_fit(opcode, body) {
+            return Err(bad(
+                path,
+                format!(
+                    "not a readable MCAP file: a record (opcode {opcode:#04x}) has a string or \
+                     byte array longer than the record"
+                ),
+            ));
+        }
         match mcap::parse_record(opcode, body).map_err(mcap_err)? {
             McapRecord::Schema { header, .. } => {
                 schemas.insert(header.id, header.name);
@@ -267,6 +280,78 @@ pub fn parse(bytes: &[u8], path: &Path) -> Result<StoredFile, LabError> {
         output,
         runs,
     })
+}
+
+/// The records [`parse`] reads; every other one (header, indexes, statistics, ...) is
+/// skipped unparsed.
+const READ_OPS: [u8; 4] = [op::SCHEMA, op::CHANNEL, op::MESSAGE, op::METADATA];
+
+/// Whether every length prefix `mcap::parse_record` reads in a record of `opcode` fits
+/// inside `body`. mcap 0.26 reserves a string's length before checking it against the
+/// record, so one corrupt prefix in a small file asked for 2.5 GB (found by
+/// `fuzz/fuzz_targets/mcap.rs`).
+fn prefixes_fit(opcode: u8, body: &[u8]) -> bool {
+    let mut r = Prefixes { rest: body };
+    match opcode {
+        // id; name, encoding; data.
+        op::SCHEMA => r.skip(2) && r.sized() && r.sized() && r.sized(),
+        // id, schema id; topic, message encoding; metadata.
+        op::CHANNEL => r.skip(4) && r.sized() && r.sized() && r.map(),
+        // name; metadata.
+        op::METADATA => r.sized() && r.map(),
+        // channel, sequence, log and publish times, then the payload to the end.
+        op::MESSAGE => r.skip(22),
+        _ => false,
+    }
+}
+
+/// A cursor over a record's fields that only checks their lengths.
+struct Prefixes<'a> {
+    rest: &'a [u8],
+}
+
+impl Prefixes<'_> {
+    fn skip(&mut self, n: usize) -> bool {
+        match self.rest.get(n..) {
+            Some(rest) => {
+                self.rest = rest;
+                true
+            }
+            None => false,
+        }
+    }
+
+    /// A `u32` length, then that many bytes.
+    fn sized(&mut self) -> bool {
+        match self.rest.get(..4) {
+            Some(b) => {
+                let n = u32::from_le_bytes([b[0], b[1], b[2], b[3]]) as usize;
+                self.skip(4) && self.skip(n)
+            }
+            None => false,
+        }
+    }
+
+    /// A string-to-string map: a `u32` byte length, then (key, value) strings filling it.
+    fn map(&mut self) -> bool {
+        let Some(b) = self.rest.get(..4) else {
+            return false;
+        };
+        let n = u32::from_le_bytes([b[0], b[1], b[2], b[3]]) as usize;
+        if !self.skip(4) {
+            return false;
+        }
+        let Some(entries) = self.rest.get(..n) else {
+            return false;
+        };
+        let mut inner = Prefixes { rest: entries };
+        while !inner.rest.is_empty() {
+            if !(inner.sized() && inner.sized()) {
+                return false;
+            }
+        }
+        self.skip(n)
+    }
 }
 
 /// A variant's `eft.summary` as stored.
