@@ -5,7 +5,7 @@
 set -eu
 cd "$(dirname "$0")"
 rec=../records
-for t in at2 csv single eqsig config mcap; do mkdir -p "corpus/$t"; done
+for t in at2 csv single eqsig config mcap mcap_report; do mkdir -p "corpus/$t"; done
 prefix() { { printf '\000'; cat "$1"; } > "$2"; }
 for f in "$rec"/*.AT2; do prefix "$f" "corpus/at2/$(basename "$f")"; done
 prefix "$rec/elcentro.csv" corpus/csv/elcentro.csv
@@ -28,4 +28,5 @@ for args in "--single" "" "--single --stream" "--single --decimate 3"; do
   "$eft" run --record "$rec/elcentro.csv" --to 0.1 --rate 100 --substeps 1 $args \
     --out "corpus/mcap/$name.mcap" --force > /dev/null
 done
+cp corpus/mcap/*.mcap corpus/mcap_report/
 echo "corpora in $(pwd)/corpus: $(find corpus -type f | wc -l) files"

@@ -1,5 +1,6 @@
-//! Fuzz the MCAP reader `eft report` uses: `eft_lab::mcap_in::parse` on any bytes, then
-//! the whole HTML report (tables and figures) on whatever reads.
+//! Fuzz the MCAP reader `eft report` uses: `eft_lab::mcap_in::parse` on any bytes, and
+//! check that whatever reads has one value per kept sample in every signal. The report
+//! built on it is fuzzed apart (`mcap_report`, slower: it draws every figure).
 #![no_main]
 
 use libfuzzer_sys::fuzz_target;
@@ -19,6 +20,5 @@ fuzz_target!(|data: &[u8]| {
                 assert!(m.x.len() == n && m.x_expected.len() == n);
             }
         }
-        let _ = eft_report::html::run_report(&file, "fuzz.mcap");
     }
 });
