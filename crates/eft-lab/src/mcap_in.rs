@@ -249,6 +249,19 @@ pub fn parse(bytes: &[u8], path: &Path) -> Result<StoredFile, LabError> {
             });
         }
         let len = time.len();
+        // Every channel of a run holds one message per kept sample.
+        for (i, (a, m)) in actuators.iter().zip(&masses).enumerate() {
+            let mut lengths = a.columns().into_iter().chain(m.columns()).map(<[f64]>::len);
+            if let Some(other) = lengths.find(|&l| l != len) {
+                return Err(bad(
+                    path,
+                    format!(
+                        "variant {name:?}: /{name}/actuator{i} or /{name}/mass{i} has {other} \
+                         messages where /{name}/actuator0 has {len}"
+                    ),
+                ));
+            }
+        }
         let signals = Signals {
             dt: decimate / rate_hz,
             ground_accel: if ground.len() == len {

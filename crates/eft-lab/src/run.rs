@@ -29,6 +29,11 @@ macro_rules! signal_set {
             /// The signals' names, in field order.
             pub const NAMES: &'static [&'static str] = &[$(stringify!($field)),+];
 
+            /// The signals as borrowed columns, in [`Self::NAMES`]' order.
+            pub fn columns(&self) -> Vec<&[f64]> {
+                vec![$(&self.$field),+]
+            }
+
             /// The signals as columns, in [`Self::NAMES`]' order.
             pub fn into_columns(self) -> Vec<Vec<f64>> {
                 vec![$(self.$field),+]
