@@ -225,16 +225,19 @@ trait DriveMode {
     /// Whether an interlock has tripped: the oil column then has its relief valves and
     /// cavitation bound ([`Hydraulics::tripped_pressure_rate`]).
     const TRIPPED: bool = false;
-    /// The drive volts of valve `i`.
+    /// The drive volts of valve `i`: the held volts unless the mode computes its own.
+    #[inline(always)]
     fn volts<const N: usize>(
-        model: &Model<N>,
+        _model: &Model<N>,
         i: usize,
         held: &[f64; N],
-        s: &PlantState<N>,
-        acc: &[f64; N],
-        force: &[f64; N],
-        cmd: &CommandSample<N>,
-    ) -> f64;
+        _s: &PlantState<N>,
+        _acc: &[f64; N],
+        _force: &[f64; N],
+        _cmd: &CommandSample<N>,
+    ) -> f64 {
+        held[i]
+    }
 }
 
 /// Volts held over the period: digital timing, and the inner loop's periods.
@@ -248,35 +251,11 @@ struct Analog;
 
 impl DriveMode for Held {
     const READS_COMMAND: bool = false;
-    #[inline(always)]
-    fn volts<const N: usize>(
-        _: &Model<N>,
-        i: usize,
-        held: &[f64; N],
-        _: &PlantState<N>,
-        _: &[f64; N],
-        _: &[f64; N],
-        _: &CommandSample<N>,
-    ) -> f64 {
-        held[i]
-    }
 }
 
 impl DriveMode for Tripped {
     const READS_COMMAND: bool = false;
     const TRIPPED: bool = true;
-    #[inline(always)]
-    fn volts<const N: usize>(
-        _: &Model<N>,
-        i: usize,
-        held: &[f64; N],
-        _: &PlantState<N>,
-        _: &[f64; N],
-        _: &[f64; N],
-        _: &CommandSample<N>,
-    ) -> f64 {
-        held[i]
-    }
 }
 
 impl DriveMode for Mixed {

@@ -246,19 +246,13 @@ impl PyRecord {
         processing: Vec<String>,
     ) -> PyResult<Self> {
         guard(|| {
-            let provenance = eft_lab::record::Provenance {
+            let provenance = eft_lab::record::Provenance::origin(
                 path,
-                format: format.parse().map_err(record_err)?,
+                format.parse().map_err(record_err)?,
                 description,
-                source_units: units.parse().map_err(record_err)?,
-                npts: 0,
-                dt,
-                pga: 0.0,
-                pga_sign: 1.0,
-                pga_index: 0,
-                pga_time: 0.0,
+                units.parse().map_err(record_err)?,
                 processing,
-            };
+            );
             let inner =
                 eft_lab::Record::restore(dt, f64_vec(accel)?, provenance).map_err(record_err)?;
             Ok(PyRecord { inner })

@@ -234,6 +234,32 @@ pub struct Provenance {
     pub processing: Vec<String>,
 }
 
+impl Provenance {
+    /// Where a record came from and what was done to it, with its npts, dt and PGA left
+    /// for the record to fill in from its samples.
+    pub fn origin(
+        path: String,
+        format: Format,
+        description: Option<String>,
+        source_units: Units,
+        processing: Vec<String>,
+    ) -> Provenance {
+        Provenance {
+            path,
+            format,
+            description,
+            source_units,
+            npts: 0,
+            dt: 0.0,
+            pga: 0.0,
+            pga_sign: 1.0,
+            pga_index: 0,
+            pga_time: 0.0,
+            processing,
+        }
+    }
+}
+
 /// A uniformly sampled ground-acceleration record in SI units.
 ///
 /// Sample `k` is at `t = k * dt`; between samples the record is linear.
@@ -256,19 +282,13 @@ pub(crate) struct Source<'a> {
 impl Record {
     /// Builds a record from already-checked parts (dt > 0 finite, accel non-empty, finite).
     pub(crate) fn from_parts(dt: f64, accel: Vec<f64>, source: Source<'_>) -> Record {
-        let mut provenance = Provenance {
-            path: source.path.to_string(),
-            format: source.format,
-            description: source.description,
-            source_units: source.units,
-            npts: 0,
-            dt,
-            pga: 0.0,
-            pga_sign: 1.0,
-            pga_index: 0,
-            pga_time: 0.0,
-            processing: source.processing,
-        };
+        let mut provenance = Provenance::origin(
+            source.path.to_string(),
+            source.format,
+            source.description,
+            source.units,
+            source.processing,
+        );
         refresh(&mut provenance, dt, &accel);
         Record {
             dt,
