@@ -313,7 +313,7 @@ impl Mode {
 }
 
 /// `$recv.$f::<mode, LS, LF>($args)` for the mode and model flags chosen at run time: the
-/// one place the sixteen monomorphised derivatives are enumerated.
+/// one place the fourteen monomorphised derivatives are enumerated.
 macro_rules! dispatch {
     ($mode:expr, $ls:expr, $lf:expr, $recv:ident.$f:ident($($arg:expr),*)) => {
         match ($mode, $ls, $lf) {
@@ -321,10 +321,9 @@ macro_rules! dispatch {
             (Mode::Held, true, false) => $recv.$f::<Held, true, false>($($arg),*),
             (Mode::Held, false, true) => $recv.$f::<Held, false, true>($($arg),*),
             (Mode::Held, false, false) => $recv.$f::<Held, false, false>($($arg),*),
-            (Mode::Tripped, true, true) => $recv.$f::<Tripped, true, true>($($arg),*),
-            (Mode::Tripped, true, false) => $recv.$f::<Tripped, true, false>($($arg),*),
-            (Mode::Tripped, false, true) => $recv.$f::<Tripped, false, true>($($arg),*),
-            (Mode::Tripped, false, false) => $recv.$f::<Tripped, false, false>($($arg),*),
+            // The tripped pressure rate reads each valve's law itself: one instance per LS.
+            (Mode::Tripped, true, _) => $recv.$f::<Tripped, true, false>($($arg),*),
+            (Mode::Tripped, false, _) => $recv.$f::<Tripped, false, false>($($arg),*),
             (Mode::Mixed, true, true) => $recv.$f::<Mixed, true, true>($($arg),*),
             (Mode::Mixed, true, false) => $recv.$f::<Mixed, true, false>($($arg),*),
             (Mode::Mixed, false, true) => $recv.$f::<Mixed, false, true>($($arg),*),

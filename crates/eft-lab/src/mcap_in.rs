@@ -334,26 +334,23 @@ impl Prefixes<'_> {
         }
     }
 
+    /// A `u32` little-endian length prefix.
+    fn length(&mut self) -> Option<usize> {
+        let b = self.rest.get(..4)?;
+        let n = u32::from_le_bytes([b[0], b[1], b[2], b[3]]) as usize;
+        self.skip(4).then_some(n)
+    }
+
     /// A `u32` length, then that many bytes.
     fn sized(&mut self) -> bool {
-        match self.rest.get(..4) {
-            Some(b) => {
-                let n = u32::from_le_bytes([b[0], b[1], b[2], b[3]]) as usize;
-                self.skip(4) && self.skip(n)
-            }
-            None => false,
-        }
+        self.length().is_some_and(|n| self.skip(n))
     }
 
     /// A string-to-string map: a `u32` byte length, then (key, value) strings filling it.
     fn map(&mut self) -> bool {
-        let Some(b) = self.rest.get(..4) else {
+        let Some(n) = self.length() else {
             return false;
         };
-        let n = u32::from_le_bytes([b[0], b[1], b[2], b[3]]) as usize;
-        if !self.skip(4) {
-            return false;
-        }
         let Some(entries) = self.rest.get(..n) else {
             return false;
         };
