@@ -1,7 +1,6 @@
 //! Whole runs through the std layer: El Centro at 1024 and 4096 Hz with and without MCAP
 //! writing, a batch of 64 runs on 1 and 2 threads, and record parsing throughput.
 
-use std::collections::BTreeMap;
 use std::path::{Path, PathBuf};
 
 use divan::counter::{BytesCount, ItemsCount};
@@ -111,7 +110,7 @@ fn batch_64_runs(b: Bencher, threads: usize) {
     let gains = (0..64)
         .map(|i| toml::Value::Float(0.5 + i as f64 / 63.0))
         .collect();
-    let sweep = BTreeMap::from([("controller.correction_gain".to_string(), gains)]);
+    let sweep = [("controller.correction_gain".to_string(), gains)];
     let cfg = config(1024.0);
     let steps = (rec.duration() * 1024.0).floor() as usize + 1;
     let sweep = Sweep::from_parts(vec![rec], cfg, &sweep).unwrap();

@@ -78,9 +78,7 @@ fn a_fifty_mass_sweep_runs_on_two_workers() {
     let sweep = [(
         "valve.preset".to_string(),
         vec![toml::Value::from("30gpm"), toml::Value::from("90gpm")],
-    )]
-    .into_iter()
-    .collect();
+    )];
     let s = Sweep::from_parts(vec![rec], fifty(), &sweep).unwrap();
     let rows = on_small_stack(|| s.run_rows(2).unwrap());
     assert_eq!(rows.len(), 2);

@@ -44,7 +44,7 @@ fn signals_finite(o: &RunOutput) -> Result<(), String> {
             ("force_cmd", a.force_cmd.as_slice()),
             ("command_volts", &a.command_volts),
             ("correction_volts", &a.correction_volts),
-            ("error_volts", &a.error_volts),
+            ("drive_volts", &a.drive_volts),
             ("spool", &a.spool),
             ("flow", &a.flow),
             ("pressure", &a.pressure),

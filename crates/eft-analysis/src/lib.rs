@@ -18,7 +18,7 @@ pub mod spectra;
 pub use faer::c64;
 pub use model::LinearModel;
 pub use modes::{ModeKind, Modes, Pole, force_zeros, modes};
-pub use report::{Analysis, analyse};
+pub use report::{Analysis, analyse, frequency_grid};
 pub use response::{
     Bode, BodeCurve, MAX_POINTS, Method, Quantity, actuator_response, curves, log_grid,
 };

@@ -22,6 +22,38 @@ pub struct Analysis {
     pub method: Method,
 }
 
+/// `points` log-spaced frequencies from `fmin` to `fmax` Hz (default: the controller's
+/// Nyquist rate, 200 Hz under analog timing), checked: `eft analyze` and Python's
+/// `eft.analyze` ask for the same grid.
+pub fn frequency_grid(
+    cfg: &LabConfig,
+    fmin: f64,
+    fmax: Option<f64>,
+    points: usize,
+) -> Result<Vec<f64>, LabError> {
+    let nyquist = if cfg.controller.timing == eft_core::Timing::Analog {
+        200.0
+    } else {
+        0.5 * cfg.controller.rate_hz
+    };
+    let fmax = fmax.unwrap_or(nyquist);
+    if points > crate::MAX_POINTS {
+        return Err(LabError::field(
+            "points",
+            format!("{points}; at most {} frequencies", crate::MAX_POINTS),
+        ));
+    }
+    if !(fmin > 0.0 && fmax > fmin && fmax.is_finite()) || points < 2 {
+        return Err(LabError::field(
+            "fmin/fmax/points",
+            format!(
+                "need 0 < fmin < fmax and at least 2 points, got {fmin} .. {fmax} Hz, {points} points"
+            ),
+        ));
+    }
+    Ok(crate::log_grid(fmin, fmax, points))
+}
+
 /// Analyse `cfg` and compute its Bode data, and its comparison set's, over `freq_hz`.
 pub fn analyse(cfg: &LabConfig, freq_hz: &[f64], method: Method) -> Result<Analysis, LabError> {
     let model = LinearModel::build(cfg)?;

@@ -4,7 +4,7 @@ use std::path::{Path, PathBuf};
 
 use clap::Args;
 use eft_analysis::response::{Bode, Quantity};
-use eft_analysis::{LinearModel, Method, analyse, log_grid};
+use eft_analysis::{LinearModel, Method, analyse};
 use eft_lab::config::LabConfig;
 use eft_lab::error::LabError;
 use eft_report::figures::{VLine, bode_figure};
@@ -80,37 +80,22 @@ pub(crate) fn run(args: &AnalyzeArgs) -> Result<(), LabError> {
             }
         }
     }
-    let nyquist = if cfg.controller.timing == eft_core::Timing::Analog {
-        200.0
-    } else {
-        0.5 * cfg.controller.rate_hz
-    };
-    let fmax = args.fmax.unwrap_or(nyquist);
-    if args.points > eft_analysis::MAX_POINTS {
-        return Err(LabError::field(
-            "--points",
-            format!(
-                "{}; at most {} frequencies",
-                args.points,
-                eft_analysis::MAX_POINTS
-            ),
-        ));
-    }
-    if !(args.fmin > 0.0 && fmax > args.fmin && fmax.is_finite()) || args.points < 2 {
-        return Err(LabError::field(
-            "--fmin/--fmax/--points",
-            format!(
-                "need 0 < fmin < fmax and at least 2 points, got {} .. {fmax} Hz, {} points",
-                args.fmin, args.points
-            ),
-        ));
-    }
+    // The library names the grid's fields; here they are flags.
+    let grid = eft_analysis::frequency_grid(&cfg, args.fmin, args.fmax, args.points).map_err(
+        |e| match e {
+            LabError::Field { key, message } => LabError::Field {
+                key: format!("--{}", key.replace('/', "/--")),
+                message,
+            },
+            e => e,
+        },
+    )?;
     let method = if args.hold_delay {
         Method::HoldDelay
     } else {
         Method::Sampled
     };
-    let analysis = analyse(&cfg, &log_grid(args.fmin, fmax, args.points), method)?;
+    let analysis = analyse(&cfg, &grid, method)?;
     print!("{}", analysis.table());
     if args.compensators {
         let rows = eft_analysis::compensators::compensators(&cfg)?;

@@ -84,7 +84,7 @@ fn rt_reports_every_field_and_streams_the_same_signals_as_a_plain_run() {
         ("force_0", &a.force),
         ("x_0", &m.x),
         ("v_0", &m.v),
-        ("error_volts_0", &a.error_volts),
+        ("drive_volts_0", &a.drive_volts),
     ];
     for (k, row) in rows.iter().enumerate() {
         assert_eq!(row[col("period")].parse::<usize>().unwrap(), k);

@@ -16,8 +16,9 @@
 //! Optional keys: `from_s`/`to_s` (segment every record), `mcap = true` (write each run to
 //! `runs/run{id}.mcap`) and `mcap_decimate = K`.
 //!
-//! Runs are numbered in a fixed order (records outermost, then the sweep keys sorted by
-//! name, each in the order of its values), so run ids and rows never depend on scheduling.
+//! Runs are numbered in a fixed order (records outermost, then the sweep keys in the order
+//! they are given, each in the order of its values), so run ids and rows never depend on
+//! scheduling.
 
 use std::collections::BTreeMap;
 use std::io::{BufRead, Write};
@@ -54,9 +55,45 @@ pub struct SweepFile {
     /// Keep every K-th sample in those MCAP files.
     #[serde(default = "one")]
     pub mcap_decimate: usize,
-    /// Swept keys and their values.
-    #[serde(default)]
-    pub sweep: BTreeMap<String, Vec<toml::Value>>,
+    /// Swept keys and their values, in the file's order (the order of the runs and of
+    /// the columns).
+    #[serde(default, with = "in_order")]
+    pub sweep: Vec<(String, Vec<toml::Value>)>,
+}
+
+/// A TOML table as (key, value) pairs in the order it was written.
+mod in_order {
+    use serde::de::{MapAccess, Visitor};
+    use serde::ser::SerializeMap;
+    use serde::{Deserializer, Serializer};
+
+    type Pairs = Vec<(String, Vec<toml::Value>)>;
+
+    pub(super) fn serialize<S: Serializer>(pairs: &Pairs, s: S) -> Result<S::Ok, S::Error> {
+        let mut map = s.serialize_map(Some(pairs.len()))?;
+        for (k, v) in pairs {
+            map.serialize_entry(k, v)?;
+        }
+        map.end()
+    }
+
+    pub(super) fn deserialize<'de, D: Deserializer<'de>>(d: D) -> Result<Pairs, D::Error> {
+        struct Ordered;
+        impl<'de> Visitor<'de> for Ordered {
+            type Value = Pairs;
+            fn expecting(&self, f: &mut std::fmt::Formatter<'_>) -> std::fmt::Result {
+                f.write_str("a table of keys, each a list of values")
+            }
+            fn visit_map<A: MapAccess<'de>>(self, mut map: A) -> Result<Pairs, A::Error> {
+                let mut out = Pairs::new();
+                while let Some(entry) = map.next_entry::<String, Vec<toml::Value>>()? {
+                    out.push(entry);
+                }
+                Ok(out)
+            }
+        }
+        d.deserialize_map(Ordered)
+    }
 }
 
 fn one() -> usize {
@@ -70,7 +107,7 @@ pub struct RunSpec {
     pub id: usize,
     /// Index into the record list.
     pub record: usize,
-    /// (key, value) for every swept key, sorted by key.
+    /// (key, value) for every swept key, in the sweep's key order.
     pub params: Vec<(String, toml::Value)>,
 }
 
@@ -83,7 +120,7 @@ pub struct Sweep {
     pub base: LabConfig,
     /// Every run.
     pub runs: Vec<RunSpec>,
-    /// Swept keys, sorted.
+    /// Swept keys, in the order given.
     pub keys: Vec<String>,
     /// Keep every K-th sample of each run in `runs/run{id}.mcap`; None: no MCAP per run.
     pub mcap_decimate: Option<usize>,
@@ -139,12 +176,13 @@ pub fn load_sweep(path: &Path) -> Result<Sweep, LabError> {
 
 impl Sweep {
     /// A sweep of `records` over `sweep` (key -> values, as in a sweep file's `[sweep]`
-    /// table) from `base`, numbered as [`load_sweep`] numbers them (records outermost, then
-    /// the keys sorted by name). Every combination is validated before anything runs.
+    /// table, in its order) from `base`, numbered as [`load_sweep`] numbers them (records
+    /// outermost, then the keys in the given order, the last varying fastest). Every
+    /// combination is validated before anything runs.
     pub fn from_parts(
         records: Vec<Record>,
         base: LabConfig,
-        sweep: &BTreeMap<String, Vec<toml::Value>>,
+        sweep: &[(String, Vec<toml::Value>)],
     ) -> Result<Sweep, LabError> {
         if records.is_empty() {
             return Err(LabError::field(
@@ -152,7 +190,13 @@ impl Sweep {
                 "the sweep names no record".into(),
             ));
         }
-        for (key, values) in sweep {
+        for (k, (key, values)) in sweep.iter().enumerate() {
+            if sweep[..k].iter().any(|(earlier, _)| earlier == key) {
+                return Err(LabError::field(
+                    &format!("sweep.{key}"),
+                    "is given twice".into(),
+                ));
+            }
             if values.is_empty() {
                 return Err(LabError::field(
                     &format!("sweep.{key}"),
@@ -160,11 +204,11 @@ impl Sweep {
                 ));
             }
         }
-        let keys: Vec<String> = sweep.keys().cloned().collect();
+        let keys: Vec<String> = sweep.iter().map(|(k, _)| k.clone()).collect();
         // The count before building any run: the product of the value counts.
-        let count = sweep
-            .values()
-            .fold(records.len() as f64, |n, values| n * values.len() as f64);
+        let count = sweep.iter().fold(records.len() as f64, |n, (_, values)| {
+            n * values.len() as f64
+        });
         if count > MAX_RUNS as f64 {
             return Err(LabError::field(
                 "sweep",
@@ -179,8 +223,7 @@ impl Sweep {
         let mut runs = Vec::new();
         for r in 0..records.len() {
             let mut combos: Vec<Vec<(String, toml::Value)>> = vec![Vec::new()];
-            for key in &keys {
-                let values = &sweep[key];
+            for (key, values) in sweep {
                 combos = combos
                     .into_iter()
                     .flat_map(|c| {

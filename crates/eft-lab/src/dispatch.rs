@@ -33,12 +33,7 @@ macro_rules! with_masses {
             9 => $crate::with_masses!(@call $form, $f, 9, $crate::__core::Dense<9>, $args),
             10 => $crate::with_masses!(@call $form, $f, 10, $crate::__core::Dense<10>, $args),
             12 => $crate::with_masses!(@call $form, $f, 12, $crate::__core::Dense<12>, $args),
-            15 => $crate::with_masses!(@call $form, $f, 15, $crate::__core::Dense<15>, $args),
-            16 => $crate::with_masses!(@call $form, $f, 16, $crate::__core::Dense<16>, $args),
             20 => $crate::with_masses!(@call $form, $f, 20, $crate::__core::Dense<20>, $args),
-            25 => $crate::with_masses!(@call $form, $f, 25, $crate::__core::RungeKuttaOnly, $args),
-            30 => $crate::with_masses!(@call $form, $f, 30, $crate::__core::RungeKuttaOnly, $args),
-            40 => $crate::with_masses!(@call $form, $f, 40, $crate::__core::RungeKuttaOnly, $args),
             50 => $crate::with_masses!(@call $form, $f, 50, $crate::__core::RungeKuttaOnly, $args),
             n => Err($crate::error::LabError::field(
                 "specimen.masses_kg",

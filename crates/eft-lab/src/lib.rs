@@ -36,6 +36,7 @@ pub mod output;
 pub mod record;
 pub mod report;
 pub mod run;
+pub mod sample_loop;
 pub mod setup;
 pub mod stack;
 pub mod stream;

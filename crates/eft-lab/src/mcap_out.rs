@@ -119,7 +119,8 @@ pub const ACTUATOR: MessageType = MessageType {
         ("force_cmd", "N"),
         ("command_volts", "V"),
         ("correction_volts", "V"),
-        ("error_volts", "V"),
+        ("feedback_volts", "V"),
+        ("drive_volts", "V"),
         ("spool", "1"),
         ("flow", "m^3/s"),
         ("pressure", "Pa"),
@@ -336,12 +337,13 @@ fn check_inputs(runs: &[McapRun<'_>], options: &McapOptions) -> Result<(), LabEr
     Ok(())
 }
 
-fn actuator_columns(a: &crate::run::ActuatorSignals) -> [&[f64]; 8] {
+fn actuator_columns(a: &crate::run::ActuatorSignals) -> [&[f64]; 9] {
     [
         &a.force_cmd,
         &a.command_volts,
         &a.correction_volts,
-        &a.error_volts,
+        &a.feedback_volts,
+        &a.drive_volts,
         &a.spool,
         &a.flow,
         &a.pressure,

@@ -10,10 +10,12 @@ use crate::record::Record;
 use crate::setup::Setup;
 use eft_core::{Correction, Timing, VelocitySource};
 
-/// Masses the std layer can simulate (the core is generic over a compile-time N).
-pub const SUPPORTED_MASSES: &[usize] = &[
-    1, 2, 3, 4, 5, 6, 7, 8, 9, 10, 12, 15, 16, 20, 25, 30, 40, 50,
-];
+/// Masses the std layer can simulate (the core is generic over a compile-time N, and each
+/// count is compiled at every dispatch site): every count a lab's actuators can make up
+/// to 10, then 12, 20 and 50 for studies of taller buildings. Each count adds about 7 s of
+/// CPU to eft-lab's release build (155 s with 18 counts, 118 s with these 13: `touch
+/// crates/eft-lab/src/lib.rs; time cargo build --release -p eft-lab`), so the set stops there.
+pub const SUPPORTED_MASSES: &[usize] = &[1, 2, 3, 4, 5, 6, 7, 8, 9, 10, 12, 20, 50];
 
 /// A struct of named signals, declared once: its fields, their names in field order
 /// (`NAMES`, the Python and table names) and conversions to and from columns in that order.
@@ -57,8 +59,10 @@ signal_set!(
         command_volts,
         /// Correction volts Vvfc (V).
         correction_volts,
-        /// Error volts Ve applied to the valve (V).
-        error_volts,
+        /// Force feedback volts CF F (V).
+        feedback_volts,
+        /// Drive volts Ve applied to the valve: command + correction - feedback (V).
+        drive_volts,
         /// Spool opening alpha (1 = fully open).
         spool,
         /// Flow into the actuator (m^3/s).
@@ -454,7 +458,8 @@ fn run_n<const N: usize, S: eft_core::PropagatorStore<N>>(
             &mut a.force_cmd,
             &mut a.command_volts,
             &mut a.correction_volts,
-            &mut a.error_volts,
+            &mut a.feedback_volts,
+            &mut a.drive_volts,
             &mut a.spool,
             &mut a.flow,
             &mut a.pressure,
@@ -473,7 +478,8 @@ fn run_n<const N: usize, S: eft_core::PropagatorStore<N>>(
             a.force_cmd.push(s.force_cmd[i]);
             a.command_volts.push(s.command_volts[i]);
             a.correction_volts.push(s.correction_volts[i]);
-            a.error_volts.push(s.drive_volts[i]);
+            a.feedback_volts.push(s.feedback_volts[i]);
+            a.drive_volts.push(s.drive_volts[i]);
             a.spool.push(s.spool[i]);
             a.flow.push(s.flow[i]);
             a.pressure.push(s.pressure[i]);

@@ -27,6 +27,7 @@ use crate::mcap_out::{
 };
 use crate::record::Record;
 use crate::run::TripSummary;
+use crate::sample_loop::sample_fields;
 
 /// The variant name (topic prefix) of a streamed run.
 pub const VARIANT: &str = "run";
@@ -123,23 +124,17 @@ fn run_n<const N: usize, S: eft_core::PropagatorStore<N>>(
     for k in 0..steps {
         let s = sim.step().map_err(LabError::core)?;
         let (x_exp, v_exp, _) = expected.next_sample();
+        // The actuator message carries the sample's fields up to the force, in order; the
+        // mass message the motion and its expected part.
+        let [f0, f1, f2, f3, f4, f5, f6, f7, f8, x, v, a] = sample_fields(&s);
         stream.sample(
             k,
             &Row {
                 time: s.time,
                 tripped: s.tripped,
                 ground_accel: core_record.at(s.time),
-                actuator: [
-                    &s.force_cmd,
-                    &s.command_volts,
-                    &s.correction_volts,
-                    &s.drive_volts,
-                    &s.spool,
-                    &s.flow,
-                    &s.pressure,
-                    &s.force,
-                ],
-                mass: [&s.x, &s.v, &s.a, &x_exp, &v_exp],
+                actuator: [f0, f1, f2, f3, f4, f5, f6, f7, f8],
+                mass: [x, v, a, &x_exp, &v_exp],
             },
         )?;
     }
@@ -175,7 +170,7 @@ struct Row<'s> {
     time: f64,
     tripped: bool,
     ground_accel: f64,
-    actuator: [&'s [f64]; 8],
+    actuator: [&'s [f64]; 9],
     mass: [&'s [f64]; 5],
 }
 
@@ -293,7 +288,7 @@ impl<'a> Stream<'a> {
     /// Keep sample `k`'s peaks, and write it unless the decimation drops it.
     fn sample(&mut self, k: usize, row: &Row<'_>) -> Result<(), LabError> {
         let keep = |peak: &mut f64, x: f64| *peak = peak.max(x.abs());
-        let [force_cmd, _, _, _, spool, _, _, force] = row.actuator;
+        let [force_cmd, _, _, _, _, spool, _, _, force] = row.actuator;
         let [x, _, _, x_exp, _] = row.mass;
         let s = &mut self.summary;
         for i in 0..self.channels.len() {

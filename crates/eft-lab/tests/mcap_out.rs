@@ -14,7 +14,7 @@ use eft_lab::record::Record;
 use eft_lab::run::{RunOutput, RunSummary, Variant, comparison_set, run};
 
 const ACTUATOR_TEXT: &str = "float64 force_cmd\nfloat64 command_volts\nfloat64 correction_volts\n\
-float64 error_volts\nfloat64 spool\nfloat64 flow\nfloat64 pressure\nfloat64 force\n";
+float64 feedback_volts\nfloat64 drive_volts\nfloat64 spool\nfloat64 flow\nfloat64 pressure\nfloat64 force\n";
 const MASS_TEXT: &str = "float64 x\nfloat64 v\nfloat64 a\nfloat64 x_expected\nfloat64 v_expected\n";
 const GROUND_TEXT: &str = "float64 accel\n";
 
@@ -64,7 +64,8 @@ fn columns<'a>(out: &'a RunOutput, kind: &str, i: usize) -> Vec<&'a [f64]> {
                 &a.force_cmd,
                 &a.command_volts,
                 &a.correction_volts,
-                &a.error_volts,
+                &a.feedback_volts,
+                &a.drive_volts,
                 &a.spool,
                 &a.flow,
                 &a.pressure,
@@ -141,7 +142,7 @@ fn check_file(
             (
                 "eft/msg/Actuator",
                 ACTUATOR_TEXT,
-                "force_cmd N, command_volts V, correction_volts V, error_volts V, spool 1, \
+                "force_cmd N, command_volts V, correction_volts V, feedback_volts V, drive_volts V, spool 1, \
                  flow m^3/s, pressure Pa, force N",
             )
         } else {

@@ -158,9 +158,9 @@ fn the_propagator_is_stored_up_to_twenty_masses_and_refused_by_name_above() {
     for (p, q) in a.iter().zip(b) {
         assert!((p - q).abs() <= 1e-9 * scale, "{p} vs {q}");
     }
-    // From 25 masses the simulation carries no propagator: auto integrates with RK4 and an
-    // explicit request is refused naming the key.
-    let mut explicit = building(25);
+    // Above 24 masses (the next supported count is 50) the simulation carries no
+    // propagator: auto integrates with RK4 and an explicit request is refused naming the key.
+    let mut explicit = building(50);
     let auto = eft_lab::run::run(&rec, &explicit, "run").unwrap();
     assert!(!auto.summary.propagator);
     explicit

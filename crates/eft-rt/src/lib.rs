@@ -56,6 +56,7 @@ use eft_lab::config::LabConfig;
 use eft_lab::error::LabError;
 use eft_lab::output::AtomicFile;
 use eft_lab::record::Record;
+use eft_lab::sample_loop::{SAMPLE_FIELDS, row_len};
 use eft_lab::setup::Setup;
 use stats::Percentiles;
 
@@ -212,14 +213,20 @@ pub fn run(record: &Record, config: &LabConfig, options: &RtOptions) -> Result<R
             ),
         ));
     }
-    eft_lab::with_masses!(config.masses(), store run_n(record, config, options))
+    let periods = periods_of(config, options)?;
+    match options.mode {
+        Mode::Simulation => simulate(record, config, options, periods),
+        Mode::ControllerOnly => {
+            eft_lab::with_masses!(
+                config.masses(),
+                controller_only(record, config, options, periods)
+            )
+        }
+    }
 }
 
-fn run_n<const N: usize, S: eft_core::PropagatorStore<N>>(
-    record: &Record,
-    config: &LabConfig,
-    options: &RtOptions,
-) -> Result<RtReport, LabError> {
+/// The periods `options` pace at the configured rate, or the field that is wrong.
+fn periods_of(config: &LabConfig, options: &RtOptions) -> Result<usize, LabError> {
     let rate = config.controller.rate_hz;
     let duration = options.duration_s;
     if !(duration.is_finite() && duration > 0.0) {
@@ -241,74 +248,107 @@ fn run_n<const N: usize, S: eft_core::PropagatorStore<N>>(
             format!("{duration} s is shorter than one period at {rate} Hz"),
         ));
     }
-    let setup = Setup::<N>::with_periods(config, record, periods + 1)?;
-    let (cfg, dt) = (setup.config, setup.period);
-    match options.mode {
-        Mode::Simulation => {
-            // As `run::run`: the expected response at the controller rate, computed before
-            // the test, covering every period paced.
-            let setup = setup.with_expected()?;
-            let mut sim = setup.simulation::<S>()?;
-            let mut names = vec!["time_s".to_string()];
-            for i in 0..N {
-                for name in ["force_cmd", "force", "x", "v", "error_volts"] {
-                    names.push(format!("{name}_{i}"));
-                }
-            }
-            let body = |out: &mut [f64]| -> Result<(), LabError> {
-                let s = sim.step().map_err(LabError::core)?;
-                out[0] = s.time;
-                for i in 0..N {
-                    let o = &mut out[1 + 5 * i..6 + 5 * i];
-                    o[0] = s.force_cmd[i];
-                    o[1] = s.force[i];
-                    o[2] = s.x[i];
-                    o[3] = s.v[i];
-                    o[4] = s.drive_volts[i];
-                }
-                Ok(())
-            };
-            pace(options, N, rate, periods, &names, &mut { body })
-        }
-        Mode::ControllerOnly => {
-            let command = setup.command()?;
-            // Exactly the simulation's controllers: the same leads, predictors and
-            // feedforward (`Config::controller` sets them).
-            let mut ctrl = Vec::with_capacity(N);
-            for i in 0..N {
-                ctrl.push(cfg.controller(i).map_err(LabError::core)?);
-            }
-            let (s1, s2) = ctrl.first().map_or((0.0, 0.0), Controller::window);
-            let mut synth = SyntheticMeasurements::<N>::new(&cfg, dt);
-            let mut names = vec!["time_s".to_string()];
-            for i in 0..N {
-                for name in ["force_cmd", "correction_volts", "error_volts"] {
-                    names.push(format!("{name}_{i}"));
-                }
-            }
-            let mut k = 0_u64;
-            let body = |out: &mut [f64]| -> Result<(), LabError> {
-                let t = k as f64 * dt;
-                k += 1;
-                let c = command.sample(t);
-                let window = [command.sample(t + s1), command.sample(t + s2)];
-                out[0] = t;
-                for i in 0..N {
-                    let inp = synth
-                        .input(i, &c.force, &c.force_rate)
-                        .looking_ahead(&window, i);
-                    let o = ctrl[i].update(&inp);
-                    let row = &mut out[1 + 3 * i..4 + 3 * i];
-                    row[0] = inp.force_cmd;
-                    row[1] = o.correction_volts;
-                    row[2] = o.drive_volts;
-                }
-                synth.advance();
-                Ok(())
-            };
-            pace(options, N, rate, periods, &names, &mut { body })
+    Ok(periods)
+}
+
+/// The closed loop paced, as `run::run` simulates it: the expected response at the
+/// controller rate, computed before the test, covering every period paced. Stepped
+/// through eft-lab's [`SampleLoop`], so no simulation is compiled in this crate.
+fn simulate(
+    record: &Record,
+    config: &LabConfig,
+    options: &RtOptions,
+    periods: usize,
+) -> Result<RtReport, LabError> {
+    let n = config.masses();
+    const STREAMED: [&str; 5] = ["force_cmd", "force", "x", "v", "drive_volts"];
+    let mut names = vec!["time_s".to_string()];
+    for i in 0..n {
+        for name in STREAMED {
+            names.push(format!("{name}_{i}"));
         }
     }
+    // Where each streamed value sits in a sample row.
+    let field = |name: &str| SAMPLE_FIELDS.iter().position(|f| *f == name).unwrap_or(0);
+    let picks: Vec<usize> = (0..n)
+        .flat_map(|i| STREAMED.map(|name| 1 + field(name) * n + i))
+        .collect();
+    let mut row = vec![0.0; row_len(n)];
+    let mut report = None;
+    eft_lab::sample_loop::drive(config, record, periods + 1, &mut |sim| {
+        let mut body = |out: &mut [f64]| -> Result<(), LabError> {
+            sim.step_row(&mut row)?;
+            out[0] = row[0];
+            for (o, &k) in out[1..].iter_mut().zip(&picks) {
+                *o = row[k];
+            }
+            Ok(())
+        };
+        report = Some(pace(
+            options,
+            n,
+            config.controller.rate_hz,
+            periods,
+            &names,
+            &mut body,
+        )?);
+        Ok(())
+    })?;
+    report.ok_or_else(|| LabError::internal("the paced loop returned no report"))
+}
+
+/// The controller alone paced on synthetic measurements, with exactly the simulation's
+/// controllers: the same leads, predictors and feedforward (`Config::controller` sets
+/// them).
+fn controller_only<const N: usize>(
+    record: &Record,
+    config: &LabConfig,
+    options: &RtOptions,
+    periods: usize,
+) -> Result<RtReport, LabError> {
+    let setup = Setup::<N>::with_periods(config, record, periods + 1)?;
+    let (cfg, dt) = (&setup.config, setup.period);
+    let command = setup.command()?;
+    let mut ctrl = Vec::with_capacity(N);
+    for i in 0..N {
+        ctrl.push(cfg.controller(i).map_err(LabError::core)?);
+    }
+    let (s1, s2) = ctrl.first().map_or((0.0, 0.0), Controller::window);
+    let mut synth = SyntheticMeasurements::<N>::new(cfg, dt);
+    let mut names = vec!["time_s".to_string()];
+    for i in 0..N {
+        for name in ["force_cmd", "correction_volts", "drive_volts"] {
+            names.push(format!("{name}_{i}"));
+        }
+    }
+    let mut k = 0_u64;
+    let body = |out: &mut [f64]| -> Result<(), LabError> {
+        let t = k as f64 * dt;
+        k += 1;
+        let c = command.sample(t);
+        let window = [command.sample(t + s1), command.sample(t + s2)];
+        out[0] = t;
+        for i in 0..N {
+            let inp = synth
+                .input(i, &c.force, &c.force_rate)
+                .looking_ahead(&window, i);
+            let o = ctrl[i].update(&inp);
+            let row = &mut out[1 + 3 * i..4 + 3 * i];
+            row[0] = inp.force_cmd;
+            row[1] = o.correction_volts;
+            row[2] = o.drive_volts;
+        }
+        synth.advance();
+        Ok(())
+    };
+    pace(
+        options,
+        N,
+        config.controller.rate_hz,
+        periods,
+        &names,
+        &mut { body },
+    )
 }
 
 /// Measurements for the controller alone: the load cell follows the command through the
