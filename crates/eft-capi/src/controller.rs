@@ -1,0 +1,328 @@
+//! The force controller alone: `eft_controller_*`.
+
+use core::ffi::c_void;
+
+use eft_core::{Controller, ControllerInput};
+
+use crate::convert;
+use crate::types::*;
+use crate::{fits, guard, report};
+
+/// A controller in caller memory (opaque to C: `eft_controller_size` bytes, aligned to
+/// `eft_controller_align`). It holds no resource, so the memory may simply be reused or
+/// freed after the last call: there is no destroy call.
+#[derive(Debug)]
+pub struct EftController {
+    inner: Controller,
+    /// Set when a call panicked: every later call refuses the controller.
+    poisoned: bool,
+}
+
+const _: () = assert!(!core::mem::needs_drop::<EftController>());
+
+/// Bytes an `EftController` needs.
+#[unsafe(no_mangle)]
+pub extern "C" fn eft_controller_size() -> usize {
+    core::mem::size_of::<EftController>()
+}
+
+/// Alignment (bytes) an `EftController`'s memory needs.
+#[unsafe(no_mangle)]
+pub extern "C" fn eft_controller_align() -> usize {
+    core::mem::align_of::<EftController>()
+}
+
+/// Fill `params` with the default controller: the one `eft_sim_params_default`'s
+/// simulation runs (the lab's default configuration: the paper's specimen as its model,
+/// the 90 gpm three-stage valve, digital at 4096 Hz, one period of delay, linear
+/// correction, no prediction, no feedforward).
+///
+/// # Safety
+/// `params` is NULL or valid for writing one `EftControllerParams`.
+#[unsafe(no_mangle)]
+pub unsafe extern "C" fn eft_controller_params_default(
+    params: *mut EftControllerParams,
+) -> EftStatus {
+    if params.is_null() {
+        return EFT_ERR_NULL;
+    }
+    guard(|| {
+        let c = convert::default_config();
+        let p = convert::sim_params_of(&c, c.plant.structure.mass[0]).controller;
+        // SAFETY: non-null, and the caller guarantees it is valid for writes.
+        unsafe { params.write(p) };
+        EFT_OK
+    })
+}
+
+/// Validate `params` and build the controller in `mem` (`mem_size` bytes, aligned to
+/// `eft_controller_align`), setting `*ctrl` to it. Not real-time: call once at start.
+/// `error` may be NULL; otherwise it names what was refused.
+///
+/// # Safety
+/// `mem` is NULL or valid for writing `mem_size` bytes and not used for anything else while
+/// the controller is; `params` NULL or pointing to an `EftControllerParams`; `ctrl` NULL or
+/// valid for writing a pointer; `error` NULL or valid for writing one `EftError`.
+#[unsafe(no_mangle)]
+pub unsafe extern "C" fn eft_controller_init(
+    mem: *mut c_void,
+    mem_size: usize,
+    params: *const EftControllerParams,
+    ctrl: *mut *mut EftController,
+    error: *mut EftError,
+) -> EftStatus {
+    let built = guard(|| {
+        if params.is_null() || ctrl.is_null() {
+            // SAFETY: `error` is NULL or writable (the caller's guarantee).
+            return unsafe { report(error, EftError::status(EFT_ERR_NULL)) };
+        }
+        if let Err(e) = fits::<EftController>(mem, mem_size) {
+            // SAFETY: as above.
+            return unsafe { report(error, e) };
+        }
+        // SAFETY: non-null, and the caller guarantees it points to an `EftControllerParams`.
+        let p = unsafe { &*params };
+        let inner = match convert::controller(p)
+            .and_then(|p| Controller::new(p, 0).map_err(convert::core_error))
+        {
+            Ok(c) => c,
+            // SAFETY: as above.
+            Err(e) => return unsafe { report(error, e) },
+        };
+        let object = mem.cast::<EftController>();
+        // SAFETY: `fits` checked that `mem` is non-null, aligned and large enough, and the
+        // caller guarantees it is writable and not otherwise in use.
+        unsafe {
+            object.write(EftController {
+                inner,
+                poisoned: false,
+            })
+        };
+        // SAFETY: non-null, and the caller guarantees it is writable.
+        unsafe { ctrl.write(object) };
+        // SAFETY: as above.
+        unsafe { report(error, EftError::status(EFT_OK)) }
+    });
+    if built == EFT_ERR_PANIC {
+        // SAFETY: as above.
+        unsafe { report(error, EftError::status(EFT_ERR_PANIC)) };
+    }
+    built
+}
+
+/// The controller behind `ctrl`, or the status that refuses it.
+///
+/// # Safety
+/// `ctrl` is NULL or was set by `eft_controller_init` and its memory is still in place.
+unsafe fn live<'a>(ctrl: *mut EftController) -> Result<&'a mut EftController, EftStatus> {
+    if ctrl.is_null() {
+        return Err(EFT_ERR_NULL);
+    }
+    // SAFETY: non-null, and the caller guarantees it is an initialised controller that no
+    // one else accesses during the call.
+    let c = unsafe { &mut *ctrl };
+    if c.poisoned {
+        return Err(EFT_ERR_PANIC);
+    }
+    Ok(c)
+}
+
+/// Run `body` on the controller, poisoning it if `body` panicked.
+///
+/// # Safety
+/// As [`live`].
+unsafe fn with_controller(
+    ctrl: *mut EftController,
+    body: impl FnOnce(&mut EftController) -> EftStatus,
+) -> EftStatus {
+    // SAFETY: the caller's guarantee, passed on.
+    let c = match unsafe { live(ctrl) } {
+        Ok(c) => c,
+        Err(status) => return status,
+    };
+    let status = guard(|| body(c));
+    if status == EFT_ERR_PANIC {
+        // SAFETY: `ctrl` is non-null and initialised (checked by `live`); the borrow
+        // `body` had ended with the unwinding.
+        unsafe { (*ctrl).poisoned = true };
+    }
+    status
+}
+
+/// The core input of `i`, or the index of its first non-finite value (a NaN measurement
+/// would come back as NaN volts on the valve).
+fn input(i: &EftControllerInput) -> Result<ControllerInput, usize> {
+    let values = [
+        i.force_cmd,
+        i.force_cmd_rate,
+        i.expected_velocity,
+        i.expected_acceleration,
+        i.force,
+        i.displacement,
+        i.velocity,
+        i.acceleration,
+        i.window_force_cmd[0],
+        i.window_force_cmd[1],
+        i.window_expected_velocity,
+    ];
+    if let Some(bad) = values.iter().position(|v| !v.is_finite()) {
+        return Err(bad);
+    }
+    Ok(ControllerInput {
+        force_cmd: i.force_cmd,
+        force_cmd_rate: i.force_cmd_rate,
+        expected_velocity: i.expected_velocity,
+        expected_acceleration: i.expected_acceleration,
+        force: i.force,
+        displacement: i.displacement,
+        velocity: i.velocity,
+        acceleration: i.acceleration,
+        window_force_cmd: i.window_force_cmd,
+        window_expected_velocity: i.window_expected_velocity,
+    })
+}
+
+/// One sample: the command and the measurements in `input`, the volts out (`drive_volts`
+/// goes to the valve's DAC). Advances the predictor. Real-time safe: no allocation, no
+/// lock, no system call, bounded time. `EFT_ERR_BAD_INPUT` for a non-finite input
+/// (nothing written, the predictor not advanced).
+///
+/// # Safety
+/// `ctrl` is NULL or an initialised controller; `input` NULL or pointing to an
+/// `EftControllerInput`; `output` NULL or valid for writing one `EftControllerOutput`.
+#[unsafe(no_mangle)]
+pub unsafe extern "C" fn eft_controller_update(
+    ctrl: *mut EftController,
+    input: *const EftControllerInput,
+    output: *mut EftControllerOutput,
+) -> EftStatus {
+    if input.is_null() || output.is_null() {
+        return EFT_ERR_NULL;
+    }
+    let body = |c: &mut EftController| {
+        // SAFETY: non-null, and the caller guarantees it points to an input.
+        let Ok(inp) = self::input(unsafe { &*input }) else {
+            return EFT_ERR_BAD_INPUT;
+        };
+        let o = c.inner.update(&inp);
+        let o = EftControllerOutput {
+            command_volts: o.command_volts,
+            correction_volts: o.correction_volts,
+            feedback_volts: o.feedback_volts,
+            drive_volts: o.drive_volts,
+        };
+        // SAFETY: non-null, and the caller guarantees it is writable.
+        unsafe { output.write(o) };
+        EFT_OK
+    };
+    // SAFETY: the caller's guarantee on `ctrl`.
+    unsafe { with_controller(ctrl, body) }
+}
+
+/// Command and correction volts (Vc, Vvfc) of one sample, for a DAC into an analog force
+/// loop (mixed timing); close that loop with `eft_controller_force_loop`. Advances the
+/// predictor. Real-time safe.
+///
+/// # Safety
+/// As `eft_controller_update`; `command_volts` and `correction_volts` NULL or valid for
+/// writing one double each.
+#[unsafe(no_mangle)]
+pub unsafe extern "C" fn eft_controller_reference(
+    ctrl: *mut EftController,
+    input: *const EftControllerInput,
+    command_volts: *mut f64,
+    correction_volts: *mut f64,
+) -> EftStatus {
+    if input.is_null() || command_volts.is_null() || correction_volts.is_null() {
+        return EFT_ERR_NULL;
+    }
+    let body = |c: &mut EftController| {
+        // SAFETY: non-null, and the caller guarantees it points to an input.
+        let Ok(inp) = self::input(unsafe { &*input }) else {
+            return EFT_ERR_BAD_INPUT;
+        };
+        let (vc, vvfc) = c.inner.reference(&inp);
+        // SAFETY: non-null, and the caller guarantees both are writable.
+        unsafe {
+            command_volts.write(vc);
+            correction_volts.write(vvfc);
+        }
+        EFT_OK
+    };
+    // SAFETY: the caller's guarantee on `ctrl`.
+    unsafe { with_controller(ctrl, body) }
+}
+
+/// Close the force loop around `reference` volts: `*drive_volts = reference - CF force`.
+/// Real-time safe.
+///
+/// # Safety
+/// `ctrl` is NULL or an initialised controller; `drive_volts` NULL or valid for writing one
+/// double.
+#[unsafe(no_mangle)]
+pub unsafe extern "C" fn eft_controller_force_loop(
+    ctrl: *mut EftController,
+    reference: f64,
+    force: f64,
+    drive_volts: *mut f64,
+) -> EftStatus {
+    if drive_volts.is_null() {
+        return EFT_ERR_NULL;
+    }
+    if !(reference.is_finite() && force.is_finite()) {
+        return EFT_ERR_BAD_INPUT;
+    }
+    let body = |c: &mut EftController| {
+        let drive = c.inner.force_loop(reference, force);
+        // SAFETY: non-null, and the caller guarantees it is writable.
+        unsafe { drive_volts.write(drive) };
+        EFT_OK
+    };
+    // SAFETY: the caller's guarantee on `ctrl`.
+    unsafe { with_controller(ctrl, body) }
+}
+
+/// Forget the predictor's history (the polynomial's past samples, the adaptive fit), as
+/// before the first sample. Real-time safe.
+///
+/// # Safety
+/// `ctrl` is NULL or an initialised controller.
+#[unsafe(no_mangle)]
+pub unsafe extern "C" fn eft_controller_reset(ctrl: *mut EftController) -> EftStatus {
+    let body = |c: &mut EftController| {
+        c.inner.reset();
+        EFT_OK
+    };
+    // SAFETY: the caller's guarantee on `ctrl`.
+    unsafe { with_controller(ctrl, body) }
+}
+
+/// The controller's window (where the command's look-ahead is sampled), whether it reads
+/// it, and its assumed force-loop pole. Real-time safe.
+///
+/// # Safety
+/// `ctrl` is NULL or an initialised controller; `info` NULL or valid for writing one
+/// `EftControllerInfo`.
+#[unsafe(no_mangle)]
+pub unsafe extern "C" fn eft_controller_info(
+    ctrl: *mut EftController,
+    info: *mut EftControllerInfo,
+) -> EftStatus {
+    if info.is_null() {
+        return EFT_ERR_NULL;
+    }
+    let body = |c: &mut EftController| {
+        let (s1, s2) = c.inner.window();
+        let i = EftControllerInfo {
+            window_s1: s1,
+            window_s2: s2,
+            uses_look_ahead: u32::from(c.inner.uses_look_ahead()),
+            loop_pole: c.inner.params().loop_pole(),
+        };
+        // SAFETY: non-null, and the caller guarantees it is writable.
+        unsafe { info.write(i) };
+        EFT_OK
+    };
+    // SAFETY: the caller's guarantee on `ctrl`.
+    unsafe { with_controller(ctrl, body) }
+}
