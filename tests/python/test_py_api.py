@@ -72,7 +72,7 @@ def test_stepper_reproduces_run_in_digital_timing():
     out = {"force": np.empty(n - 1), "x": np.empty(n - 1), "tripped": np.zeros(n - 1, dtype=bool)}
     got = st.step_many(rec.accel[1:n], out=out)
     assert got is out and st.steps == n
-    assert first.force == res["force"][0] and first.time == 0.0
+    assert first.force == (res["force"][0],) and first.time == 0.0
     np.testing.assert_allclose(out["force"], res["force"][1:], rtol=1e-9, atol=1e-9 * np.max(np.abs(res["force"])))
     np.testing.assert_allclose(out["x"], res["x"][1:], rtol=1e-9, atol=1e-9 * np.max(np.abs(res["x"])))
     assert not out["tripped"].any() and st.trip is None

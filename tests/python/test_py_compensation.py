@@ -44,7 +44,7 @@ def test_controller_alone_reproduces_the_loops_controller(prediction, timing):
     rec = eft.Record.read(ELCENTRO, to_s=2.0).resample(1.0 / rate)
     cfg = config(prediction, rate, timing)
     st = eft.Stepper(cfg)
-    out = st.step_many(rec.accel)
+    out = {k: v[:, 0] if v.ndim == 2 else v for k, v in st.step_many(rec.accel).items()}
     ctrl = eft.Controller(cfg)
     s1, s2 = ctrl.window
     assert (s1, s2) == pytest.approx((1.0 / rate, 2.0 / rate))  # one period of delay
@@ -85,7 +85,7 @@ def test_look_ahead_feedforward_is_deadbeat_on_a_blocked_specimen():
     tt = np.arange(n + 3) / rate
     f = 5e4 * np.sin(2 * np.pi * 7.0 * tt)
     ag = -f / 1e15
-    out = st.step_many(ag[:n], next_ag=ag[n])
+    out = {"force": st.step_many(ag[:n], next_ag=ag[n])["force"][:, 0]}
     big_t = 1.0 / rate
     want = np.zeros(n)
     fa = np.concatenate([f[: n + 1], f[n : n + 1] + (f[n] - f[n - 1]) * np.arange(1, 3)])

@@ -117,7 +117,7 @@ def test_batch_rows_equal_single_runs_bit_for_bit():
     cols = eft.batch(rec, sweep, threads=2)
     assert list(cols["id"]) == list(range(8))
     assert cols["controller.rate_hz"].dtype == np.int64 and cols["record.scale"].dtype == np.float64
-    assert all(e is None for e in cols["error"])
+    assert all(e == "" for e in cols["error"])
     assert eft.batch([rec], sweep, threads=1)["force_normalised_error_pct"].tolist() == cols["force_normalised_error_pct"].tolist()
     for i in range(8):
         cfg = eft.Config()

@@ -102,13 +102,15 @@ def test_mcap_from_python_reads_back_with_the_mcap_reader(tmp_path):
     force, x_exp, meta = [], [], {}
     with open(tmp_path / "py.mcap", "rb") as f:
         reader = make_reader(f)
-        for _, channel, message in reader.iter_messages():
+        for schema, channel, message in reader.iter_messages():
             assert message.data[:4] == b"\x00\x01\x00\x00"
             values = struct.unpack(f"<{(len(message.data) - 4) // 8}d", message.data[4:])
+            # The field order is the schema's ros2msg text: "float64 <name>" per line.
+            names = [line.split()[1] for line in schema.data.decode().splitlines() if line.strip()]
             if channel.topic == "/py/actuator0":
-                force.append(values[7])
+                force.append(values[names.index("force")])
             elif channel.topic == "/py/mass0":
-                x_exp.append(values[3])
+                x_exp.append(values[names.index("x_expected")])
         for m in reader.iter_metadata():
             meta.setdefault(m.name, []).append(m.metadata)
     assert force == res["force"][::4].tolist()  # bit for bit

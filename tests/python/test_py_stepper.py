@@ -20,7 +20,7 @@ PER_ACTUATOR = [
     ("force_cmd", "force_cmd"),
     ("command_volts", "command_volts"),
     ("correction_volts", "correction_volts"),
-    ("error_volts", "drive_volts"),
+    ("drive_volts", "drive_volts"),
     ("spool", "spool"),
     ("flow", "flow"),
     ("pressure", "pressure"),
@@ -47,7 +47,7 @@ def assert_same_as_run(out, res, masses):
     assert np.array_equal(out["time"], res.time)
     assert np.array_equal(out["tripped"], res.tripped)
     for i in range(masses):
-        col = (lambda a: a) if masses == 1 else (lambda a: a[:, i])
+        col = lambda a: a[:, i]  # noqa: E731
         for run_name, step_name in PER_ACTUATOR:
             assert np.array_equal(col(out[step_name]), res.actuators[i][run_name]), (i, step_name)
         for name in PER_MASS:
@@ -170,8 +170,7 @@ def test_stepper_supports_every_mass_count():
         st = eft.Stepper(cfg)
         out = st.step_many(np.zeros(3))
         assert st.masses == n and st.steps == 3
-        shape = (3,) if n == 1 else (3, n)
-        assert out["x"].shape == shape and not out["x"].any(), n
+        assert out["x"].shape == (3, n) and not out["x"].any(), n
         assert st.controller(n - 1).params == eft.Controller(cfg, actuator=n - 1).params
     with pytest.raises(eft.ConfigError, match="supported"):
         eft.Stepper(building([2000.0] * 11, [2e7] * 11, [2e4] * 11))
@@ -230,4 +229,4 @@ def test_fifty_masses_from_a_thread_with_a_small_stack():
     assert "error" not in got, got.get("error")
     assert np.array_equal(got["run"].masses[49]["x"], main.masses[49]["x"])
     assert np.array_equal(got["stepper"]["x"][:, 49], main.masses[49]["x"])
-    assert len(got["batch"]["error"]) == 2 and all(e is None for e in got["batch"]["error"])
+    assert len(got["batch"]["error"]) == 2 and all(e == "" for e in got["batch"]["error"])

@@ -16,6 +16,7 @@ use pyo3::types::{PyDict, PyTuple, PyType};
 use eft_lab::error::LabError;
 use eft_lab::record::RecordError;
 
+mod analysis;
 mod config;
 mod offline;
 mod record;
@@ -264,8 +265,12 @@ fn _eft(m: &Bound<'_, PyModule>) -> PyResult<()> {
         "SUPPORTED_MASSES",
         PyTuple::new(py, eft_lab::run::SUPPORTED_MASSES)?,
     )?;
-    m.add("STEP_FIELDS", PyTuple::new(py, stepper::STEP_FIELDS)?)?;
+    m.add(
+        "STEP_FIELDS",
+        PyTuple::new(py, stepper::step_fields().collect::<Vec<_>>())?,
+    )?;
     record::register(m)?;
+    analysis::register(m)?;
     config::register(m)?;
     run::register(m)?;
     stepper::register(m)?;

@@ -1,6 +1,5 @@
 //! Runs, the comparison set, MCAP output, the envelope and sweeps.
 
-use std::collections::BTreeMap;
 use std::path::PathBuf;
 
 use numpy::{PyArray1, PyArrayMethods};
@@ -26,7 +25,7 @@ const MASS_SIGNALS: &[&str] = MassSignals::NAMES;
 /// without a copy), its summary and metrics, and `to_mcap(path)`.
 ///
 /// Signals are sampled at the controller rate: `time`, `ground_accel`, `tripped`, and per
-/// actuator (`actuators[i]`: force_cmd, command_volts, correction_volts, error_volts,
+/// actuator (`actuators[i]`: force_cmd, command_volts, correction_volts, drive_volts,
 /// spool, flow, pressure, force) and per mass (`masses[i]`: x, v, a, x_expected,
 /// v_expected). `result["force"]` is `actuators[0]["force"]` (likewise every name of
 /// actuator 0 and mass 0), handy for the SDOF.
@@ -200,7 +199,7 @@ impl PyRunResult {
     }
 
     /// Per actuator, a dict of its signals (force_cmd N, command_volts V,
-    /// correction_volts V, error_volts V, spool, flow m^3/s, pressure Pa, force N).
+    /// correction_volts V, drive_volts V, spool, flow m^3/s, pressure Pa, force N).
     #[getter]
     fn actuators<'py>(&self, py: Python<'py>) -> PyResult<Vec<Bound<'py, PyDict>>> {
         self.actuators
@@ -255,6 +254,82 @@ impl PyRunResult {
                 .map_err(lab_err)?;
             stats_dict(py, &stats)
         })
+    }
+
+    /// Every signal as columns of one table, in order: `ground_accel`, `tripped`, then
+    /// each actuator signal and each mass signal suffixed by its index (`force_0`,
+    /// `x_0`, ...). The arrays are the result's own (read-only, no copy).
+    fn columns<'py>(&self, py: Python<'py>) -> PyResult<Bound<'py, PyDict>> {
+        let d = PyDict::new(py);
+        d.set_item("ground_accel", self.ground_accel.bind(py))?;
+        d.set_item("tripped", self.tripped.bind(py))?;
+        for (i, a) in self.actuators.iter().enumerate() {
+            for (name, arr) in ACTUATOR_SIGNALS.iter().zip(a) {
+                d.set_item(format!("{name}_{i}"), arr.bind(py))?;
+            }
+        }
+        for (i, m) in self.masses.iter().enumerate() {
+            for (name, arr) in MASS_SIGNALS.iter().zip(m) {
+                d.set_item(format!("{name}_{i}"), arr.bind(py))?;
+            }
+        }
+        Ok(d)
+    }
+
+    /// The signals as a `pandas.DataFrame` indexed by `time` (s), one column per signal
+    /// and actuator or mass (see `columns`). Needs pandas.
+    fn to_pandas<'py>(&self, py: Python<'py>) -> PyResult<Bound<'py, PyAny>> {
+        let pd = optional_import(py, "pandas", "to_pandas")?;
+        let kwargs = PyDict::new(py);
+        kwargs.set_item("name", "time")?;
+        let index = pd.call_method("Index", (self.time.bind(py),), Some(&kwargs))?;
+        let kwargs = PyDict::new(py);
+        kwargs.set_item("index", index)?;
+        pd.call_method("DataFrame", (self.columns(py)?,), Some(&kwargs))
+    }
+
+    /// The signals as a `polars.DataFrame`: a `time` column (s) first, then the columns
+    /// of `columns`. Needs polars.
+    fn to_polars<'py>(&self, py: Python<'py>) -> PyResult<Bound<'py, PyAny>> {
+        let pl = optional_import(py, "polars", "to_polars")?;
+        let d = PyDict::new(py);
+        d.set_item("time", self.time.bind(py))?;
+        d.update(self.columns(py)?.as_mapping())?;
+        pl.call_method1("DataFrame", (d,))
+    }
+
+    /// The result in a Jupyter cell: variant, rate, duration and the metrics table.
+    fn _repr_html_(&self) -> String {
+        let s = &self.summary;
+        let mut rows = String::new();
+        for (name, value) in eft_lab::batch::METRIC_COLUMNS
+            .iter()
+            .zip(eft_lab::batch::metric_numbers(s))
+        {
+            rows.push_str(&format!(
+                "<tr><td>{}</td><td style=\"text-align:right\">{}</td></tr>",
+                html_escape(name),
+                html_number(value)
+            ));
+        }
+        let trip = match &s.interlock {
+            Some(t) => format!(
+                "tripped: {} at {:.4} s",
+                html_escape(t.limit.name()),
+                t.time_s
+            ),
+            None => "no interlock trip".into(),
+        };
+        format!(
+            "<div><b>eft RunResult</b> {} &mdash; {} masses, {} Hz, {} samples ({:.3} s), {}\
+             <table><thead><tr><th>metric</th><th>value</th></tr></thead><tbody>{rows}</tbody></table></div>",
+            html_escape(&s.variant),
+            self.masses.len(),
+            s.rate_hz,
+            s.steps,
+            s.steps as f64 * self.dt,
+            trip
+        )
     }
 
     fn __getitem__<'py>(&self, py: Python<'py>, name: &str) -> PyResult<Bound<'py, PyAny>> {
@@ -395,6 +470,36 @@ type RunState<'py> = (
     Vec<Vec<Py<PyArray1<f64>>>>,
     Vec<Vec<Py<PyArray1<f64>>>>,
 );
+
+/// `module`, or an `ImportError` saying which method needs it.
+fn optional_import<'py>(
+    py: Python<'py>,
+    module: &str,
+    method: &str,
+) -> PyResult<Bound<'py, PyModule>> {
+    py.import(module).map_err(|_| {
+        pyo3::exceptions::PyImportError::new_err(format!(
+            "RunResult.{method}() needs {module}: pip install {module}"
+        ))
+    })
+}
+
+/// `text` with the HTML special characters escaped.
+pub(crate) fn html_escape(text: &str) -> String {
+    text.replace('&', "&amp;")
+        .replace('<', "&lt;")
+        .replace('>', "&gt;")
+        .replace('"', "&quot;")
+}
+
+/// A metric for a table cell: four decimals, an en dash for NaN (not measured).
+pub(crate) fn html_number(v: f64) -> String {
+    if v.is_nan() {
+        "&ndash;".into()
+    } else {
+        format!("{v:.4}")
+    }
+}
 
 fn stats_dict<'py>(py: Python<'py>, s: &McapStats) -> PyResult<Bound<'py, PyDict>> {
     let d = PyDict::new(py);
@@ -629,7 +734,7 @@ fn envelope<'py>(
 }
 
 /// A column of values as a numpy array: int64, float64 or bool when every value is one,
-/// else an object array of str.
+/// else str.
 fn param_column<'py>(py: Python<'py>, values: &[&toml::Value]) -> PyResult<Bound<'py, PyAny>> {
     if values.iter().all(|v| v.is_integer()) {
         let v: Vec<i64> = values.iter().filter_map(|v| v.as_integer()).collect();
@@ -653,13 +758,15 @@ fn param_column<'py>(py: Python<'py>, values: &[&toml::Value]) -> PyResult<Bound
             other => other.to_string(),
         })
         .collect();
-    object_array(py, PyList::new(py, v)?.into_any())
+    str_array(py, v)
 }
 
-fn object_array<'py>(py: Python<'py>, list: Bound<'py, PyAny>) -> PyResult<Bound<'py, PyAny>> {
+/// A numpy str array (dtype `<U`), so a DataFrame of the columns has no object column.
+fn str_array<'py, S: AsRef<str>>(py: Python<'py>, values: Vec<S>) -> PyResult<Bound<'py, PyAny>> {
+    let list = PyList::new(py, values.iter().map(|s| s.as_ref()))?;
     let np = py.import("numpy")?;
     let kwargs = PyDict::new(py);
-    kwargs.set_item("dtype", "object")?;
+    kwargs.set_item("dtype", "str")?;
     np.call_method("array", (list,), Some(&kwargs))
 }
 
@@ -667,9 +774,12 @@ fn object_array<'py>(py: Python<'py>, list: Bound<'py, PyAny>) -> PyResult<Bound
 /// every record of `records` (a Record or a list) times the cartesian product of `sweep`
 /// (config key "section.key" or "record.scale" -> list of values) on `config` (default:
 /// the built-in default), `threads` at once (0 = every core; the numbers do not depend on
-/// it). Returns a dict of numpy columns in run-id order: id, record, each swept key, the
-/// metrics (as `RunResult.metrics`, NaN for a failed run), interlock and error (None when
-/// the run succeeded). Every combination is checked before anything runs (`ConfigError`).
+/// it). Returns a dict of typed numpy columns in run-id order: id (int64), record (str),
+/// each swept key in the order given (int64, float64, bool or str), the metrics (float64,
+/// as `RunResult.metrics`, NaN for a failed run), interlock (str, the tripped limit or "")
+/// and error (str, "" when the run succeeded). Runs are numbered records outermost, then
+/// the keys in the order given, the last varying fastest. Every combination is checked
+/// before anything runs (`ConfigError`).
 #[pyfunction]
 #[pyo3(signature = (records, sweep, config=None, *, threads=0))]
 fn batch<'py>(
@@ -690,7 +800,8 @@ fn batch<'py>(
                 v
             }
         };
-        let mut keys: BTreeMap<String, Vec<toml::Value>> = BTreeMap::new();
+        // In the dict's order: the order of the runs and of the columns.
+        let mut keys: Vec<(String, Vec<toml::Value>)> = Vec::new();
         for (k, values) in sweep.iter() {
             let k: String = k.extract()?;
             // A string is iterable, but a sweep of its characters is never what was meant.
@@ -714,7 +825,7 @@ fn batch<'py>(
                         .map_err(|e| pyo3::exceptions::PyTypeError::new_err(e.to_string()))?,
                 );
             }
-            keys.insert(k, vals);
+            keys.push((k, vals));
         }
         let base = config.map(|c| c.inner.clone()).unwrap_or_default();
         let (sweep, rows) = py
@@ -731,10 +842,7 @@ fn batch<'py>(
         )?;
         out.set_item(
             "record",
-            object_array(
-                py,
-                PyList::new(py, rows.iter().map(|r| r.record.clone()))?.into_any(),
-            )?,
+            str_array(py, rows.iter().map(|r| r.record.as_str()).collect())?,
         )?;
         for (j, key) in sweep.keys.iter().enumerate() {
             let values: Vec<&toml::Value> =
@@ -760,18 +868,16 @@ fn batch<'py>(
                 PyArray1::from_vec(py, numbers.iter().map(|n| n[c]).collect()),
             )?;
         }
-        let interlock: Vec<Option<&str>> = rows
+        let interlock: Vec<&str> = rows
             .iter()
             .map(|r| {
                 r.summary
                     .as_ref()
                     .and_then(|s| s.interlock.as_ref().map(|t| t.limit.name()))
+                    .unwrap_or("")
             })
             .collect();
-        out.set_item(
-            "interlock",
-            object_array(py, PyList::new(py, interlock)?.into_any())?,
-        )?;
+        out.set_item("interlock", str_array(py, interlock)?)?;
         out.set_item(
             "interlock_time_s",
             PyArray1::from_vec(
@@ -786,16 +892,56 @@ fn batch<'py>(
                     .collect(),
             ),
         )?;
-        let errors: Vec<Option<String>> = rows.iter().map(|r| r.error.clone()).collect();
-        out.set_item(
-            "error",
-            object_array(py, PyList::new(py, errors)?.into_any())?,
-        )?;
+        let errors: Vec<&str> = rows
+            .iter()
+            .map(|r| r.error.as_deref().unwrap_or(""))
+            .collect();
+        out.set_item("error", str_array(py, errors)?)?;
         Ok(out)
     })
 }
 
+/// Read back an MCAP file eft wrote (`eft run --out`, `RunResult.to_mcap`,
+/// `write_mcap`) with the reader `eft report` uses: one `RunResult` per run, in the
+/// order written, with its configuration and summary as stored and its signals at the
+/// kept samples (every `decimate`-th). `record` of each result is the ground
+/// acceleration as stored (at the kept samples), labelled with the original record's
+/// path. Raises `EftFileNotFoundError`, or `ConfigError` naming what is malformed.
+#[pyfunction]
+fn read_mcap(py: Python<'_>, path: PathBuf) -> PyResult<Vec<PyRunResult>> {
+    guard(|| {
+        let file = py
+            .detach(|| eft_lab::mcap_in::read(&path))
+            .map_err(lab_err)?;
+        let source = file
+            .record
+            .get("path")
+            .cloned()
+            .unwrap_or_else(|| "record".into());
+        file.runs
+            .into_iter()
+            .map(|run| {
+                let s = &run.signals;
+                let label = format!("{source} (as stored in {})", path.display());
+                let record = eft_lab::Record::from_samples(
+                    s.dt,
+                    s.ground_accel.clone(),
+                    &label,
+                    eft_lab::record::Units::MPerS2,
+                )
+                .map_err(|e| lab_err(e.into()))?;
+                let out = RunOutput {
+                    summary: run.summary,
+                    signals: run.signals,
+                };
+                PyRunResult::new(py, out, run.config, record)
+            })
+            .collect()
+    })
+}
+
 pub(crate) fn register(m: &Bound<'_, PyModule>) -> PyResult<()> {
+    m.add_function(wrap_pyfunction!(read_mcap, m)?)?;
     m.add_class::<PyRunResult>()?;
     m.add_function(wrap_pyfunction!(run, m)?)?;
     m.add_function(wrap_pyfunction!(run_all, m)?)?;

@@ -17,32 +17,20 @@ use pyo3::types::{PyDict, PyTuple};
 use eft_core::{Command, CommandSample, ControllerInput, Sample, Signal, Simulation};
 use eft_lab::config::LabConfig;
 use eft_lab::error::LabError;
+use eft_lab::sample_loop::{SAMPLE_FIELDS, row_len};
 use eft_lab::setup::Setup;
 
 use crate::config::PyConfig;
 use crate::record::PyRecord;
 use crate::{guard, internal_err, lab_err};
 
-/// Names of the values of one step, in order (`StepResult` attributes, `step_many` keys).
-pub(crate) const STEP_FIELDS: [&str; 14] = [
-    "time",
-    "force_cmd",
-    "command_volts",
-    "correction_volts",
-    "feedback_volts",
-    "drive_volts",
-    "spool",
-    "flow",
-    "pressure",
-    "force",
-    "x",
-    "v",
-    "a",
-    "tripped",
-];
-
-/// The per-actuator (per-mass) fields: `STEP_FIELDS[1..=PER_ACTUATOR]`.
-const PER_ACTUATOR: usize = 12;
+/// Names of the values of one step, in order (`StepResult` attributes, `step_many` keys,
+/// `eft.STEP_FIELDS`): the time, eft-lab's per-actuator sample fields, whether tripped.
+pub(crate) fn step_fields() -> impl Iterator<Item = &'static str> {
+    std::iter::once("time")
+        .chain(SAMPLE_FIELDS)
+        .chain(std::iter::once("tripped"))
+}
 
 /// The ground acceleration handed over by Python, one controller period at a time: the
 /// samples `ahead` at `t0, t0 + T, t0 + 2 T, ..` (at least two: the period's start and
@@ -159,11 +147,6 @@ impl<const N: usize> Command<N> for LoopCommand<N> {
     }
 }
 
-/// Length of the flat row one step writes: time, then 12 fields of N values.
-fn row_len(masses: usize) -> usize {
-    1 + PER_ACTUATOR * masses
-}
-
 /// The object-safe face of `Simulation<N, LoopCommand<N>>` for any N.
 trait Loop: Send {
     /// One step. `ground` is, for a streamed command, the ground acceleration per actuator
@@ -198,24 +181,7 @@ impl<const N: usize, S: eft_core::PropagatorStore<N>> Loop for Simulation<N, Loo
             c.t0.set(self.time());
         }
         let s: Sample<N> = self.step().map_err(LabError::core)?;
-        row[0] = s.time;
-        let fields = [
-            &s.force_cmd,
-            &s.command_volts,
-            &s.correction_volts,
-            &s.feedback_volts,
-            &s.drive_volts,
-            &s.spool,
-            &s.flow,
-            &s.pressure,
-            &s.force,
-            &s.x,
-            &s.v,
-            &s.a,
-        ];
-        for (chunk, values) in row[1..].chunks_exact_mut(N).zip(fields) {
-            chunk.copy_from_slice(values);
-        }
+        eft_lab::sample_loop::write_row(&s, row);
         Ok(s.tripped)
     }
     fn period(&self) -> f64 {
@@ -304,16 +270,15 @@ fn build_any(config: &LabConfig, source: Source<'_>) -> Result<Box<dyn Loop>, La
 }
 
 /// A per-actuator value as Python sees it: a float for one mass, a tuple otherwise.
+/// Per-actuator values as a tuple of N floats, actuator (mass) 0 first: one shape for
+/// every N, so code written for the SDOF runs unchanged on a building.
 fn per_actuator<'py>(py: Python<'py>, values: &[f64]) -> PyResult<Bound<'py, PyAny>> {
-    match values {
-        [one] => Ok(one.into_pyobject(py)?.into_any()),
-        many => Ok(PyTuple::new(py, many)?.into_any()),
-    }
+    Ok(PyTuple::new(py, values)?.into_any())
 }
 
 /// What one controller period observed and applied, at its start (SI units, volts).
-/// With one mass every per-actuator value is a float; with N masses it is a tuple of N
-/// floats, actuator (mass) 0 first.
+/// Every per-actuator value is a tuple of N floats, actuator (mass) 0 first (one float
+/// for the SDOF: `r.force[0]`).
 #[pyclass(module = "eft._eft", frozen, name = "StepResult")]
 pub(crate) struct StepResult {
     time: f64,
@@ -365,7 +330,7 @@ impl StepResult {
     fn feedback_volts<'py>(&self, py: Python<'py>) -> PyResult<Bound<'py, PyAny>> {
         self.field(py, 3)
     }
-    /// Error volts Ve applied to the valve (after hold, delay and interlock) (V).
+    /// Drive volts Ve applied to the valve (after hold, delay and interlock) (V).
     #[getter]
     fn drive_volts<'py>(&self, py: Python<'py>) -> PyResult<Bound<'py, PyAny>> {
         self.field(py, 4)
@@ -411,11 +376,11 @@ impl StepResult {
         self.tripped
     }
 
-    /// The values as a dict keyed by `STEP_FIELDS`.
+    /// The values as a dict keyed by `eft.STEP_FIELDS`.
     fn as_dict<'py>(&self, py: Python<'py>) -> PyResult<Bound<'py, PyDict>> {
         let d = PyDict::new(py);
         d.set_item("time", self.time)?;
-        for (f, name) in STEP_FIELDS[1..=PER_ACTUATOR].iter().enumerate() {
+        for (f, name) in SAMPLE_FIELDS.iter().enumerate() {
             d.set_item(*name, self.field(py, f)?)?;
         }
         d.set_item("tripped", self.tripped)?;
@@ -537,8 +502,9 @@ enum Sink<'py> {
 /// borrow it for writing.
 fn sink<'py>(name: &str, v: &Bound<'py, PyAny>, n: usize, masses: usize) -> PyResult<Sink<'py>> {
     let bad = |msg: String| PyValueError::new_err(format!("out[{name:?}]: {msg}"));
-    let Some(idx) = STEP_FIELDS.iter().position(|f| *f == name) else {
-        return Err(bad(format!("not one of {STEP_FIELDS:?}")));
+    let Some(idx) = step_fields().position(|f| f == name) else {
+        let names: Vec<&str> = step_fields().collect();
+        return Err(bad(format!("not one of {names:?}")));
     };
     let check = |shape: &[usize], per_actuator: bool| -> PyResult<()> {
         let ok = match shape {
@@ -676,9 +642,10 @@ impl Stepper {
     /// at ag[k] and goes linearly to ag[k + 1] (the last to `next_ag`, default held).
     /// With a record: no `ag`; `periods` steps (default: the rest of the record, or the
     /// rows of `out`). Fills the preallocated C-contiguous arrays of `out` (a dict from any
-    /// of `STEP_FIELDS` to arrays: float64 (periods, N) per actuator ((periods,) also for
-    /// N = 1), float64 (periods,) "time", bool (periods,) "tripped") and returns it;
-    /// without `out`, new arrays for every field ((periods,) when N = 1).
+    /// of `eft.STEP_FIELDS` to arrays: float64 (periods, N) per actuator ((periods,) is also
+    /// accepted for N = 1), float64 (periods,) "time", bool (periods,) "tripped") and
+    /// returns it; without `out`, new arrays for every field, (periods, N) per actuator
+    /// for every N.
     #[pyo3(signature = (ag=None, out=None, next_ag=None, *, periods=None))]
     fn step_many<'py>(
         &self,
@@ -729,12 +696,8 @@ impl Stepper {
                 None => {
                     let d = PyDict::new(py);
                     d.set_item("time", PyArray1::<f64>::zeros(py, n, false))?;
-                    for name in &STEP_FIELDS[1..=PER_ACTUATOR] {
-                        if masses == 1 {
-                            d.set_item(*name, PyArray1::<f64>::zeros(py, n, false))?;
-                        } else {
-                            d.set_item(*name, PyArray2::<f64>::zeros(py, [n, masses], false))?;
-                        }
+                    for name in SAMPLE_FIELDS {
+                        d.set_item(name, PyArray2::<f64>::zeros(py, [n, masses], false))?;
                     }
                     d.set_item("tripped", PyArray1::<bool>::zeros(py, n, false))?;
                     d
@@ -1035,6 +998,114 @@ impl Controller {
         })
     }
 
+    /// `update` over arrays, sample after sample (the controller keeps its state between
+    /// them): every argument is a 1-D array of one length n or a float used for every
+    /// sample; `window_force_cmd` is (n, 2) or a pair. Returns a dict of float64 arrays
+    /// (n,): command_volts, correction_volts, feedback_volts, drive_volts. Raises
+    /// `ValueError` naming the argument and sample of a non-finite value or a wrong shape.
+    #[pyo3(signature = (force_cmd, force, velocity, *, force_cmd_rate=None, expected_velocity=None, expected_acceleration=None, displacement=None, acceleration=None, window_force_cmd=None, window_expected_velocity=None))]
+    #[allow(clippy::too_many_arguments)]
+    fn update_many<'py>(
+        &mut self,
+        py: Python<'py>,
+        force_cmd: &Bound<'py, PyAny>,
+        force: &Bound<'py, PyAny>,
+        velocity: &Bound<'py, PyAny>,
+        force_cmd_rate: Option<&Bound<'py, PyAny>>,
+        expected_velocity: Option<&Bound<'py, PyAny>>,
+        expected_acceleration: Option<&Bound<'py, PyAny>>,
+        displacement: Option<&Bound<'py, PyAny>>,
+        acceleration: Option<&Bound<'py, PyAny>>,
+        window_force_cmd: Option<&Bound<'py, PyAny>>,
+        window_expected_velocity: Option<&Bound<'py, PyAny>>,
+    ) -> PyResult<Bound<'py, PyDict>> {
+        guard(|| {
+            let given = [
+                ("force_cmd", Some(force_cmd)),
+                ("force", Some(force)),
+                ("velocity", Some(velocity)),
+                ("force_cmd_rate", force_cmd_rate),
+                ("expected_velocity", expected_velocity),
+                ("expected_acceleration", expected_acceleration),
+                ("displacement", displacement),
+                ("acceleration", acceleration),
+                ("window_expected_velocity", window_expected_velocity),
+            ];
+            let mut cols = Vec::with_capacity(given.len());
+            for (name, v) in given {
+                cols.push((name, column_of(name, v)?));
+            }
+            let window = match window_force_cmd {
+                None => None,
+                Some(w) => Some(window_of(w)?),
+            };
+            // The length is the arrays'; floats and pairs follow it.
+            let lengths = cols
+                .iter()
+                .filter_map(|(name, c)| match c {
+                    Column::Many(v) => Some((*name, v.len())),
+                    _ => None,
+                })
+                .chain(match &window {
+                    Some(Column2::Many(v)) => Some(("window_force_cmd", v.len())),
+                    _ => None,
+                });
+            let mut n = None;
+            for (name, len) in lengths {
+                match n {
+                    None => n = Some((name, len)),
+                    Some((first, m)) if m != len => {
+                        return Err(PyValueError::new_err(format!(
+                            "{name} has {len} samples but {first} has {m}"
+                        )));
+                    }
+                    _ => {}
+                }
+            }
+            let n = n.map_or(1, |(_, len)| len);
+            let mut out = [(); 4].map(|_| Vec::with_capacity(n));
+            for k in 0..n {
+                let v: Vec<Option<f64>> = cols.iter().map(|(_, c)| c.at(k)).collect();
+                let w = window.as_ref().map(|w| w.at(k));
+                let inp = input(
+                    v[0].unwrap_or(0.0),
+                    v[1].unwrap_or(0.0),
+                    v[2].unwrap_or(0.0),
+                    v[3].unwrap_or(0.0),
+                    v[4].unwrap_or(0.0),
+                    v[5].unwrap_or(0.0),
+                    v[6].unwrap_or(0.0),
+                    v[7].unwrap_or(0.0),
+                    w,
+                    v[8],
+                )
+                .map_err(|e| PyValueError::new_err(format!("sample {k}: {}", e.value(py))))?;
+                let o = self.inner.update(&inp);
+                for (col, value) in out.iter_mut().zip([
+                    o.command_volts,
+                    o.correction_volts,
+                    o.feedback_volts,
+                    o.drive_volts,
+                ]) {
+                    col.push(value);
+                }
+            }
+            let d = PyDict::new(py);
+            for (name, col) in [
+                "command_volts",
+                "correction_volts",
+                "feedback_volts",
+                "drive_volts",
+            ]
+            .into_iter()
+            .zip(out)
+            {
+                d.set_item(name, PyArray1::from_vec(py, col))?;
+            }
+            Ok(d)
+        })
+    }
+
     /// Command and correction volts (Vc, Vvfc): the part a digital controller sends
     /// through a DAC around an analog force loop. Arguments as `update`.
     #[pyo3(signature = (force_cmd, force, velocity, *, force_cmd_rate=0.0, expected_velocity=0.0, expected_acceleration=0.0, displacement=0.0, acceleration=0.0, window_force_cmd=None, window_expected_velocity=None))]
@@ -1115,6 +1186,68 @@ impl Controller {
         d.set_item("model_damping", p.model.damping)?;
         Ok(d)
     }
+}
+
+/// One argument of `update_many`: absent, one float for every sample, or one per sample.
+enum Column {
+    Absent,
+    One(f64),
+    Many(Vec<f64>),
+}
+
+impl Column {
+    fn at(&self, k: usize) -> Option<f64> {
+        match self {
+            Column::Absent => None,
+            Column::One(v) => Some(*v),
+            Column::Many(v) => Some(v[k]),
+        }
+    }
+}
+
+fn column_of(name: &str, v: Option<&Bound<'_, PyAny>>) -> PyResult<Column> {
+    let Some(v) = v else {
+        return Ok(Column::Absent);
+    };
+    if let Ok(x) = v.extract::<f64>() {
+        return Ok(Column::One(x));
+    }
+    crate::record::f64_vec(v)
+        .map(Column::Many)
+        .map_err(|e| PyValueError::new_err(format!("{name}: {}", e.value(v.py()))))
+}
+
+/// `window_force_cmd` of `update_many`: one pair, or one pair per sample ((n, 2)).
+enum Column2 {
+    One((f64, f64)),
+    Many(Vec<(f64, f64)>),
+}
+
+impl Column2 {
+    fn at(&self, k: usize) -> (f64, f64) {
+        match self {
+            Column2::One(w) => *w,
+            Column2::Many(v) => v[k],
+        }
+    }
+}
+
+fn window_of(w: &Bound<'_, PyAny>) -> PyResult<Column2> {
+    if let Ok(pair) = w.extract::<(f64, f64)>() {
+        return Ok(Column2::One(pair));
+    }
+    let np = w.py().import("numpy")?;
+    let arr = np.call_method1("require", (w, "float64", ("C", "A")))?;
+    let shape: Vec<usize> = arr.getattr("shape")?.extract()?;
+    if shape.len() != 2 || shape[1] != 2 {
+        return Err(PyValueError::new_err(format!(
+            "window_force_cmd: expected shape (n, 2), got {shape:?}"
+        )));
+    }
+    let flat = crate::record::f64_vec(&arr.call_method0("ravel")?)?;
+    Ok(Column2::Many(
+        flat.chunks_exact(2).map(|p| (p[0], p[1])).collect(),
+    ))
 }
 
 pub(crate) fn register(m: &Bound<'_, PyModule>) -> PyResult<()> {

@@ -9,8 +9,8 @@ from typing_extensions import Self, final
 
 _Path = Union[str, "os.PathLike[str]"]
 _F64 = npt.NDArray[np.float64]
-# A float for one mass, a tuple of N floats for N masses.
-_PerActuator = Any
+# One float per actuator (mass), actuator 0 first, for every N (the SDOF too).
+_PerActuator = tuple[float, ...]
 _Ground = Union[float, Sequence[float]]
 
 __all__ = [
@@ -34,13 +34,16 @@ __all__ = [
     "Stepper",
     "UnknownKeyError",
     "__version__",
+    "analyze",
     "batch",
     "compare",
     "comparison_set",
     "config_docs",
     "default_config_toml",
     "envelope",
+    "linear_model",
     "presets",
+    "read_mcap",
     "run",
     "run_all",
     "sdof_response",
@@ -230,6 +233,13 @@ class RunResult:
         self, path: _Path, *, decimate: int = 1, overwrite: bool = False
     ) -> dict[str, Any]:
         """Write this run to an MCAP file."""
+    def columns(self) -> dict[str, npt.NDArray[Any]]:
+        """Every signal as a table column: ground_accel, tripped, force_0, ..., x_0, ..."""
+    def to_pandas(self) -> Any:
+        """The signals as a pandas.DataFrame indexed by time (s)."""
+    def to_polars(self) -> Any:
+        """The signals as a polars.DataFrame, time (s) first."""
+    def _repr_html_(self) -> str: ...
     def __getitem__(self, name: str) -> npt.NDArray[Any]: ...
 
 @final
@@ -335,6 +345,21 @@ class Controller:
         window_expected_velocity: float | None = None,
     ) -> tuple[float, float]:
         """Command and correction volts (Vc, Vvfc)."""
+    def update_many(
+        self,
+        force_cmd: npt.ArrayLike,
+        force: npt.ArrayLike,
+        velocity: npt.ArrayLike,
+        *,
+        force_cmd_rate: Optional[npt.ArrayLike] = None,
+        expected_velocity: Optional[npt.ArrayLike] = None,
+        expected_acceleration: Optional[npt.ArrayLike] = None,
+        displacement: Optional[npt.ArrayLike] = None,
+        acceleration: Optional[npt.ArrayLike] = None,
+        window_force_cmd: Optional[npt.ArrayLike] = None,
+        window_expected_velocity: Optional[npt.ArrayLike] = None,
+    ) -> dict[str, _F64]:
+        """``update`` over arrays, sample after sample."""
     @property
     def window(self) -> tuple[float, float]:
         """Offsets (s1, s2) after a sample over which its output acts."""
@@ -427,6 +452,22 @@ def summary(record: Record, results: Sequence[RunResult]) -> dict[str, Any]:
 
 def table(record: Record, results: Sequence[RunResult]) -> str:
     """The table ``eft run`` prints."""
+
+def read_mcap(path: _Path) -> list[RunResult]:
+    """Read back an MCAP file eft wrote: one RunResult per run."""
+
+def analyze(
+    config: Optional[Config] = None,
+    *,
+    fmin: float = 0.1,
+    fmax: Optional[float] = None,
+    points: int = 400,
+    hold_delay: bool = False,
+) -> dict[str, Any]:
+    """The linear analysis ``eft analyze`` prints: poles, zeros, RK4 limits, Bode data."""
+
+def linear_model(config: Optional[Config] = None) -> dict[str, Any]:
+    """The linearised loop as state-space matrices."""
 
 def write_mcap(
     path: _Path,
