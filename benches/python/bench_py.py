@@ -9,6 +9,10 @@
 2. ``Stepper.step`` per call and ``Stepper.step_many`` per period (20 000 periods of El
    Centro at 4096 Hz, the same linear-in-period command), for 1 and 5 masses; the
    difference is the per-call cost of crossing into Python.
+3. Construction: ``Stepper(config)`` and ``Controller(config)`` the first time in a fresh
+   interpreter and warm, and ``Stepper(config, record=El Centro)``.
+4. Reading back the MCAP file of a 10 s run: ``eft.read_mcap`` against the ``mcap``
+   package's reader decoding one topic with ``struct``.
 
 Prints median, quartiles and min/max over ``--repeat`` samples; nothing is asserted.
 """
@@ -130,6 +134,47 @@ def main() -> int:
         many_net = per_many - build / periods
         call_net = per_call - build / calls
         print(f"  -> Python-call overhead of step(), {n} mass(es): {(call_net - many_net) * 1e6:.3f} us per period")
+
+    # 3. Construction: the first in a fresh interpreter (what a script pays once) and warm.
+    cfg = eft.Config()
+    first = (
+        "import time, eft; c = eft.Config(); t = time.perf_counter(); {what}; "
+        "print(time.perf_counter() - t)"
+    )
+    for label, what in (
+        ("Stepper(config), first in a process", "eft.Stepper(c)"),
+        ("Controller(config), first in a process", "eft.Controller(c)"),
+    ):
+        code = first.format(what=what)
+        times = [
+            float(subprocess.run([sys.executable, "-c", code], capture_output=True, text=True, check=True).stdout)
+            for _ in range(args.repeat)
+        ]
+        describe(label, times, "us", 1e6)
+    describe("Controller(config), warm", sample(lambda: eft.Controller(cfg), args.repeat), "us", 1e6)
+    describe(
+        "Stepper(config, record=El Centro), warm (computes the expected response)",
+        sample(lambda: eft.Stepper(cfg, record=rec), args.repeat), "ms", 1e3,
+    )
+
+    # 4. MCAP read-back of one 10 s run: eft.read_mcap (every topic, Rust) against the
+    # mcap package decoding one topic in Python.
+    import struct
+    import tempfile
+
+    from mcap.reader import make_reader
+
+    with tempfile.TemporaryDirectory() as tmp:
+        path = pathlib.Path(tmp) / "ten.mcap"
+        eft.run(rec.segment(0.0, 10.0), cfg).to_mcap(path)
+
+        def generic() -> None:
+            with open(path, "rb") as f:
+                for _, _, m in make_reader(f).iter_messages(topics=["/run/actuator0"]):
+                    struct.unpack_from("<9d", m.data, 4)
+
+        describe("eft.read_mcap, 10 s run, every topic", sample(lambda: eft.read_mcap(path), args.repeat), "ms", 1e3)
+        describe("mcap reader + struct, 10 s run, one topic", sample(generic, max(3, args.repeat // 4)), "ms", 1e3)
     return 0
 
 

@@ -123,3 +123,23 @@ def test_reprs_read_as_python():
         'prediction="none", feedforward=False'
     )
     assert float(cf.removesuffix(" V/N)")) == c["cf_v_per_n"]
+
+
+def test_a_building_of_the_wrong_shape_is_refused_when_set_and_changed_with_update():
+    cfg = eft.Config()  # the paper's SDOF
+    before = cfg.copy()
+    with pytest.raises(eft.ConfigError, match="story_stiffness_n_per_m.*1 entries for 3 masses.*update"):
+        cfg["specimen.masses_kg"] = [2000.0, 2000.0, 2000.0]
+    assert cfg == before
+    cfg.update(
+        {
+            "specimen.masses_kg": [2000.0, 2000.0, 2000.0],
+            "specimen.story_stiffness_n_per_m": [6e6, 5e6, 4e6],
+            "specimen.story_damping_n_s_per_m": [5e3, 4e3, 3e3],
+        }
+    )
+    assert cfg.masses == 3
+    cfg.validate()
+    with pytest.raises(eft.ConfigError, match="story_damping_n_s_per_m.*2 entries for 3 masses"):
+        cfg.update({"specimen.story_damping_n_s_per_m": [1.0, 2.0]})
+    assert cfg["specimen.story_damping_n_s_per_m"] == [5e3, 4e3, 3e3]

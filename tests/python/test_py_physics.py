@@ -131,10 +131,14 @@ def test_tracking_metrics_stop_at_the_trip_and_post_trip_peaks_are_apart():
     are numpy's over the samples before the first tripped one, the post-trip peaks numpy's
     over the rest, and the relief valves (1.1 ps) hold the force near 1.1 A ps."""
     cfg = eft.Config()
-    cfg["specimen.preset"] = "custom"
-    cfg["specimen.masses_kg"] = [M, M, M]
-    cfg["specimen.story_stiffness_n_per_m"] = [K, K, K]
-    cfg["specimen.story_damping_n_s_per_m"] = [C, C, C]
+    cfg.update(
+        {
+            "specimen.preset": "custom",
+            "specimen.masses_kg": [M, M, M],
+            "specimen.story_stiffness_n_per_m": [K, K, K],
+            "specimen.story_damping_n_s_per_m": [C, C, C],
+        }
+    )
     cfg["controller.correction"] = "linear"
     res = eft.run(eft.Record.read(ELCENTRO).scale(3.0), cfg)
     cut = int(np.argmax(res.tripped))

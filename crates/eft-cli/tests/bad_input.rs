@@ -36,6 +36,14 @@ impl Row {
             .unwrap()
     }
 
+    /// `eft run --record records/elcentro.csv EXTRA..` in the row's directory.
+    fn elcentro_run(&self, extra: &[&str]) -> Output {
+        let rec = elcentro();
+        let mut args = vec!["run", "--record", &rec];
+        args.extend(extra);
+        self.eft(&args)
+    }
+
     /// `eft run --record REC EXTRA.. --out out.mcap --summary out.json`.
     fn run(&self, rec: &str, extra: &[&str]) -> Output {
         let mut args = vec!["run", "--record", rec];
@@ -574,13 +582,7 @@ fn r44_config_is_a_directory() {
 fn r45_unwritable_output_directory() {
     // sysfs refuses new files even to root; the check runs before the simulation.
     let row = Row::new();
-    let out = row.eft(&[
-        "run",
-        "--record",
-        &elcentro(),
-        "--out",
-        "/sys/eft-bad-input-r45.mcap",
-    ]);
+    let out = row.elcentro_run(&["--out", "/sys/eft-bad-input-r45.mcap"]);
     fails(
         &row,
         &out,
@@ -594,7 +596,7 @@ fn r45_unwritable_output_directory() {
 #[test]
 fn r46_missing_output_directory() {
     let row = Row::new();
-    let out = row.eft(&["run", "--record", &elcentro(), "--out", "nodir/out.mcap"]);
+    let out = row.elcentro_run(&["--out", "nodir/out.mcap"]);
     fails(&row, &out, 2, &["nodir/out.mcap", "No such file"], &[]);
     assert!(out.stdout.is_empty(), "the run started");
 }
@@ -642,16 +644,7 @@ fn r49_output_is_a_directory() {
 #[test]
 fn r50_disk_full_mcap() {
     let row = Row::new();
-    let out = row.eft(&[
-        "run",
-        "--record",
-        &elcentro(),
-        "--to",
-        "0.2",
-        "--out",
-        "/dev/full",
-        "--force",
-    ]);
+    let out = row.elcentro_run(&["--to", "0.2", "--out", "/dev/full", "--force"]);
     fails(
         &row,
         &out,
@@ -664,10 +657,7 @@ fn r50_disk_full_mcap() {
 #[test]
 fn r51_disk_full_summary() {
     let row = Row::new();
-    let out = row.eft(&[
-        "run",
-        "--record",
-        &elcentro(),
+    let out = row.elcentro_run(&[
         "--to",
         "0.2",
         "--no-mcap",
@@ -688,15 +678,7 @@ fn r51_disk_full_summary() {
 fn r52_device_output_without_force_is_still_written_in_place() {
     // A device is not a file that --force protects: /dev/full fails as a full disk.
     let row = Row::new();
-    let out = row.eft(&[
-        "run",
-        "--record",
-        &elcentro(),
-        "--to",
-        "0.2",
-        "--out",
-        "/dev/full",
-    ]);
+    let out = row.elcentro_run(&["--to", "0.2", "--out", "/dev/full"]);
     fails(
         &row,
         &out,
@@ -910,17 +892,7 @@ fn r68_a_failing_output_leaves_none_of_the_others() {
     // The MCAP target is a full device: the summary, written in place before this round,
     // must not be committed either.
     let row = Row::new();
-    let out = row.eft(&[
-        "run",
-        "--record",
-        &elcentro(),
-        "--to",
-        "2",
-        "--summary",
-        "s.json",
-        "--out",
-        "/dev/full",
-    ]);
+    let out = row.elcentro_run(&["--to", "2", "--summary", "s.json", "--out", "/dev/full"]);
     fails(&row, &out, 4, &["/dev/full", "No space left"], &[]);
 }
 
@@ -1159,16 +1131,7 @@ fn r73_a_missing_directory_for_a_second_output_leaves_the_first_unwritten() {
 #[test]
 fn r74_a_report_over_its_own_input_is_refused() {
     let row = Row::new();
-    let made = row.eft(&[
-        "run",
-        "--record",
-        &elcentro(),
-        "--to",
-        "1",
-        "--single",
-        "--out",
-        "in.mcap",
-    ]);
+    let made = row.elcentro_run(&["--to", "1", "--single", "--out", "in.mcap"]);
     assert!(made.status.success(), "{}", stderr(&made));
     let before = std::fs::read(row.path().join("in.mcap")).unwrap();
     let out = row.eft(&["report", "in.mcap", "--out", "in.mcap", "--force"]);
@@ -1518,15 +1481,7 @@ fn r83_a_csv_clock_far_from_zero_and_a_segment_past_the_end_read_as_given() {
     let text = String::from_utf8_lossy(&out.stdout);
     assert!(text.contains("500 samples"), "{text}");
     assert!(text.contains("re-based to 0"), "{text}");
-    let out = row.eft(&[
-        "run",
-        "--record",
-        &elcentro(),
-        "--to",
-        "1000",
-        "--single",
-        "--no-mcap",
-    ]);
+    let out = row.elcentro_run(&["--to", "1000", "--single", "--no-mcap"]);
     assert!(out.status.success(), "{}", stderr(&out));
     let text = String::from_utf8_lossy(&out.stdout);
     assert!(text.contains("segment 0.000-31.180 s"), "{text}");
@@ -1560,10 +1515,7 @@ const THREE_STORIES: &str = "[specimen]\npreset = \"custom\"\nmasses_kg = [7940.
 
 fn tripped_summary(row: &Row, extra: &str) -> serde_json::Value {
     let c = row.write("c.toml", format!("{THREE_STORIES}{extra}"));
-    let out = row.eft(&[
-        "run",
-        "--record",
-        &elcentro(),
+    let out = row.elcentro_run(&[
         "--scale",
         "3",
         "--config",
@@ -1634,16 +1586,7 @@ fn r87_a_length_prefix_past_its_record_is_refused_without_allocating_it() {
     // Found by fuzz/fuzz_targets/mcap.rs: mcap 0.26 reserved a string's length before
     // checking it, so a 20 kB file with one corrupt prefix asked for 2.5 GB.
     let row = Row::new();
-    let made = row.eft(&[
-        "run",
-        "--record",
-        &elcentro(),
-        "--to",
-        "0.2",
-        "--single",
-        "--out",
-        "a.mcap",
-    ]);
+    let made = row.elcentro_run(&["--to", "0.2", "--single", "--out", "a.mcap"]);
     assert!(made.status.success(), "{}", stderr(&made));
     let mut bytes = std::fs::read(row.path().join("a.mcap")).unwrap();
     // The `eft.record` metadata record's name: a u32 length of 10, then the name.

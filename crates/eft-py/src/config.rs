@@ -40,6 +40,35 @@ fn to_toml_value(obj: &Bound<'_, PyAny>) -> PyResult<toml::Value> {
         .map_err(|e| pyo3::exceptions::PyTypeError::new_err(e.to_string()))
 }
 
+impl PyConfig {
+    /// Set one key, checking its own value only.
+    fn set_unchecked(&mut self, key: &str, value: &Bound<'_, PyAny>) -> PyResult<()> {
+        guard(|| {
+            if !self.inner.has_key(key) {
+                return Err(unknown_key_err(key));
+            }
+            let value = to_toml_value(value)?;
+            self.inner.set(key, value).map_err(lab_err)
+        })
+    }
+
+    /// The building's shape: one story stiffness and damping per mass.
+    fn check_shape(&self) -> PyResult<()> {
+        self.inner.specimen.check_counts().map_err(|e| {
+            lab_err(match e {
+                LabError::Field { key, message } => LabError::Field {
+                    key,
+                    message: format!(
+                        "{message}: set specimen.masses_kg, story_stiffness_n_per_m and \
+                         story_damping_n_s_per_m together with Config.update"
+                    ),
+                },
+                e => e,
+            })
+        })
+    }
+}
+
 #[pymethods]
 impl PyConfig {
     /// The built-in default configuration (what `eft run` uses without --config).
@@ -141,16 +170,17 @@ impl PyConfig {
         })
     }
 
-    /// Set one key (a dotted name); the value is checked at once. Raises
-    /// `UnknownKeyError` for a key that does not exist, `ConfigError` for a bad value.
+    /// Set one key (a dotted name); the value is checked at once, and so is the
+    /// building's shape (one story stiffness and damping per mass: change the mass count
+    /// with `update`, which sets the keys together). Raises `UnknownKeyError` for a key
+    /// that does not exist, `ConfigError` for a bad value; the configuration is then
+    /// unchanged.
     fn __setitem__(&mut self, key: &str, value: &Bound<'_, PyAny>) -> PyResult<()> {
-        guard(|| {
-            if !self.inner.has_key(key) {
-                return Err(unknown_key_err(key));
-            }
-            let value = to_toml_value(value)?;
-            self.inner.set(key, value).map_err(lab_err)
-        })
+        let mut next = self.clone();
+        next.set_unchecked(key, value)?;
+        next.check_shape()?;
+        *self = next;
+        Ok(())
     }
 
     /// Keys cannot be removed (every key has a value); raises `TypeError`, or
@@ -218,8 +248,9 @@ impl PyConfig {
         }
         let mut next = self.clone();
         for (k, v) in &pairs {
-            next.__setitem__(k, v)?;
+            next.set_unchecked(k, v)?;
         }
+        next.check_shape()?;
         *self = next;
         Ok(())
     }

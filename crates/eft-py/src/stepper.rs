@@ -429,9 +429,12 @@ fn ground_of(obj: &Bound<'_, PyAny>, n: usize, what: &str) -> PyResult<Vec<f64>>
             "{what}: expected a float or a sequence of {n} floats"
         ))
     };
-    // numpy values are read as arrays: converting a one-element array to a float is
-    // deprecated in numpy.
-    let v: Vec<f64> = if obj.hasattr("ndim")? {
+    // A float (numpy's float64 is one) first: `hasattr` on a float raises and catches an
+    // AttributeError, which cost a microsecond per `step`. Other numpy values are read
+    // as arrays: converting a one-element array to a float is deprecated in numpy.
+    let v: Vec<f64> = if obj.is_instance_of::<pyo3::types::PyFloat>() {
+        vec![obj.extract::<f64>().map_err(|_| expected())?; n]
+    } else if obj.hasattr("ndim")? {
         let ndim: usize = obj.getattr("ndim")?.extract()?;
         if ndim == 0 {
             vec![

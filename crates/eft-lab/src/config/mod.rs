@@ -72,6 +72,30 @@ impl Default for SpecimenConfig {
 }
 
 impl SpecimenConfig {
+    /// One story stiffness and one story damping per mass, or the key that has another
+    /// count: the shape of the building, checked before anything is built from it.
+    pub fn check_counts(&self) -> Result<(), LabError> {
+        let n = self.masses_kg.len();
+        for (key, len) in [
+            (
+                "specimen.story_stiffness_n_per_m",
+                self.story_stiffness_n_per_m.len(),
+            ),
+            (
+                "specimen.story_damping_n_s_per_m",
+                self.story_damping_n_s_per_m.len(),
+            ),
+        ] {
+            if len != n {
+                return Err(LabError::field(
+                    key,
+                    format!("has {len} entries for {n} masses"),
+                ));
+            }
+        }
+        Ok(())
+    }
+
     /// The paper's specimen (Table 1).
     pub fn paper() -> Self {
         SpecimenConfig {
@@ -783,23 +807,7 @@ impl LabConfig {
                 "dispatch for {N} masses got {n}"
             )));
         }
-        for (key, len) in [
-            (
-                "specimen.story_stiffness_n_per_m",
-                s.story_stiffness_n_per_m.len(),
-            ),
-            (
-                "specimen.story_damping_n_s_per_m",
-                s.story_damping_n_s_per_m.len(),
-            ),
-        ] {
-            if len != n {
-                return Err(LabError::field(
-                    key,
-                    format!("has {len} entries for {n} masses"),
-                ));
-            }
-        }
+        s.check_counts()?;
         let mut structure = eft_core::Structure::<N>::uniform(1.0, 1.0, 0.0);
         for i in 0..N {
             structure.mass[i] = s.masses_kg[i];
