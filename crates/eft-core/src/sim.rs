@@ -991,19 +991,7 @@ impl<const N: usize, C: Command<N>, S: PropagatorStore<N>> Simulation<N, C, S> {
         }
         let safe = self.trip.is_some();
         if let Some(trip) = self.trip {
-            if trip.time == t {
-                // Tripped at this sample: every actuator's drive is now known.
-                self.trip_volts = out.drive_volts;
-            }
-            let share = self.shutdown.remaining(t - trip.time);
-            out.tripped = true;
-            for i in 0..N {
-                held[i] = share * self.trip_volts[i];
-                out.drive_volts[i] = held[i];
-                let (alpha, q) = self.model.k.hyd.valve(i, held[i], s.p[i]);
-                out.spool[i] = alpha;
-                out.flow[i] = q;
-            }
+            self.shut_down(trip, t, &s, &mut held, &mut out);
         }
         self.advance(t, cmd, &held, safe);
         self.steps += 1;
@@ -1056,6 +1044,34 @@ impl<const N: usize, C: Command<N>, S: PropagatorStore<N>> Simulation<N, C, S> {
             ..ControllerInput::default()
         }
         .looking_ahead(window, i)
+    }
+
+    /// After a trip: the drive of every valve at `t` under the shutdown (closed at once, or
+    /// ramped from its value at the trip), into `held` and the sample. Off the tracking
+    /// path, and kept out of `step` so its code does not grow the period's loop.
+    #[cold]
+    #[inline(never)]
+    fn shut_down(
+        &mut self,
+        trip: Trip,
+        t: f64,
+        s: &PlantState<N>,
+        held: &mut [f64; N],
+        out: &mut Sample<N>,
+    ) {
+        if trip.time == t {
+            // Tripped at this sample: every actuator's drive is now known.
+            self.trip_volts = out.drive_volts;
+        }
+        let share = self.shutdown.remaining(t - trip.time);
+        out.tripped = true;
+        for i in 0..N {
+            held[i] = share * self.trip_volts[i];
+            out.drive_volts[i] = held[i];
+            let (alpha, q) = self.model.k.hyd.valve(i, held[i], s.p[i]);
+            out.spool[i] = alpha;
+            out.flow[i] = q;
+        }
     }
 
     /// Integrate the plant over one controller period with `held` volts.

@@ -185,6 +185,11 @@ fn fft_correlation(m: &[f64], t: &[f64], max_lag: usize) -> Vec<(i64, f64)> {
 
 /// Ratio of the Fourier amplitudes of `measured` and `target` over the DFT bins in
 /// `[f_lo, f_hi]` Hz: sqrt(sum |M(f)|^2 / sum |T(f)|^2). 1 means the band is delivered.
+///
+/// Both spectra come from one complex FFT of `measured + i target` (O(n log n), whatever
+/// the band's width: the band holds `0.2 fn n dt` bins, so bin by bin the cost grew with
+/// the square of the record's length). rustfft's scalar planner, not its SIMD one, so the
+/// sums are the same on every x86-64 machine.
 pub fn band_amplitude_ratio(
     measured: &[f64],
     target: &[f64],
@@ -192,37 +197,29 @@ pub fn band_amplitude_ratio(
     f_lo: f64,
     f_hi: f64,
 ) -> f64 {
+    use rustfft::FftPlannerScalar;
+    use rustfft::num_complex::Complex64;
     let n = measured.len().min(target.len());
     if n < 2 {
         return f64::NAN;
     }
     let df = 1.0 / (n as f64 * dt);
     let (k0, k1) = ((f_lo / df).ceil() as usize, (f_hi / df).floor() as usize);
+    let lo = k0.max(1);
+    // Bins above n/2 mirror those below; the band never reaches them in practice.
+    let hi = k1.max(lo).min(n / 2);
+    let mut z: Vec<Complex64> = measured[..n]
+        .iter()
+        .zip(&target[..n])
+        .map(|(&m, &t)| Complex64::new(m, t))
+        .collect();
+    FftPlannerScalar::new().plan_fft_forward(n).process(&mut z);
+    // For real m and t: M_k = (Z_k + conj Z_{n-k}) / 2, T_k = (Z_k - conj Z_{n-k}) / 2i.
     let (mut em, mut et) = (0.0, 0.0);
-    for k in k0.max(1)..=k1.max(k0.max(1)) {
-        let (m, t) = (dft_bin(&measured[..n], k), dft_bin(&target[..n], k));
-        em += m.0 * m.0 + m.1 * m.1;
-        et += t.0 * t.0 + t.1 * t.1;
+    for k in lo..=hi {
+        let (zk, zn) = (z[k], z[(n - k) % n].conj());
+        em += ((zk + zn) * 0.5).norm_sqr();
+        et += ((zk - zn) * 0.5).norm_sqr();
     }
     if et > 0.0 { (em / et).sqrt() } else { f64::NAN }
-}
-
-/// DFT coefficient `k` of `x` by a rotating phasor, re-anchored every 1024 samples so the
-/// rounding of the rotation does not accumulate.
-fn dft_bin(x: &[f64], k: usize) -> (f64, f64) {
-    let n = x.len();
-    let w = -2.0 * std::f64::consts::PI * k as f64 / n as f64;
-    let (s1, c1) = w.sin_cos();
-    let (mut re, mut im) = (0.0, 0.0);
-    let (mut pr, mut pi) = (1.0, 0.0);
-    for (i, xi) in x.iter().enumerate() {
-        if i % 1024 == 0 {
-            let (s, c) = (w * i as f64).sin_cos();
-            (pr, pi) = (c, s);
-        }
-        re += xi * pr;
-        im += xi * pi;
-        (pr, pi) = (pr * c1 - pi * s1, pr * s1 + pi * c1);
-    }
-    (re, im)
 }

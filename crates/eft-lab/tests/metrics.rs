@@ -1,6 +1,7 @@
-//! The real-time hybrid simulation benchmark's J1-J3 on small examples computed by hand.
+//! The real-time hybrid simulation benchmark's J1-J3 on small examples computed by hand, and the
+//! band amplitude ratio against its definition, bin by bin.
 
-use eft_lab::metrics::{RthsCriteria, rths_criteria, tracking};
+use eft_lab::metrics::{RthsCriteria, band_amplitude_ratio, rths_criteria, tracking};
 
 #[test]
 fn delayed_pulse_gives_one_sample_of_j1_and_hand_computed_j2_j3() {
@@ -93,5 +94,55 @@ fn long_signals_take_the_fft_path_and_find_the_same_lag_as_the_direct_scan() {
         let found = eft_lab::metrics::delay_samples(&measured, &target, 600);
         assert_eq!(found, delay, "delay {delay}");
         assert_eq!(found, scan(&measured, &target, 600), "delay {delay}");
+    }
+}
+
+/// `sqrt(sum |X_k|^2)` over bins `lo..=hi`, each bin summed directly: the definition.
+fn band_energy(x: &[f64], lo: usize, hi: usize) -> f64 {
+    let n = x.len() as f64;
+    let mut e = 0.0;
+    for k in lo..=hi {
+        let (mut re, mut im) = (0.0, 0.0);
+        for (i, v) in x.iter().enumerate() {
+            let w = -2.0 * std::f64::consts::PI * (k * i) as f64 / n;
+            re += v * w.cos();
+            im += v * w.sin();
+        }
+        e += re * re + im * im;
+    }
+    e.sqrt()
+}
+
+#[test]
+fn the_band_ratio_is_the_ratio_of_the_band_amplitudes() {
+    // 6 Hz on a bin of a 5 s record at 200 Hz (df = 0.2 Hz), 2 Hz and 15 Hz outside the
+    // band, and an odd length (a Bluestein FFT) for the second case.
+    let dt = 1.0 / 200.0;
+    for n in [1000usize, 1001] {
+        let t: Vec<f64> = (0..n).map(|i| i as f64 * dt).collect();
+        let s = |f: f64, a: f64| -> Vec<f64> {
+            t.iter()
+                .map(|t| a * (2.0 * std::f64::consts::PI * f * t).sin())
+                .collect()
+        };
+        let target: Vec<f64> = s(6.0, 1.0)
+            .iter()
+            .zip(s(2.0, 3.0))
+            .map(|(a, b)| a + b)
+            .collect();
+        let measured: Vec<f64> = s(6.0, 0.4)
+            .iter()
+            .zip(s(15.0, 2.0))
+            .map(|(a, b)| a + b)
+            .collect();
+        let got = band_amplitude_ratio(&measured, &target, dt, 5.4, 6.6);
+        let df = 1.0 / (n as f64 * dt);
+        let (lo, hi) = ((5.4 / df).ceil() as usize, (6.6 / df).floor() as usize);
+        let want = band_energy(&measured, lo, hi) / band_energy(&target, lo, hi);
+        assert!((got - want).abs() <= 1e-12 * want, "n {n}: {got} vs {want}");
+        if n == 1000 {
+            // On a bin, the band holds the 6 Hz line only: the amplitude ratio 0.4.
+            assert!((got - 0.4).abs() < 1e-12, "{got}");
+        }
     }
 }
