@@ -14,18 +14,8 @@ use eft_core::{ControllerInput, Field};
 use eft_lab::config::{LabConfig, PredictionChoice};
 use eft_lab::setup::Setup;
 
-/// Memory for one object, aligned as generously as any object here needs.
-#[repr(C, align(64))]
-struct Memory([u8; 1 << 16]);
-
-impl Memory {
-    fn new() -> Box<Self> {
-        Box::new(Memory([0; 1 << 16]))
-    }
-    fn ptr(&mut self) -> *mut core::ffi::c_void {
-        self.0.as_mut_ptr().cast()
-    }
-}
+mod common;
+use common::Memory;
 
 fn default_params() -> EftControllerParams {
     let mut p = MaybeUninit::uninit();

@@ -10,18 +10,8 @@ use std::ptr::{null, null_mut};
 
 use eft::*;
 
-/// Memory for one simulation, aligned as generously as it needs.
-#[repr(C, align(64))]
-struct Memory([u8; 1 << 16]);
-
-impl Memory {
-    fn new() -> Box<Self> {
-        Box::new(Memory([0; 1 << 16]))
-    }
-    fn ptr(&mut self) -> *mut core::ffi::c_void {
-        self.0.as_mut_ptr().cast()
-    }
-}
+mod common;
+use common::Memory;
 
 /// The paper's specimen (Table 1): m, k, c.
 const MASS: f64 = 7940.0;
