@@ -1,80 +1,18 @@
 //! The closed-loop SDOF simulation: `eft_sim_*`.
 
-use core::cell::Cell;
 use core::ffi::c_void;
 
-use eft_core::{Command, CommandSample, DELAY_CAPACITY, Dense, Error, Field, Simulation};
+use eft_core::{Dense, Error, Field, STREAM_CAPACITY, Simulation, StreamedGround};
 
 use crate::convert;
 use crate::types::*;
 use crate::{fits, guard, report};
 
-/// Most ground samples one step reads: the period's start and end, and the window of the
-/// longest computation delay.
-const STREAM_CAPACITY: usize = DELAY_CAPACITY + 2;
-
-/// The ground acceleration a C caller hands over each period: samples at `t0 + j T`,
-/// linear between them and extrapolated linearly past the last, `f_cmd = -m ag` on the
-/// command mass. The same law as the Python stepper's streamed command, so both front ends
-/// see the same command from the same samples. The samples sit in `Cell`s because the core
-/// samples a command through `&self`; the step writes them before the core reads them.
-#[derive(Debug)]
-pub(crate) struct Stream<const N: usize> {
-    mass: [f64; N],
-    period: f64,
-    t0: Cell<f64>,
-    len: Cell<usize>,
-    ahead: [Cell<[f64; N]>; STREAM_CAPACITY],
-}
-
-impl<const N: usize> Stream<N> {
-    fn new(mass: [f64; N], period: f64) -> Self {
-        Stream {
-            mass,
-            period,
-            t0: Cell::new(0.0),
-            len: Cell::new(0),
-            ahead: core::array::from_fn(|_| Cell::new([0.0; N])),
-        }
-    }
-}
-
-impl<const N: usize> Command<N> for Stream<N> {
-    #[inline]
-    fn sample(&self, t: f64) -> CommandSample<N> {
-        let theta = (t - self.t0.get()) / self.period;
-        // The segment holding t, or the last one to extrapolate.
-        let last = self.len.get().saturating_sub(2);
-        let k = if theta > 0.0 {
-            (theta as usize).min(last)
-        } else {
-            0
-        };
-        let at = |j: usize| self.ahead.get(j).map_or([0.0; N], Cell::get);
-        let (a0, a1) = (at(k), at(k + 1));
-        let frac = theta - k as f64;
-        let mut s = CommandSample::ZERO;
-        for i in 0..N {
-            let ag = a0[i] + frac * (a1[i] - a0[i]);
-            let dag = (a1[i] - a0[i]) / self.period;
-            s.force[i] = -self.mass[i] * ag;
-            s.force_rate[i] = -self.mass[i] * dag;
-        }
-        s
-    }
-
-    fn has_expected_response(&self) -> bool {
-        // The expected response is computed from the whole record before the test; a
-        // streamed command has none, so the core refuses the precorrected velocity source.
-        false
-    }
-}
-
 /// An SDOF simulation in caller memory (opaque to C: `eft_sim_size` bytes, aligned to
 /// `eft_sim_align`). It holds no resource: there is no destroy call.
 #[derive(Debug)]
 pub struct EftSim {
-    inner: Simulation<1, Stream<1>, Dense<1>>,
+    inner: Simulation<1, StreamedGround<1>, Dense<1>>,
     /// Ground samples each step needs.
     needed: usize,
     /// The details of the last failed step (`EFT_OK` when none failed).
@@ -181,7 +119,7 @@ fn build(p: &EftSimParams) -> Result<EftSim, EftError> {
         }));
     }
     let period = 1.0 / config.clock.rate;
-    let inner = Simulation::with_store(&config, Stream::new([command_mass], period))
+    let inner = Simulation::with_store(&config, StreamedGround::new([command_mass], period, false))
         .map_err(convert::core_error)?;
     // The window's end is a whole number of periods after the sample: samples 0 to that
     // number, and at least the period's end.
@@ -258,12 +196,8 @@ pub unsafe extern "C" fn eft_sim_step(
             s.last_error = EftError::named(EFT_ERR_BAD_INPUT, EFT_FIELD_RECORD, j, ground[j]);
             return EFT_ERR_BAD_INPUT;
         }
-        let command = s.inner.command();
-        for (cell, &a) in command.ahead.iter().zip(ground) {
-            cell.set([a]);
-        }
-        command.len.set(used);
-        command.t0.set(s.inner.time());
+        let t0 = s.inner.time();
+        s.inner.command().hand(t0, ground.iter().map(|&a| [a]));
         match s.inner.step() {
             Ok(o) => {
                 let out = EftSample {

@@ -1,5 +1,7 @@
 //! Command sources: what the actuators are told to apply, known before the test.
 
+use core::cell::Cell;
+
 use crate::error::{Error, Field};
 use crate::math::{cos, sin};
 
@@ -258,5 +260,85 @@ impl<const N: usize> Command<N> for SineForce<N> {
 
     fn has_expected_response(&self) -> bool {
         false
+    }
+}
+
+/// Most ground samples a [`StreamedGround`] holds: the period's start and end, and the
+/// window of the longest computation delay.
+pub const STREAM_CAPACITY: usize = crate::sensors::DELAY_CAPACITY + 2;
+
+/// Ground acceleration handed over one controller period at a time, by a loop that does
+/// not know the record ahead (the C ABI's caller, the Python stepper): the samples at
+/// `t0, t0 + T, t0 + 2 T, ..` (at least the period's start and end; more feed the
+/// feedforward's look-ahead), linear between them like a record and extrapolated linearly
+/// past the last; `f_cmd_i = -m_i ag_i` on the controller's assumed masses. The samples sit
+/// in `Cell`s because the core samples a command through `&self`: the loop hands them over
+/// with [`StreamedGround::hand`] before each step.
+#[derive(Debug)]
+pub struct StreamedGround<const N: usize> {
+    mass: [f64; N],
+    period: f64,
+    t0: Cell<f64>,
+    len: Cell<usize>,
+    ahead: [Cell<[f64; N]>; STREAM_CAPACITY],
+    caller_supplies_expected: bool,
+}
+
+impl<const N: usize> StreamedGround<N> {
+    /// No samples yet, for the masses `mass` (kg) at controller period `period` (s).
+    /// `caller_supplies_expected`: the caller hands the expected response to the
+    /// controller itself (the controller alone), so the precorrected velocity source is
+    /// allowed; a simulation driven by this command has none.
+    pub fn new(mass: [f64; N], period: f64, caller_supplies_expected: bool) -> Self {
+        StreamedGround {
+            mass,
+            period,
+            t0: Cell::new(0.0),
+            len: Cell::new(0),
+            ahead: core::array::from_fn(|_| Cell::new([0.0; N])),
+            caller_supplies_expected,
+        }
+    }
+
+    /// Hand over the samples from time `t0` on, one per controller period; keeps at most
+    /// [`STREAM_CAPACITY`] (no window reads further) and returns how many it kept.
+    pub fn hand(&self, t0: f64, samples: impl IntoIterator<Item = [f64; N]>) -> usize {
+        let mut used = 0;
+        for (cell, a) in self.ahead.iter().zip(samples) {
+            cell.set(a);
+            used += 1;
+        }
+        self.len.set(used);
+        self.t0.set(t0);
+        used
+    }
+}
+
+impl<const N: usize> Command<N> for StreamedGround<N> {
+    #[inline]
+    fn sample(&self, t: f64) -> CommandSample<N> {
+        let theta = (t - self.t0.get()) / self.period;
+        // The segment holding t, or the last one to extrapolate.
+        let last = self.len.get().saturating_sub(2);
+        let k = if theta > 0.0 {
+            (theta as usize).min(last)
+        } else {
+            0
+        };
+        let at = |j: usize| self.ahead.get(j).map_or([0.0; N], Cell::get);
+        let (a0, a1) = (at(k), at(k + 1));
+        let frac = theta - k as f64;
+        let mut s = CommandSample::ZERO;
+        for i in 0..N {
+            let ag = a0[i] + frac * (a1[i] - a0[i]);
+            let dag = (a1[i] - a0[i]) / self.period;
+            s.force[i] = -self.mass[i] * ag;
+            s.force_rate[i] = -self.mass[i] * dag;
+        }
+        s
+    }
+
+    fn has_expected_response(&self) -> bool {
+        self.caller_supplies_expected
     }
 }

@@ -34,7 +34,8 @@ pub mod structure;
 
 pub use choice::Choice;
 pub use command::{
-    Command, CommandSample, ExpectedResponse, GroundMotion, Record, Signal, SineForce,
+    Command, CommandSample, ExpectedResponse, GroundMotion, Record, STREAM_CAPACITY, Signal,
+    SineForce, StreamedGround,
 };
 pub use compensation::{Lead, MassModel, Prediction};
 pub use controller::{

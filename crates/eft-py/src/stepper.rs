@@ -6,7 +6,6 @@
 //! (time, then each per-actuator field for actuators 0..N) so the Python side never needs
 //! to know N at compile time.
 
-use std::cell::{Cell, RefCell};
 use std::sync::Mutex;
 
 use numpy::{PyArray1, PyArray2, PyArrayDyn, PyArrayMethods, PyUntypedArrayMethods};
@@ -30,54 +29,6 @@ pub(crate) fn step_fields() -> impl Iterator<Item = &'static str> {
     std::iter::once("time")
         .chain(SAMPLE_FIELDS)
         .chain(std::iter::once("tripped"))
-}
-
-/// The ground acceleration handed over by Python, one controller period at a time: the
-/// samples `ahead` at `t0, t0 + T, t0 + 2 T, ..` (at least two: the period's start and
-/// end; more when Python handed more, which the feedforward's look-ahead reads), linear
-/// between them like a record and extrapolated linearly past the last;
-/// `f_cmd_i = -m_i ag_i` on the controller's assumed masses (every `ag_i` equal when
-/// Python passes one ground acceleration).
-#[derive(Debug)]
-struct StreamCommand<const N: usize> {
-    mass: [f64; N],
-    period: f64,
-    t0: Cell<f64>,
-    ahead: RefCell<Vec<[f64; N]>>,
-    /// Set only for `Controller`, whose caller hands the expected response to `update`
-    /// itself, so the precorrected velocity source is allowed there.
-    caller_supplies_expected: bool,
-}
-
-impl<const N: usize> Command<N> for StreamCommand<N> {
-    fn sample(&self, t: f64) -> CommandSample<N> {
-        let ahead = self.ahead.borrow();
-        let theta = (t - self.t0.get()) / self.period;
-        // The segment holding t, or the last one to extrapolate.
-        let last = ahead.len().saturating_sub(2);
-        let k = if theta > 0.0 {
-            (theta as usize).min(last)
-        } else {
-            0
-        };
-        let (a0, a1) = match (ahead.get(k), ahead.get(k + 1)) {
-            (Some(a), Some(b)) => (*a, *b),
-            _ => ([0.0; N], [0.0; N]),
-        };
-        let frac = theta - k as f64;
-        let mut s = CommandSample::ZERO;
-        for i in 0..N {
-            let ag = a0[i] + frac * (a1[i] - a0[i]);
-            let dag = (a1[i] - a0[i]) / self.period;
-            s.force[i] = -self.mass[i] * ag;
-            s.force_rate[i] = -self.mass[i] * dag;
-        }
-        s
-    }
-
-    fn has_expected_response(&self) -> bool {
-        self.caller_supplies_expected
-    }
 }
 
 /// A whole record known at construction, with the expected (base-excited) response
@@ -126,7 +77,8 @@ impl<const N: usize> Command<N> for RecordCommand<N> {
 /// Where a stepping loop's command comes from.
 #[derive(Debug)]
 enum LoopCommand<const N: usize> {
-    Stream(StreamCommand<N>),
+    /// The ground acceleration handed over by Python, one controller period at a time.
+    Stream(eft_core::StreamedGround<N>),
     Record(RecordCommand<N>),
 }
 
@@ -170,15 +122,16 @@ trait Loop: Send {
 
 impl<const N: usize, S: eft_core::PropagatorStore<N>> Loop for Simulation<N, LoopCommand<N>, S> {
     fn step_row(&mut self, ground: Option<&[f64]>, row: &mut [f64]) -> Result<bool, LabError> {
+        let t0 = self.time();
         if let (LoopCommand::Stream(c), Some(samples)) = (self.command(), ground) {
-            let mut ahead = c.ahead.borrow_mut();
-            ahead.clear();
-            for chunk in samples.chunks_exact(N) {
-                let mut a = [0.0; N];
-                a.copy_from_slice(chunk);
-                ahead.push(a);
-            }
-            c.t0.set(self.time());
+            c.hand(
+                t0,
+                samples.chunks_exact(N).map(|chunk| {
+                    let mut a = [0.0; N];
+                    a.copy_from_slice(chunk);
+                    a
+                }),
+            );
         }
         let s: Sample<N> = self.step().map_err(LabError::core)?;
         eft_lab::sample_loop::write_row(&s, row);
@@ -233,13 +186,11 @@ fn build<const N: usize, S: eft_core::PropagatorStore<N>>(
     match source {
         Source::Stream { controller_only } => {
             let setup = Setup::<N>::without_record(config)?;
-            let command = LoopCommand::Stream(StreamCommand {
-                mass: setup.command_masses,
-                period: setup.period,
-                t0: Cell::new(0.0),
-                ahead: RefCell::new(Vec::with_capacity(eft_core::DELAY_CAPACITY + 2)),
-                caller_supplies_expected: controller_only,
-            });
+            let command = LoopCommand::Stream(eft_core::StreamedGround::new(
+                setup.command_masses,
+                setup.period,
+                controller_only,
+            ));
             Ok(Box::new(setup.simulation_with::<S, _>(command)?))
         }
         Source::Record(record) => {
