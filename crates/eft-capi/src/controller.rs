@@ -168,18 +168,25 @@ fn input(i: &EftControllerInput) -> Result<ControllerInput, usize> {
     if let Some(bad) = values.iter().position(|v| !v.is_finite()) {
         return Err(bad);
     }
-    Ok(ControllerInput {
-        force_cmd: i.force_cmd,
-        force_cmd_rate: i.force_cmd_rate,
-        expected_velocity: i.expected_velocity,
-        expected_acceleration: i.expected_acceleration,
-        force: i.force,
-        displacement: i.displacement,
-        velocity: i.velocity,
-        acceleration: i.acceleration,
-        window_force_cmd: i.window_force_cmd,
-        window_expected_velocity: i.window_expected_velocity,
-    })
+    Ok(ControllerInput::from(i))
+}
+
+/// The C input as the core's, field for field (no check: [`input`] checks).
+impl From<&EftControllerInput> for ControllerInput {
+    fn from(i: &EftControllerInput) -> Self {
+        ControllerInput {
+            force_cmd: i.force_cmd,
+            force_cmd_rate: i.force_cmd_rate,
+            expected_velocity: i.expected_velocity,
+            expected_acceleration: i.expected_acceleration,
+            force: i.force,
+            displacement: i.displacement,
+            velocity: i.velocity,
+            acceleration: i.acceleration,
+            window_force_cmd: i.window_force_cmd,
+            window_expected_velocity: i.window_expected_velocity,
+        }
+    }
 }
 
 /// One sample: the command and the measurements in `input`, the volts out (`drive_volts`

@@ -134,21 +134,6 @@ fn inputs(n: usize) -> Vec<EftControllerInput> {
         .collect()
 }
 
-fn core_input(i: &EftControllerInput) -> ControllerInput {
-    ControllerInput {
-        force_cmd: i.force_cmd,
-        force_cmd_rate: i.force_cmd_rate,
-        expected_velocity: i.expected_velocity,
-        expected_acceleration: i.expected_acceleration,
-        force: i.force,
-        displacement: i.displacement,
-        velocity: i.velocity,
-        acceleration: i.acceleration,
-        window_force_cmd: i.window_force_cmd,
-        window_expected_velocity: i.window_expected_velocity,
-    }
-}
-
 /// The C controller of `c` against the lab's controller of `lab` over 500 samples, bit for
 /// bit, then again after a reset.
 fn assert_same_volts(c: &EftControllerParams, lab: &LabConfig) {
@@ -162,7 +147,7 @@ fn assert_same_volts(c: &EftControllerParams, lab: &LabConfig) {
             let mut out = EftControllerOutput::default();
             // SAFETY: an initialised controller and valid pointers.
             assert_eq!(unsafe { eft_controller_update(ctrl, i, &mut out) }, EFT_OK);
-            let o = rust.update(&core_input(i));
+            let o = rust.update(&ControllerInput::from(i));
             for (ours, theirs) in [
                 (out.command_volts, o.command_volts),
                 (out.correction_volts, o.correction_volts),
