@@ -1,7 +1,7 @@
 """The bad-input catalogue (docs/bad-input.md) through the Python API: every record and
 configuration row raises its exception class with the file, line or key in the message,
 and never crashes the interpreter (a Rust panic would surface as eft.InternalError, which
-no row may raise). Row ids match the doc and crates/eft-cli/tests/bad_input.rs."""
+no row may raise). Row ids match the doc and crates/eft-cli/tests/integration/bad_input.rs."""
 
 import pathlib
 import re

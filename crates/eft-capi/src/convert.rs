@@ -494,7 +494,7 @@ pub(crate) fn sim_params_of(c: &Config<1>, command_mass: f64) -> EftSimParams {
 /// The default configuration: the paper's specimen, actuator and 90 gpm three-stage valve
 /// (linear flow), a digital controller at 4096 Hz with one period of delay and the linear
 /// correction, ideal sensors and physical interlocks. It is what `eft_lab`'s default
-/// configuration resolves to (`tests/controller.rs` compares the two field by field).
+/// configuration resolves to (`tests/integration/controller.rs` compares the two field by field).
 pub(crate) fn default_config() -> Config<1> {
     Config::paper(Valve::gpm90(FlowLaw::Linear), Correction::Linear)
 }

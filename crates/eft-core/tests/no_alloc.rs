@@ -1,4 +1,7 @@
 //! The step path never allocates: a counting global allocator around long runs.
+//!
+//! A test binary of its own, not a module of `integration/`: the global allocator is the
+//! whole binary's, and the other tests' threads would allocate inside its windows.
 #![allow(unsafe_code)]
 
 mod common;

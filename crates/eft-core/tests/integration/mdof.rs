@@ -1,7 +1,7 @@
 //! The N-mass shear building: natural frequencies against the closed form, and the MDOF
 //! assembly against the SDOF path.
 
-mod common;
+use crate::common;
 
 use eft_core::structure::uniform_building_frequency;
 use eft_core::{

@@ -1,7 +1,7 @@
 //! Hysteretic stories: the bilinear backbone and unloading, Bouc-Wen's limit, and EFT of a
 //! yielding specimen (the effective force does not depend on the structure's nonlinearity).
 
-mod common;
+use crate::common;
 
 use eft_core::{
     Config, Correction, FlowLaw, GroundMotion, Integrator, Limits, Record, StoryLaw, Timing, Valve,

@@ -1,7 +1,7 @@
 //! The expected (base-excited) response of the paper's specimen against the exact solution
 //! quoted in records/README.md, and RK4's order of convergence against a closed form.
 
-mod common;
+use crate::common;
 
 use eft_core::offline::expected_response;
 use eft_core::{Record, Structure};

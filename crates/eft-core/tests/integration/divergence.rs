@@ -2,7 +2,7 @@
 //! with `Error::Diverged`, in the first controller period it happens, even with the
 //! interlocks off; a run that only passes the physical limits goes on.
 
-mod common;
+use crate::common;
 
 use eft_core::{Config, Correction, Error, FlowLaw, GroundMotion, Limits, Record, StateVar, Valve};
 

@@ -1,7 +1,7 @@
 //! The nonlinear flow law (eq. 13) against the linear one (eq. 14), saturation, and
 //! finiteness for every input.
 
-mod common;
+use crate::common;
 
 use eft_core::hydraulics::{Hydraulics, signed_root};
 use eft_core::{

@@ -1,7 +1,7 @@
 //! After a trip the oil column is physical: cross-port relief valves bound the pressure,
 //! the low chamber cavitates past the supply pressure, and the drive can ramp down.
 
-mod common;
+use crate::common;
 
 use eft_core::integrate::RK4_CHECK_RADIUS;
 use eft_core::{

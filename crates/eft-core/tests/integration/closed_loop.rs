@@ -1,7 +1,7 @@
 //! The linear closed loop of the paper's SDOF against the analytic F/f_cmd of docs/model.md
 //! section 2, by steady-state sine runs with the analog controller.
 
-mod common;
+use crate::common;
 
 use eft_core::hydraulics::force_loop_pole;
 use eft_core::{Config, Correction, FlowLaw, Integrator, SineForce, Timing, Valve};

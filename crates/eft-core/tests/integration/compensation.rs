@@ -4,7 +4,7 @@
 //! alone against the simulated loop's controller, and the El Centro targets against the
 //! independently computed ideal response.
 
-mod common;
+use crate::common;
 
 use eft_core::Choice;
 use eft_core::{

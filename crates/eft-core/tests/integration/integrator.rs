@@ -1,6 +1,6 @@
 //! RK4's stability region, the step refusal, and the propagator against plain RK4.
 
-mod common;
+use crate::common;
 
 use eft_core::integrate::{RK4_CHECK_RADIUS, RK4_STABLE_RADIUS};
 use eft_core::{

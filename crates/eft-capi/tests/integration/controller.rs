@@ -14,7 +14,7 @@ use eft_core::{ControllerInput, Field};
 use eft_lab::config::{LabConfig, PredictionChoice};
 use eft_lab::setup::Setup;
 
-mod common;
+use crate::common;
 use common::Memory;
 
 fn default_params() -> EftControllerParams {

@@ -1,7 +1,7 @@
 //! The paper's precorrected command: the expected velocity computed before the test,
 //! applied in real time by the controller or baked into the command file.
 
-mod common;
+use crate::common;
 
 use eft_core::offline::{expected_response, precorrected_command};
 use eft_core::{

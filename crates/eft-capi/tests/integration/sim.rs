@@ -10,7 +10,7 @@ use std::ptr::{null, null_mut};
 
 use eft::*;
 
-mod common;
+use crate::common;
 use common::Memory;
 
 /// The paper's specimen (Table 1): m, k, c.

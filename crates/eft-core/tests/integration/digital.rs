@@ -1,7 +1,7 @@
 //! What a digital controller adds (docs/compensation.md): the held, delayed correction
 //! leaves a residual, and prediction and feedforward remove it.
 
-mod common;
+use crate::common;
 
 use eft_core::{Config, Correction, FlowLaw, GroundMotion, Record, Timing, Valve};
 

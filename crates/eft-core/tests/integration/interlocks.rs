@@ -1,7 +1,7 @@
 //! Every interlock trips within one controller period, names its limit, and closes the
 //! valves into a finite safe state.
 
-mod common;
+use crate::common;
 
 use eft_core::{
     Config, Correction, FlowLaw, GroundMotion, Limit, Limits, Record, Sample, Timing, Valve,
