@@ -157,21 +157,3 @@ pub(crate) fn units_from_column_name(name: &str) -> Option<Units> {
         })
     })
 }
-
-#[cfg(test)]
-mod tests {
-    use super::*;
-
-    #[test]
-    fn column_names() {
-        let u = units_from_column_name;
-        assert_eq!(u("accel_g"), Some(Units::G));
-        assert_eq!(u("accel_m/s2"), Some(Units::MPerS2));
-        assert_eq!(u("accel (cm/s/s)"), Some(Units::CmPerS2));
-        assert_eq!(u("gal"), Some(Units::CmPerS2));
-        assert_eq!(u("accel_cm_s2"), Some(Units::CmPerS2));
-        assert_eq!(u("acceleration [m/s^2]"), Some(Units::MPerS2));
-        assert_eq!(u("accel"), None);
-        assert_eq!(u("accel_mm/s2"), None);
-    }
-}

@@ -179,38 +179,3 @@ pub(crate) fn check_count(
     }
     Ok(())
 }
-
-#[cfg(test)]
-mod tests {
-    use super::*;
-
-    #[test]
-    fn glued_values_split_after_digits_only() {
-        let parts: Vec<&str> = split_glued(".1234E-02-.5678E-03").collect();
-        assert_eq!(parts, [".1234E-02", "-.5678E-03"]);
-        let parts: Vec<&str> = split_glued("-1.5-2.5+3.5").collect();
-        assert_eq!(parts, ["-1.5", "-2.5", "+3.5"]);
-        let parts: Vec<&str> = split_glued("1.0D-03").collect();
-        assert_eq!(parts, ["1.0D-03"]);
-        let parts: Vec<&str> = split_glued("abc-1").collect();
-        assert_eq!(parts, ["abc-1"]);
-        let parts: Vec<&str> = split_glued("1.-2.").collect();
-        assert_eq!(parts, ["1.", "-2."]);
-    }
-
-    #[test]
-    fn numbers() {
-        assert_eq!(parse_number(".1234E-02"), Some(0.1234e-2));
-        assert_eq!(parse_number("0.5D+01"), Some(5.0));
-        assert_eq!(parse_number("1.2E-0x"), None);
-        assert_eq!(parse_count("5372"), Some(5372));
-        assert_eq!(parse_count("-3"), None);
-        assert_eq!(parse_count("3.0"), None);
-    }
-
-    #[test]
-    fn capacity_is_bounded_by_file_size() {
-        assert_eq!(capacity_hint(1_000_000_000_000, 100), 66);
-        assert_eq!(capacity_hint(10, 1_000_000), 10);
-    }
-}

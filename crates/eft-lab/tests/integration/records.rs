@@ -337,6 +337,92 @@ fn at2_glued_negative_values_are_split() {
 }
 
 #[test]
+fn at2_header_orders_and_token_forms() {
+    // NPTS and DT in either order, labelled or positional (the labels after the numbers).
+    for (line, npts, dt) in [
+        ("DT= 0.005 SEC, NPTS= 3", 3, 0.005),
+        ("0.00500   3   DT, NPTS", 3, 0.005),
+        ("3   0.00500   NPTS, DT", 3, 0.005),
+    ] {
+        let rec = ok(parse_at2(
+            at2(UNITS_G, line, &["0.1 0.2 0.3"]).as_bytes(),
+            "o.AT2",
+            &ReadOptions::default(),
+        ));
+        assert_eq!((rec.npts(), rec.dt()), (npts, dt), "{line}");
+    }
+    // No DT: the error names the header's line (line 4 of the file).
+    let e = err(parse_at2(
+        at2(UNITS_G, "NPTS= 3", &["0.1 0.2 0.3"]).as_bytes(),
+        "n.AT2",
+        &ReadOptions::default(),
+    ));
+    assert!(
+        matches!(e, RecordError::MissingDt { line: Some(4), .. }),
+        "{e:?}"
+    );
+    // Glued values split after a digit or a point only: a sign after a letter is not a
+    // value boundary, so `abc-1` is one (bad) token.
+    let rec = ok(parse_at2(
+        at2(UNITS_G, "NPTS= 5, DT= 0.01 SEC", &["-1.5-2.5+3.5 1.-2."]).as_bytes(),
+        "g.AT2",
+        &ReadOptions::default(),
+    ));
+    let expected: Vec<f64> = [-1.5, -2.5, 3.5, 1.0, -2.0]
+        .iter()
+        .map(|g| g * 9.80665)
+        .collect();
+    assert_eq!(rec.accel(), expected.as_slice());
+    for bad in ["abc-1 0.2", "1.2E-0x 0.2"] {
+        let text = at2(UNITS_G, "NPTS= 2, DT= 0.01 SEC", &[bad]);
+        assert!(
+            parse_at2(text.as_bytes(), "b.AT2", &ReadOptions::default()).is_err(),
+            "{bad}"
+        );
+    }
+    // A count is a plain non-negative integer.
+    for npts in ["-3", "3.0"] {
+        let text = at2(
+            UNITS_G,
+            &format!("NPTS= {npts}, DT= 0.01 SEC"),
+            &["0.1 0.2 0.3"],
+        );
+        assert!(
+            parse_at2(text.as_bytes(), "c.AT2", &ReadOptions::default()).is_err(),
+            "{npts}"
+        );
+    }
+    // A velocity series, or an acceleration without units, is not read as acceleration.
+    for units in [
+        "VELOCITY TIME SERIES IN UNITS OF CM/S",
+        "ACCELERATION TIME SERIES",
+    ] {
+        let text = at2(units, "NPTS= 3, DT= 0.01 SEC", &["0.1 0.2 0.3"]);
+        assert!(
+            parse_at2(text.as_bytes(), "v.AT2", &ReadOptions::default()).is_err(),
+            "{units}"
+        );
+    }
+}
+
+#[test]
+fn csv_column_names_that_carry_units() {
+    let text = "time,accel_cm_s2\n0,98.0665\n0.01,-245.16625\n0.02,49.03325\n";
+    let rec = ok(parse_csv(text.as_bytes(), "c.csv", &ReadOptions::default()));
+    for (a, b) in rec.accel().iter().zip(SI) {
+        assert!(close(*a, b, 1e-12), "{a} vs {b}");
+    }
+    // Millimetres are not a unit eft reads, and a bare `accel` names none.
+    for header in ["time,accel_mm/s2", "time,accel"] {
+        let text = format!("{header}\n0,0.1\n0.01,-0.25\n");
+        assert!(
+            parse_csv(text.as_bytes(), "u.csv", &ReadOptions::default()).is_err(),
+            "{header}"
+        );
+    }
+}
+
+#[test]
 fn at2_accepts_bom_crlf_and_fortran_d_exponents() {
     let text = at2(
         UNITS_G,
