@@ -5,6 +5,7 @@ mod cmd_analyze;
 mod cmd_batch;
 mod cmd_config;
 mod cmd_envelope;
+mod cmd_fmu;
 mod cmd_presets;
 mod cmd_rate_study;
 mod cmd_report;
@@ -47,6 +48,8 @@ enum Command {
     Config(cmd_config::ConfigArgs),
     /// Pace the loop (or the controller alone) by a real-time clock and time every period.
     Rt(Box<cmd_rt::RtArgs>),
+    /// Pack the plant or the controller as an FMI 2.0 co-simulation FMU.
+    Fmu(Box<cmd_fmu::FmuArgs>),
 }
 
 fn main() {
@@ -64,6 +67,7 @@ fn main() {
         Command::Presets => cmd_presets::run(),
         Command::Config(args) => cmd_config::run(&args),
         Command::Rt(args) => cmd_rt::run(&args),
+        Command::Fmu(args) => cmd_fmu::run(&args),
     };
     if let Err(e) = result {
         eprintln!("eft: error: {e}{}", hint(&e));

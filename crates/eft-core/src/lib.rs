@@ -48,8 +48,8 @@ pub use interlock::{Limit, Limits, Shutdown, Trip};
 pub use plant::Plant;
 pub use sensors::{DELAY_CAPACITY, SensorParams};
 pub use sim::{
-    Clock, Config, Dense, Integrator, LinearMap, PropagatorStore, RungeKuttaOnly, Sample,
-    SensorSet, Simulation, Timing,
+    Clock, Config, Dense, HeldPlant, Integrator, LinearMap, NoCommand, PropagatorStore, Readings,
+    RungeKuttaOnly, Sample, SensorSet, Simulation, Timing,
 };
 pub use state::{DIVERGENCE_FACTOR, OutOfBounds, PlantState, StateBounds};
 pub use structure::{Rayleigh, Story, Structure};

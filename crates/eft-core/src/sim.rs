@@ -27,6 +27,9 @@ use crate::sensors::{DELAY_CAPACITY, DelayLine, Sensor, SensorParams};
 use crate::state::{PlantState, StateBounds};
 use crate::structure::{StoryForces, Structure};
 
+mod held;
+pub use held::{HeldPlant, NoCommand, Readings};
+
 /// Where the controller runs.
 #[derive(Clone, Copy, Debug, PartialEq, Eq)]
 pub enum Timing {
@@ -975,19 +978,7 @@ impl<const N: usize, C: Command<N>, S: PropagatorStore<N>> Simulation<N, C, S> {
             let (alpha, q) = self.model.k.hyd.valve(i, drive, s.p[i]);
             out.spool[i] = alpha;
             out.flow[i] = q;
-            if self.trip.is_none() {
-                let limits = &self.limits[i];
-                if let Some((limit, value)) = limits.check(force[i], s.x[i], s.v[i], alpha, s.p[i])
-                {
-                    self.trip = Some(Trip {
-                        limit,
-                        actuator: i,
-                        time: t,
-                        value,
-                        threshold: limits.threshold(limit, s.p[i]),
-                    });
-                }
-            }
+            self.check_interlock(i, t, force[i], &s, alpha);
         }
         let safe = self.trip.is_some();
         if let Some(trip) = self.trip {
@@ -1004,6 +995,24 @@ impl<const N: usize, C: Command<N>, S: PropagatorStore<N>> Simulation<N, C, S> {
                 bound: b.bound,
             }),
             None => Ok(out),
+        }
+    }
+
+    /// Check actuator `i`'s interlock limits at the sample at `t` (state `s`, actuator force
+    /// `force`, spool opening `alpha`) and keep the first trip.
+    #[inline(always)]
+    fn check_interlock(&mut self, i: usize, t: f64, force: f64, s: &PlantState<N>, alpha: f64) {
+        if self.trip.is_none() {
+            let limits = &self.limits[i];
+            if let Some((limit, value)) = limits.check(force, s.x[i], s.v[i], alpha, s.p[i]) {
+                self.trip = Some(Trip {
+                    limit,
+                    actuator: i,
+                    time: t,
+                    value,
+                    threshold: limits.threshold(limit, s.p[i]),
+                });
+            }
         }
     }
 

@@ -10,6 +10,7 @@ mod derived_numbers;
 mod digital;
 mod divergence;
 mod flow;
+mod held_plant;
 mod hysteresis;
 mod ideal_response;
 mod integrator;
