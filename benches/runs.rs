@@ -47,6 +47,28 @@ fn elcentro_run(b: Bencher, rate: f64) {
         .bench_local(|| black_box(eft_lab::run::run(&rec, &cfg, "run").unwrap().summary.steps));
 }
 
+/// The floor of `elcentro_run` in the same run: the eft-core `Simulation` of the same
+/// configuration stepped over the same record, built outside the timed region, with no
+/// expected response, no signal storage and no metrics (only the peak force is kept, so
+/// the loop is not optimised away). `elcentro_run / elcentro_run_core_loop` is what the
+/// std layer costs. Counter: controller periods.
+#[divan::bench(args = [1024.0, 4096.0], sample_count = 10)]
+fn elcentro_run_core_loop(b: Bencher, rate: f64) {
+    let rec = elcentro();
+    let cfg = config(rate);
+    let setup = eft_lab::setup::Setup::<1>::new(&cfg, &rec).unwrap();
+    let steps = setup.periods;
+    b.counter(ItemsCount::new(steps))
+        .with_inputs(|| setup.simulation::<eft_core::Dense<1>>().unwrap())
+        .bench_local_values(|mut sim| {
+            let mut peak = 0.0_f64;
+            for _ in 0..steps {
+                peak = peak.max(sim.step().unwrap().force[0].abs());
+            }
+            black_box(peak)
+        });
+}
+
 /// The same run followed by the MCAP file of every signal (to a temporary directory).
 #[divan::bench(args = [1024.0, 4096.0], sample_count = 5)]
 fn elcentro_run_and_mcap(b: Bencher, rate: f64) {

@@ -297,3 +297,205 @@ fn elcentro_setup(b: Bencher) {
         black_box(Simulation::new(&cfg, GroundMotion::new(record, [7940.0]).unwrap()).is_ok())
     });
 }
+
+// Floors: the least arithmetic each step must do, measured in the same run so every step
+// reads as a ratio to its floor on any machine (issue #14). Each floor is named after the
+// benchmark it bounds plus `_floor`, so the two sort side by side. Inputs go in through
+// `black_box` each period and the state comes out through it, so nothing is folded away.
+
+/// What a floor of the SDOF linear-flow step integrates per period.
+#[derive(Clone, Copy, Debug)]
+enum LinearFloor {
+    /// One 3 x 3 map of (x, v, p) plus the held-volts column per period: the composed map
+    /// of `sdof_linear_flow_digital` (`Integrator::Auto`).
+    Map,
+    /// Four bare RK4 substeps of the linear ODE: the floor of `sdof_linear_flow_digital_rk4`.
+    Rk4,
+}
+
+/// The paper's SDOF and actuator constants as the step path caches them (no division in
+/// the derivative): x' = v, v' = (A p - k x - c v) / m, C12 p' = q - A v with
+/// q = Kv alpha (linear) or q_max alpha sqrt(1 - sgn(alpha) p / ps) (nonlinear).
+#[derive(Clone, Copy)]
+struct SdofOde {
+    k_m: f64,
+    c_m: f64,
+    a_m: f64,
+    q_c12: f64,
+    a_c12: f64,
+    inv_ps: f64,
+    kc: f64,
+    cf: f64,
+    mass: f64,
+}
+
+impl SdofOde {
+    fn paper() -> Self {
+        let a = Actuator::paper();
+        let v = Valve::gpm90(FlowLaw::Linear);
+        let s = Structure::paper_specimen();
+        let (m, k, c) = (s.mass[0], s.stories[0].stiffness, s.stories[0].damping);
+        SdofOde {
+            k_m: k / m,
+            c_m: c / m,
+            a_m: a.area / m,
+            q_c12: v.q_max / a.compressibility,
+            a_c12: a.area / a.compressibility,
+            inv_ps: 1.0 / a.supply_pressure,
+            kc: v.drive.kc(),
+            cf: ControllerParams::matched(&a, &v, Correction::Linear).cf,
+            mass: m,
+        }
+    }
+
+    /// d(x, v, p)/dt at opening `alpha`, with eq. 13's root when `NONLINEAR`.
+    #[inline(always)]
+    fn deriv<const NONLINEAR: bool>(&self, y: [f64; 3], alpha: f64) -> [f64; 3] {
+        let [x, v, p] = y;
+        let q = if NONLINEAR {
+            let d = 1.0 - p * (eft_core::math::sgn(alpha) * self.inv_ps);
+            self.q_c12 * alpha * eft_core::hydraulics::signed_root(d)
+        } else {
+            self.q_c12 * alpha
+        };
+        [
+            v,
+            self.a_m * p - self.k_m * x - self.c_m * v,
+            q - self.a_c12 * v,
+        ]
+    }
+
+    /// One RK4 substep of length `h`.
+    #[inline(always)]
+    fn rk4<const NONLINEAR: bool>(&self, y: [f64; 3], alpha: f64, h: f64) -> [f64; 3] {
+        let add = |y: [f64; 3], s: f64, k: [f64; 3]| core::array::from_fn(|i| y[i] + s * k[i]);
+        let k1 = self.deriv::<NONLINEAR>(y, alpha);
+        let k2 = self.deriv::<NONLINEAR>(add(y, 0.5 * h, k1), alpha);
+        let k3 = self.deriv::<NONLINEAR>(add(y, 0.5 * h, k2), alpha);
+        let k4 = self.deriv::<NONLINEAR>(add(y, h, k3), alpha);
+        let h6 = h / 6.0;
+        core::array::from_fn(|i| y[i] + h6 * (k1[i] + 2.0 * k2[i] + 2.0 * k3[i] + k4[i]))
+    }
+
+    /// The drive volts of a bare force loop, `CF (f_cmd - A p)`, and the opening they give
+    /// (saturated for the nonlinear law): the least a step must do to stay on a real
+    /// trajectory (without it the pressure runs to the supply and the root's branch changes).
+    #[inline(always)]
+    fn opening<const NONLINEAR: bool>(&self, f_cmd: f64, p: f64) -> f64 {
+        let alpha = self.kc * self.cf * (f_cmd - self.a_m * self.mass * p);
+        if NONLINEAR {
+            alpha.clamp(-1.0, 1.0)
+        } else {
+            alpha
+        }
+    }
+}
+
+/// The effective force -m ag of period `k`, read from the tiled record without
+/// interpolation (the floor keeps the command off its cost).
+#[inline(always)]
+fn floor_command(k: usize, mass: f64) -> f64 {
+    let a = tiled_elcentro();
+    -mass * a[(k / 82) % a.len()]
+}
+
+fn bench_rk4_floor<const NONLINEAR: bool>(b: Bencher) {
+    let ode = SdofOde::paper();
+    let h = 1.0 / (RATE * 4.0);
+    let mut y = [0.0; 3];
+    let mut k = 0usize;
+    b.bench_local(|| {
+        k += 1;
+        let f_cmd = black_box(floor_command(k, ode.mass));
+        let alpha = ode.opening::<NONLINEAR>(f_cmd, y[2]);
+        for _ in 0..4 {
+            y = ode.rk4::<NONLINEAR>(y, alpha, h);
+        }
+        y = black_box(y);
+        y[2]
+    });
+}
+
+/// Floors of `sdof_linear_flow_digital` (`map`) and `sdof_linear_flow_digital_rk4` (`rk4`):
+/// one period of the bare linear ODE, no controller, sensors, command interpolation or
+/// checks.
+#[divan::bench(args = [LinearFloor::Map, LinearFloor::Rk4])]
+fn sdof_linear_flow_floor(b: Bencher, floor: LinearFloor) {
+    match floor {
+        LinearFloor::Rk4 => bench_rk4_floor::<false>(b),
+        LinearFloor::Map => {
+            // The period's map built the way the core builds it: four RK4 substeps applied
+            // to unit states (columns of Phi^4) and to a unit opening (the held column).
+            let ode = SdofOde::paper();
+            let h = 1.0 / (RATE * 4.0);
+            let period =
+                |y: [f64; 3], alpha: f64| (0..4).fold(y, |y, _| ode.rk4::<false>(y, alpha, h));
+            let phi: [[f64; 3]; 3] = core::array::from_fn(|j| {
+                let mut e = [0.0; 3];
+                e[j] = 1.0;
+                period(e, 0.0)
+            });
+            let gamma = period([0.0; 3], 1.0);
+            let mut y = [0.0; 3];
+            let mut k = 0usize;
+            b.bench_local(|| {
+                k += 1;
+                let f_cmd = black_box(floor_command(k, ode.mass));
+                let alpha = ode.opening::<false>(f_cmd, y[2]);
+                y = core::array::from_fn(|i| {
+                    phi[0][i] * y[0] + phi[1][i] * y[1] + phi[2][i] * y[2] + gamma[i] * alpha
+                });
+                y = black_box(y);
+                y[2]
+            });
+        }
+    }
+}
+
+/// Floor of `sdof_nonlinear_flow_digital`: four bare RK4 substeps of the nonlinear-flow
+/// ODE (eq. 13's root in every stage), no controller, sensors, command interpolation or
+/// checks.
+#[divan::bench]
+fn sdof_nonlinear_flow_floor(b: Bencher) {
+    bench_rk4_floor::<true>(b);
+}
+
+/// Floor of `building_propagator`: one bare 3N x 3N matrix-vector product and the held
+/// volts' N columns per period, in the propagator's own column layout
+/// (`[[[[f64; N]; 3]; N]; 3]`: by state block, then index, each column a (x, v, p) triple
+/// of N). With digital timing the core composes the period's four substeps into that one
+/// map (`HeldPropagator`), so one product per period, not four, is the least it can do (an
+/// earlier draft with four read 1.1-4.2x slower than the step itself at N >= 10).
+#[divan::bench(consts = [1, 2, 5, 10, 15, 20, 25, 30, 40])]
+fn building_propagator_floor<const N: usize>(b: Bencher) {
+    type Column<const N: usize> = [[f64; N]; 3];
+    // A contracting map (entries of 0.9 / 3N), so the state neither grows nor underflows.
+    let entry = 0.9 / (3 * N) as f64;
+    let phi: Box<[[Column<N>; N]; 3]> = Box::new([[[[entry; N]; 3]; N]; 3]);
+    let gamma: Box<[Column<N>; N]> = Box::new([[[1e-3; N]; 3]; N]);
+    let mut y: Column<N> = [[1.0; N]; 3];
+    let mut k = 0usize;
+    b.bench_local(|| {
+        k += 1;
+        // One new input per period per actuator (the held volts), as the real step has.
+        let held: [f64; N] = black_box([floor_command(k, 1e-3); N]);
+        let add = |next: &mut Column<N>, col: &Column<N>, u: f64| {
+            for (out, c) in next.iter_mut().zip(col.iter()) {
+                for (o, &ci) in out.iter_mut().zip(c.iter()) {
+                    *o += ci * u;
+                }
+            }
+        };
+        let mut next = [[0.0; N]; 3];
+        for (cols, block) in phi.iter().zip(y.iter()) {
+            for (col, &u) in cols.iter().zip(block.iter()) {
+                add(&mut next, col, u);
+            }
+        }
+        for (col, &u) in gamma.iter().zip(held.iter()) {
+            add(&mut next, col, u);
+        }
+        y = black_box(next);
+        y[0][0]
+    });
+}

@@ -32,7 +32,7 @@ use crate::config::LabConfig;
 use crate::error::LabError;
 use crate::inputs::RecordRequest;
 use crate::record::Record;
-use crate::run::{RunSummary, run};
+use crate::run::{RunSummary, run, run_summary};
 
 /// A sweep as written in its file.
 #[derive(Clone, Debug, PartialEq, Serialize, Deserialize)]
@@ -309,30 +309,32 @@ impl Sweep {
                 self.records[spec.record].scale(scale)?
             };
             let name = format!("run{}", spec.id);
+            let (Some(dir), Some(decimate)) = (mcap_dir, self.mcap_decimate) else {
+                // Only the row is kept: no signal is stored beyond what its metrics read.
+                return run_summary(&rec, &cfg, &name);
+            };
             let out = run(&rec, &cfg, &name)?;
-            if let (Some(dir), Some(decimate)) = (mcap_dir, self.mcap_decimate) {
-                let options = crate::mcap_out::McapOptions {
-                    decimate,
-                    compression: false,
-                    overwrite: true,
-                };
-                crate::mcap_out::write_run(
-                    dir.join(format!("{name}.mcap")),
-                    &rec,
-                    &cfg,
-                    &out,
-                    &options,
-                )?;
-            }
-            Ok(out)
+            let options = crate::mcap_out::McapOptions {
+                decimate,
+                compression: false,
+                overwrite: true,
+            };
+            crate::mcap_out::write_run(
+                dir.join(format!("{name}.mcap")),
+                &rec,
+                &cfg,
+                &out,
+                &options,
+            )?;
+            Ok(out.summary)
         });
         let key = self.fingerprint(spec);
         match result {
-            Ok(out) => Row {
+            Ok(summary) => Row {
                 id: spec.id,
                 record: record_path,
                 params,
-                summary: Some(out.summary),
+                summary: Some(summary),
                 error: None,
                 key,
             },

@@ -153,34 +153,129 @@ fn best_lag(scan: impl Iterator<Item = (i64, f64)>) -> i64 {
 
 /// `(lag, correlation)` for every lag in `-max_lag..=max_lag`, by a zero-padded FFT
 /// (padding to `n + max_lag` keeps the circular wrap out of those lags).
+///
+/// Both signals go through one complex FFT of `m + i t`, and the inverse transform is the
+/// same forward plan on the conjugate (`ifft(x) = conj(fft(conj x)) / len`): two FFTs and
+/// one cached plan instead of three FFTs and two plans. The rounding differs from a
+/// separate transform per signal, but [`delay_samples`] re-sums its candidates directly,
+/// so the lag it returns does not depend on it.
 fn fft_correlation(m: &[f64], t: &[f64], max_lag: usize) -> Vec<(i64, f64)> {
-    use rustfft::FftPlanner;
     use rustfft::num_complex::Complex64;
     let len = (m.len() + max_lag).next_power_of_two();
-    let mut planner = FftPlanner::new();
-    let (forward, inverse) = (planner.plan_fft_forward(len), planner.plan_fft_inverse(len));
-    let padded = |v: &[f64]| {
-        let mut b = vec![Complex64::new(0.0, 0.0); len];
-        b.iter_mut().zip(v).for_each(|(z, &x)| z.re = x);
-        b
+    let fft = plan(Planner::Simd, len);
+    with_buffers(len, fft.get_inplace_scratch_len(), |z, scratch| {
+        for (i, zi) in z.iter_mut().enumerate() {
+            *zi = Complex64::new(
+                m.get(i).copied().unwrap_or(0.0),
+                t.get(i).copied().unwrap_or(0.0),
+            );
+        }
+        fft.process_with_scratch(z, scratch);
+        // M_k = (Z_k + conj Z_{len-k}) / 2 and T_k = (Z_k - conj Z_{len-k}) / 2i; the
+        // cross spectrum M_k conj(T_k) is formed for k and len - k together (both read
+        // before either is overwritten) and conjugated for the inverse below.
+        let cross = |zk: Complex64, zn: Complex64| {
+            let mk = (zk + zn.conj()) * 0.5;
+            let tk = (zk - zn.conj()) * Complex64::new(0.0, -0.5);
+            (mk * tk.conj()).conj()
+        };
+        let half = len / 2;
+        for k in 0..=half {
+            let j = (len - k) % len;
+            let (zk, zj) = (z[k], z[j]);
+            z[k] = cross(zk, zj);
+            z[j] = cross(zj, zk);
+        }
+        fft.process_with_scratch(z, scratch);
+        let scale = 1.0 / len as f64;
+        let max_lag = max_lag as i64;
+        (-max_lag..=max_lag)
+            .map(|lag| {
+                let k = if lag >= 0 {
+                    lag as usize
+                } else {
+                    len - (-lag) as usize
+                };
+                // conj(fft(conj P)) / len: its real part is the real part of fft(conj P).
+                (lag, z[k].re * scale)
+            })
+            .collect()
+    })
+}
+
+/// Which rustfft planner a cached plan comes from.
+#[derive(Clone, Copy, Debug, PartialEq, Eq)]
+enum Planner {
+    /// `FftPlanner` (AVX where the machine has it): only where the result is re-summed
+    /// exactly afterwards ([`delay_samples`]).
+    Simd,
+    /// `FftPlannerScalar`: the same sums on every x86-64 machine.
+    Scalar,
+}
+
+/// Plans kept across runs: the runs of a batch, the variants of `eft run` and a
+/// benchmark's repeats share a few lengths, and planning one (its twiddle factors, a
+/// `sin_cos` each) cost as much as the transform itself. The same plan gives the same
+/// bits as a fresh one. At most [`PLAN_CACHE`] are kept, the oldest dropped first.
+type Plans = Vec<(Planner, usize, std::sync::Arc<dyn rustfft::Fft<f64>>)>;
+
+/// Most plans [`plan`] keeps (a plan of 2^17 points holds about 4 MB of twiddles).
+const PLAN_CACHE: usize = 8;
+
+/// The forward FFT of `len` points from `planner`, planned once per process.
+fn plan(planner: Planner, len: usize) -> std::sync::Arc<dyn rustfft::Fft<f64>> {
+    use std::sync::{Mutex, PoisonError};
+    static PLANS: Mutex<Plans> = Mutex::new(Vec::new());
+    let find = |plans: &Plans| {
+        plans
+            .iter()
+            .find(|(p, n, _)| *p == planner && *n == len)
+            .map(|(_, _, f)| f.clone())
     };
-    let (mut fm, mut ft) = (padded(m), padded(t));
-    forward.process(&mut fm);
-    forward.process(&mut ft);
-    fm.iter_mut().zip(&ft).for_each(|(a, b)| *a *= b.conj());
-    inverse.process(&mut fm);
-    let scale = 1.0 / len as f64;
-    let max_lag = max_lag as i64;
-    (-max_lag..=max_lag)
-        .map(|lag| {
-            let k = if lag >= 0 {
-                lag as usize
-            } else {
-                len - (-lag) as usize
-            };
-            (lag, fm[k].re * scale)
-        })
-        .collect()
+    if let Some(f) = find(&PLANS.lock().unwrap_or_else(PoisonError::into_inner)) {
+        return f;
+    }
+    // Planned outside the lock, so a long plan does not hold up the other workers.
+    let fft = match planner {
+        Planner::Simd => rustfft::FftPlanner::new().plan_fft_forward(len),
+        Planner::Scalar => rustfft::FftPlannerScalar::new().plan_fft_forward(len),
+    };
+    let mut plans = PLANS.lock().unwrap_or_else(PoisonError::into_inner);
+    if let Some(f) = find(&plans) {
+        return f;
+    }
+    if plans.len() >= PLAN_CACHE {
+        plans.remove(0);
+    }
+    plans.push((planner, len, fft.clone()));
+    fft
+}
+
+/// Run `f` on this thread's FFT buffer of `len` points and scratch of `scratch` points,
+/// kept between calls so a batch worker allocates them once.
+fn with_buffers<T>(
+    len: usize,
+    scratch: usize,
+    f: impl FnOnce(&mut [rustfft::num_complex::Complex64], &mut [rustfft::num_complex::Complex64]) -> T,
+) -> T {
+    use rustfft::num_complex::Complex64;
+    use std::cell::RefCell;
+    thread_local! {
+        static BUFFERS: RefCell<(Vec<Complex64>, Vec<Complex64>)> =
+            const { RefCell::new((Vec::new(), Vec::new())) };
+    }
+    BUFFERS.with(|cell| {
+        // A reentrant call (none today) would get fresh buffers instead of a panic.
+        let mut fresh = (Vec::new(), Vec::new());
+        let mut guard = cell.try_borrow_mut();
+        let (z, s) = match guard.as_deref_mut() {
+            Ok(b) => b,
+            Err(_) => &mut fresh,
+        };
+        z.resize(len, Complex64::new(0.0, 0.0));
+        s.resize(scratch, Complex64::new(0.0, 0.0));
+        f(&mut z[..len], &mut s[..scratch])
+    })
 }
 
 /// Ratio of the Fourier amplitudes of `measured` and `target` over the DFT bins in
@@ -197,7 +292,6 @@ pub fn band_amplitude_ratio(
     f_lo: f64,
     f_hi: f64,
 ) -> f64 {
-    use rustfft::FftPlannerScalar;
     use rustfft::num_complex::Complex64;
     let n = measured.len().min(target.len());
     if n < 2 {
@@ -208,18 +302,21 @@ pub fn band_amplitude_ratio(
     let lo = k0.max(1);
     // Bins above n/2 mirror those below; the band never reaches them in practice.
     let hi = k1.max(lo).min(n / 2);
-    let mut z: Vec<Complex64> = measured[..n]
-        .iter()
-        .zip(&target[..n])
-        .map(|(&m, &t)| Complex64::new(m, t))
-        .collect();
-    FftPlannerScalar::new().plan_fft_forward(n).process(&mut z);
-    // For real m and t: M_k = (Z_k + conj Z_{n-k}) / 2, T_k = (Z_k - conj Z_{n-k}) / 2i.
-    let (mut em, mut et) = (0.0, 0.0);
-    for k in lo..=hi {
-        let (zk, zn) = (z[k], z[(n - k) % n].conj());
-        em += ((zk + zn) * 0.5).norm_sqr();
-        et += ((zk - zn) * 0.5).norm_sqr();
-    }
-    if et > 0.0 { (em / et).sqrt() } else { f64::NAN }
+    let fft = plan(Planner::Scalar, n);
+    with_buffers(n, fft.get_inplace_scratch_len(), |z, scratch| {
+        for ((zi, &m), &t) in z.iter_mut().zip(&measured[..n]).zip(&target[..n]) {
+            *zi = Complex64::new(m, t);
+        }
+        // The same plan `process` builds, with the scratch kept instead of allocated: the
+        // same sums, bit for bit.
+        fft.process_with_scratch(z, scratch);
+        // For real m and t: M_k = (Z_k + conj Z_{n-k}) / 2, T_k = (Z_k - conj Z_{n-k}) / 2i.
+        let (mut em, mut et) = (0.0, 0.0);
+        for k in lo..=hi {
+            let (zk, zn) = (z[k], z[(n - k) % n].conj());
+            em += ((zk + zn) * 0.5).norm_sqr();
+            et += ((zk - zn) * 0.5).norm_sqr();
+        }
+        if et > 0.0 { (em / et).sqrt() } else { f64::NAN }
+    })
 }

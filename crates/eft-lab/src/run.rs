@@ -315,6 +315,35 @@ fn first_frequency_hz<const N: usize>(cfg: &eft_core::Config<N>) -> f64 {
     cfg.plant.structure.natural_frequencies()[0] / (2.0 * std::f64::consts::PI)
 }
 
+/// Peaks of one actuator and its mass up to an interlock trip (over the whole run without
+/// one): what the summary reads besides the tracked signals.
+#[derive(Clone, Copy, Debug, Default)]
+struct Peaks {
+    force: f64,
+    velocity: f64,
+    flow: f64,
+    spool: f64,
+    x: f64,
+    x_expected: f64,
+}
+
+/// What the summary of one actuator reads: the tracked signals up to the trip, the peaks up
+/// to it and the peaks after it.
+struct Tracked<'a> {
+    force: &'a [f64],
+    force_cmd: &'a [f64],
+    x: &'a [f64],
+    x_expected: &'a [f64],
+    peaks: Peaks,
+    post_trip: Option<PostTripPeaks>,
+}
+
+/// `max |v|` over `v`, folded from 0 in index order (the running peaks of
+/// [`SummarySink`] fold the same values in the same order, so they are equal bit for bit).
+fn peak(v: &[f64]) -> f64 {
+    v.iter().map(|x| x.abs()).fold(0.0, f64::max)
+}
+
 /// Each actuator's tracking metrics and peaks over `sig` (sample interval `dt`) up to the
 /// first tripped sample, and its peaks from there on apart.
 fn actuator_summaries<const N: usize>(
@@ -323,7 +352,6 @@ fn actuator_summaries<const N: usize>(
     dt: f64,
     fn_hz: f64,
 ) -> Vec<ActuatorSummary> {
-    let peak = |v: &[f64]| v.iter().map(|x| x.abs()).fold(0.0, f64::max);
     // The tracking stops where the interlock tripped: after it the valves shut down and
     // nothing follows the command.
     let trip = sig.tripped.iter().position(|&t| t);
@@ -332,46 +360,70 @@ fn actuator_summaries<const N: usize>(
         &v[..cut.min(v.len())]
     }
     let after = |v: &Vec<f64>| peak(&v[cut.min(v.len())..]);
-    (0..N)
-        .map(|i| {
-            let (a, m) = (&sig.actuators[i], &sig.masses[i]);
-            let post_trip = trip.map(|_| PostTripPeaks {
+    let tracked = (0..N).map(|i| {
+        let (a, m) = (&sig.actuators[i], &sig.masses[i]);
+        Tracked {
+            force: upto(&a.force, cut),
+            force_cmd: upto(&a.force_cmd, cut),
+            x: upto(&m.x, cut),
+            x_expected: upto(&m.x_expected, cut),
+            peaks: Peaks {
+                force: peak(upto(&a.force, cut)),
+                velocity: peak(upto(&m.v, cut)),
+                flow: peak(upto(&a.flow, cut)),
+                spool: peak(upto(&a.spool, cut)),
+                x: peak(upto(&m.x, cut)),
+                x_expected: peak(upto(&m.x_expected, cut)),
+            },
+            post_trip: trip.map(|_| PostTripPeaks {
                 peak_force_n: after(&a.force),
                 peak_pressure_pa: after(&a.pressure),
                 peak_velocity_m_per_s: after(&m.v),
                 peak_displacement_m: after(&m.x),
-            });
-            let act = &cfg.plant.actuators[i];
-            let valve = &cfg.plant.valves[i];
-            let (force, force_cmd) = (upto(&a.force, cut), upto(&a.force_cmd, cut));
-            let (x, x_expected) = (upto(&m.x, cut), upto(&m.x_expected, cut));
-            let force = tracking(force, force_cmd, dt, 0.1);
-            let displacement = tracking(x, x_expected, dt, 0.1);
-            ActuatorSummary {
-                force,
-                displacement,
-                rths_force: RthsCriteria::from_tracking(&force, dt),
-                rths_displacement: RthsCriteria::from_tracking(&displacement, dt),
-                fourier_ratio_near_fn: band_amplitude_ratio(
-                    upto(&a.force, cut),
-                    upto(&a.force_cmd, cut),
-                    dt,
-                    0.9 * fn_hz,
-                    1.1 * fn_hz,
-                ),
-                peak_force_n: peak(upto(&a.force, cut)),
-                force_capacity_n: act.force_capacity(),
-                peak_velocity_m_per_s: peak(upto(&m.v, cut)),
-                velocity_capacity_m_per_s: valve.q_max / act.area,
-                peak_flow_m3_per_s: peak(upto(&a.flow, cut)),
-                flow_capacity_m3_per_s: valve.q_max,
-                peak_spool: peak(upto(&a.spool, cut)),
-                peak_displacement_m: peak(upto(&m.x, cut)),
-                peak_expected_displacement_m: peak(upto(&m.x_expected, cut)),
-                post_trip,
-            }
-        })
+            }),
+        }
+    });
+    tracked
+        .enumerate()
+        .map(|(i, t)| actuator_summary(cfg, i, &t, dt, fn_hz))
         .collect()
+}
+
+/// The summary of actuator `i` from what the run kept of it.
+fn actuator_summary<const N: usize>(
+    cfg: &eft_core::Config<N>,
+    i: usize,
+    t: &Tracked<'_>,
+    dt: f64,
+    fn_hz: f64,
+) -> ActuatorSummary {
+    let act = &cfg.plant.actuators[i];
+    let valve = &cfg.plant.valves[i];
+    let force = tracking(t.force, t.force_cmd, dt, 0.1);
+    let displacement = tracking(t.x, t.x_expected, dt, 0.1);
+    ActuatorSummary {
+        force,
+        displacement,
+        rths_force: RthsCriteria::from_tracking(&force, dt),
+        rths_displacement: RthsCriteria::from_tracking(&displacement, dt),
+        fourier_ratio_near_fn: band_amplitude_ratio(
+            t.force,
+            t.force_cmd,
+            dt,
+            0.9 * fn_hz,
+            1.1 * fn_hz,
+        ),
+        peak_force_n: t.peaks.force,
+        force_capacity_n: act.force_capacity(),
+        peak_velocity_m_per_s: t.peaks.velocity,
+        velocity_capacity_m_per_s: valve.q_max / act.area,
+        peak_flow_m3_per_s: t.peaks.flow,
+        flow_capacity_m3_per_s: valve.q_max,
+        peak_spool: t.peaks.spool,
+        peak_displacement_m: t.peaks.x,
+        peak_expected_displacement_m: t.peaks.x_expected,
+        post_trip: t.post_trip,
+    }
 }
 
 /// The summary of a run of `config` from its stored `signals` (a streamed MCAP file, which
@@ -430,21 +482,184 @@ pub fn run(record: &Record, config: &LabConfig, variant: &str) -> Result<RunOutp
     crate::dispatch::with_masses!(config.masses(), store run_n(record, config, variant))
 }
 
+/// [`run`]'s summary alone, bit for bit, for sweeps and studies that keep no signal: only
+/// what the metrics read (force, command, displacement and expected displacement per
+/// actuator, up to a trip) is stored, in buffers this thread keeps for its next run, and
+/// the peaks are kept running.
+pub fn run_summary(
+    record: &Record,
+    config: &LabConfig,
+    variant: &str,
+) -> Result<RunSummary, LabError> {
+    crate::dispatch::with_masses!(config.masses(), store summary_run_n(record, config, variant))
+}
+
+/// Where a run's loop puts each sample: every signal ([`Signals`]) or what the summary
+/// needs ([`SummarySink`]).
+trait Sink<const N: usize> {
+    /// Keep sample `s` with the record's ground acceleration `ag` and the true
+    /// structure's expected displacement and velocity at the same instant.
+    fn push(&mut self, s: &eft_core::Sample<N>, ag: f64, x_exp: &[f64; N], v_exp: &[f64; N]);
+}
+
+impl<const N: usize> Sink<N> for Signals {
+    #[inline]
+    fn push(&mut self, s: &eft_core::Sample<N>, ag: f64, x_exp: &[f64; N], v_exp: &[f64; N]) {
+        self.time.push(s.time);
+        self.ground_accel.push(ag);
+        self.tripped.push(s.tripped);
+        for i in 0..N {
+            let a = &mut self.actuators[i];
+            a.force_cmd.push(s.force_cmd[i]);
+            a.command_volts.push(s.command_volts[i]);
+            a.correction_volts.push(s.correction_volts[i]);
+            a.feedback_volts.push(s.feedback_volts[i]);
+            a.drive_volts.push(s.drive_volts[i]);
+            a.spool.push(s.spool[i]);
+            a.flow.push(s.flow[i]);
+            a.pressure.push(s.pressure[i]);
+            a.force.push(s.force[i]);
+            let m = &mut self.masses[i];
+            m.x.push(s.x[i]);
+            m.v.push(s.v[i]);
+            m.a.push(s.a[i]);
+            m.x_expected.push(x_exp[i]);
+            m.v_expected.push(v_exp[i]);
+        }
+    }
+}
+
+/// The four signals the metrics of one actuator read (force, command, x, expected x), up
+/// to a trip.
+type TrackedSignals = [Vec<f64>; 4];
+
+/// What [`run_summary`] keeps: the tracked signals up to a trip, running peaks before and
+/// after it.
+struct SummarySink {
+    tracked: Vec<TrackedSignals>,
+    peaks: Vec<Peaks>,
+    post: Vec<PostTripPeaks>,
+    tripped: bool,
+}
+
+impl SummarySink {
+    /// A sink for `n` actuators in `buffers` (cleared, their capacity kept), reserving
+    /// `periods` samples.
+    fn new(n: usize, periods: usize, mut buffers: Vec<TrackedSignals>) -> Self {
+        buffers.resize_with(n, Default::default);
+        for v in buffers.iter_mut().flatten() {
+            v.clear();
+            v.reserve(periods);
+        }
+        let zero = PostTripPeaks {
+            peak_force_n: 0.0,
+            peak_pressure_pa: 0.0,
+            peak_velocity_m_per_s: 0.0,
+            peak_displacement_m: 0.0,
+        };
+        SummarySink {
+            tracked: buffers,
+            peaks: vec![Peaks::default(); n],
+            post: vec![zero; n],
+            tripped: false,
+        }
+    }
+}
+
+impl<const N: usize> Sink<N> for SummarySink {
+    #[inline]
+    fn push(&mut self, s: &eft_core::Sample<N>, _ag: f64, x_exp: &[f64; N], _v: &[f64; N]) {
+        // The first tripped sample and every one after it count as after the trip, as
+        // `actuator_summaries` cuts at the first tripped sample.
+        self.tripped |= s.tripped;
+        for i in 0..N {
+            if self.tripped {
+                let p = &mut self.post[i];
+                p.peak_force_n = p.peak_force_n.max(s.force[i].abs());
+                p.peak_pressure_pa = p.peak_pressure_pa.max(s.pressure[i].abs());
+                p.peak_velocity_m_per_s = p.peak_velocity_m_per_s.max(s.v[i].abs());
+                p.peak_displacement_m = p.peak_displacement_m.max(s.x[i].abs());
+            } else {
+                let [force, force_cmd, x, x_expected] = &mut self.tracked[i];
+                force.push(s.force[i]);
+                force_cmd.push(s.force_cmd[i]);
+                x.push(s.x[i]);
+                x_expected.push(x_exp[i]);
+                let p = &mut self.peaks[i];
+                p.force = p.force.max(s.force[i].abs());
+                p.velocity = p.velocity.max(s.v[i].abs());
+                p.flow = p.flow.max(s.flow[i].abs());
+                p.spool = p.spool.max(s.spool[i].abs());
+                p.x = p.x.max(s.x[i].abs());
+                p.x_expected = p.x_expected.max(x_exp[i].abs());
+            }
+        }
+    }
+}
+
+/// What one run's loop leaves besides its samples.
+struct Looped {
+    fn_hz: f64,
+    propagator: bool,
+    fastest_eigenvalue: f64,
+    interlock: Option<TripSummary>,
+}
+
+/// Step `config` on `record` for `setup.periods` periods into `sink`, the true structure's
+/// expected response integrated alongside (the same stepper, in the same order, as
+/// [`Setup::true_response`], without storing it whole).
+fn run_loop<const N: usize, S: eft_core::PropagatorStore<N>>(
+    config: &LabConfig,
+    setup: Setup<'_, N>,
+    sink: &mut impl Sink<N>,
+) -> Result<Looped, LabError> {
+    check_memory(setup.periods, N)?;
+    // The command carries the controller's expected response only where the controller
+    // reads it (the precorrected velocity source): the predictors and the feedforward
+    // read the command and the measurements, so elsewhere it would only cost two
+    // interpolations per command sample.
+    let setup = if config.controller.velocity_source == VelocitySource::Precorrected {
+        setup.with_expected()?
+    } else {
+        setup
+    };
+    let (cfg, dt, steps) = (&setup.config, setup.period, setup.periods);
+    let core_record = setup.record();
+    let mut truth = eft_core::offline::ExpectedStepper::new(
+        &cfg.plant.structure,
+        core_record,
+        dt,
+        cfg.clock.substeps.max(1),
+    )
+    .map_err(LabError::core)?;
+    let mut sim = setup.simulation::<S>()?;
+    for _ in 0..steps {
+        let s = sim.step().map_err(LabError::core)?;
+        let (x_exp, v_exp, _) = truth.next_sample();
+        sink.push(&s, core_record.at(s.time), &x_exp, &v_exp);
+    }
+    Ok(Looped {
+        fn_hz: first_frequency_hz(cfg),
+        propagator: sim.uses_propagator(),
+        fastest_eigenvalue: sim.fastest_eigenvalue(),
+        interlock: sim.trip().map(|t| TripSummary {
+            limit: t.limit,
+            actuator: t.actuator,
+            time_s: t.time,
+            value: t.value,
+            threshold: t.threshold,
+        }),
+    })
+}
+
 fn run_n<const N: usize, S: eft_core::PropagatorStore<N>>(
     record: &Record,
     config: &LabConfig,
     variant: &str,
 ) -> Result<RunOutput, LabError> {
     let setup = Setup::<N>::new(config, record)?;
-    check_memory(setup.periods, N)?;
-    let setup = setup.with_expected()?;
-    let (cfg, dt, steps) = (&setup.config, setup.period, setup.periods);
-    let rate = cfg.clock.rate;
-    let core_record = setup.record();
-    // The metrics compare with the true structure's expected response.
-    let truth = setup.true_response()?;
-    let (x_exp, v_exp, _) = &*truth;
-    let mut sim = setup.simulation::<S>()?;
+    let (cfg, dt, steps) = (setup.config, setup.period, setup.periods);
+    check_memory(steps, N)?;
     let mut sig = Signals {
         dt,
         time: Vec::with_capacity(steps),
@@ -468,52 +683,80 @@ fn run_n<const N: usize, S: eft_core::PropagatorStore<N>>(
             v.reserve_exact(steps);
         }
     }
-    for k in 0..steps {
-        let s = sim.step().map_err(LabError::core)?;
-        sig.time.push(s.time);
-        sig.ground_accel.push(core_record.at(s.time));
-        sig.tripped.push(s.tripped);
-        for i in 0..N {
-            let a = &mut sig.actuators[i];
-            a.force_cmd.push(s.force_cmd[i]);
-            a.command_volts.push(s.command_volts[i]);
-            a.correction_volts.push(s.correction_volts[i]);
-            a.feedback_volts.push(s.feedback_volts[i]);
-            a.drive_volts.push(s.drive_volts[i]);
-            a.spool.push(s.spool[i]);
-            a.flow.push(s.flow[i]);
-            a.pressure.push(s.pressure[i]);
-            a.force.push(s.force[i]);
-            let m = &mut sig.masses[i];
-            m.x.push(s.x[i]);
-            m.v.push(s.v[i]);
-            m.a.push(s.a[i]);
-            m.x_expected.push(x_exp[k][i]);
-            m.v_expected.push(v_exp[k][i]);
+    for m in &mut sig.masses {
+        for v in [
+            &mut m.x,
+            &mut m.v,
+            &mut m.a,
+            &mut m.x_expected,
+            &mut m.v_expected,
+        ] {
+            v.reserve_exact(steps);
         }
     }
-    let fn_hz = first_frequency_hz(cfg);
-    let actuators = actuator_summaries(cfg, &sig, dt, fn_hz);
-    let interlock = sim.trip().map(|t| TripSummary {
-        limit: t.limit,
-        actuator: t.actuator,
-        time_s: t.time,
-        value: t.value,
-        threshold: t.threshold,
-    });
+    let done = run_loop::<N, S>(config, setup, &mut sig)?;
+    let actuators = actuator_summaries(&cfg, &sig, dt, done.fn_hz);
     Ok(RunOutput {
-        summary: RunSummary {
-            variant: variant.into(),
-            description: describe(config),
-            steps,
-            rate_hz: rate,
-            duration_s: steps as f64 * dt,
-            natural_frequency_hz: fn_hz,
-            propagator: sim.uses_propagator(),
-            fastest_eigenvalue_per_s: sim.fastest_eigenvalue(),
-            actuators,
-            interlock,
-        },
+        summary: summary_from(config, variant, steps, dt, &cfg, &done, actuators),
         signals: sig,
     })
+}
+
+fn summary_run_n<const N: usize, S: eft_core::PropagatorStore<N>>(
+    record: &Record,
+    config: &LabConfig,
+    variant: &str,
+) -> Result<RunSummary, LabError> {
+    use std::cell::RefCell;
+    thread_local! {
+        /// The tracked signals of this thread's last summary run, reused by its next.
+        static BUFFERS: RefCell<Vec<TrackedSignals>> = const { RefCell::new(Vec::new()) };
+    }
+    let setup = Setup::<N>::new(config, record)?;
+    let (cfg, dt, steps) = (setup.config, setup.period, setup.periods);
+    let buffers = BUFFERS.take();
+    let mut sink = SummarySink::new(N, steps, buffers);
+    let done = run_loop::<N, S>(config, setup, &mut sink)?;
+    let actuators = (0..N)
+        .map(|i| {
+            let [force, force_cmd, x, x_expected] = &sink.tracked[i];
+            let t = Tracked {
+                force,
+                force_cmd,
+                x,
+                x_expected,
+                peaks: sink.peaks[i],
+                post_trip: sink.tripped.then_some(sink.post[i]),
+            };
+            actuator_summary(&cfg, i, &t, dt, done.fn_hz)
+        })
+        .collect();
+    BUFFERS.set(sink.tracked);
+    Ok(summary_from(
+        config, variant, steps, dt, &cfg, &done, actuators,
+    ))
+}
+
+/// The run's summary from its actuator summaries and what its loop left.
+fn summary_from<const N: usize>(
+    config: &LabConfig,
+    variant: &str,
+    steps: usize,
+    dt: f64,
+    cfg: &eft_core::Config<N>,
+    done: &Looped,
+    actuators: Vec<ActuatorSummary>,
+) -> RunSummary {
+    RunSummary {
+        variant: variant.into(),
+        description: describe(config),
+        steps,
+        rate_hz: cfg.clock.rate,
+        duration_s: steps as f64 * dt,
+        natural_frequency_hz: done.fn_hz,
+        propagator: done.propagator,
+        fastest_eigenvalue_per_s: done.fastest_eigenvalue,
+        actuators,
+        interlock: done.interlock.clone(),
+    }
 }

@@ -98,10 +98,11 @@ pub fn run_specs(
             .into_par_iter()
             .enumerate()
             .map(|(id, (params, cfg))| {
-                let (summary, error) = match crate::run::run(record, &cfg, &format!("run{id}")) {
-                    Ok(out) => (Some(out.summary), None),
-                    Err(e) => (None, Some(e.to_string())),
-                };
+                let (summary, error) =
+                    match crate::run::run_summary(record, &cfg, &format!("run{id}")) {
+                        Ok(summary) => (Some(summary), None),
+                        Err(e) => (None, Some(e.to_string())),
+                    };
                 Row {
                     id,
                     record: path.clone(),

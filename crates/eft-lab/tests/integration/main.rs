@@ -10,3 +10,4 @@ mod output;
 mod records;
 mod setup;
 mod stream;
+mod summary;
