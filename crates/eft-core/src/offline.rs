@@ -69,6 +69,8 @@ pub struct ExpectedStepper<'a, const N: usize> {
     v: [f64; N],
     z: [f64; N],
     k: usize,
+    /// Every story linear: [`ExpectedStepper::next_sample`] skips the story laws.
+    linear: bool,
 }
 
 impl<'a, const N: usize> ExpectedStepper<'a, N> {
@@ -100,10 +102,15 @@ impl<'a, const N: usize> ExpectedStepper<'a, N> {
             v: [0.0; N],
             z: [0.0; N],
             k: 0,
+            linear: structure.is_linear(),
         })
     }
 
-    fn deriv(
+    /// Relative accelerations and hysteretic rates at (x, v, z) under ground acceleration
+    /// `ag`; `LINEAR` (every story linear) skips the story laws, which then give the same
+    /// forces and no hysteretic state.
+    #[inline(always)]
+    fn deriv<const LINEAR: bool>(
         &self,
         x: &[f64; N],
         v: &[f64; N],
@@ -117,45 +124,66 @@ impl<'a, const N: usize> ExpectedStepper<'a, N> {
             *fi = -m * ag;
         }
         self.forces
-            .accelerations::<false>(self.structure, x, v, z, &f, a, dz);
+            .accelerations::<LINEAR>(self.structure, x, v, z, &f, a, dz);
     }
 
     /// (x, v, relative acceleration) at t = k dt for the next k, then advance to k + 1.
     pub fn next_sample(&mut self) -> ([f64; N], [f64; N], [f64; N]) {
+        if self.linear {
+            self.advance::<true>()
+        } else {
+            self.advance::<false>()
+        }
+    }
+
+    /// [`next_sample`](Self::next_sample) for linear (`LINEAR`) or hysteretic stories. The
+    /// linear case is the same arithmetic on the same values: a linear story's force is
+    /// `k u` either way, its state z stays 0 (its rate and projection are 0), so only the
+    /// work on z is left out.
+    #[inline(always)]
+    fn advance<const LINEAR: bool>(&mut self) -> ([f64; N], [f64; N], [f64; N]) {
         let (record, dt, substeps) = (self.record, self.dt, self.substeps);
         let h = dt / substeps as f64;
         let t = self.k as f64 * dt;
         let (mut x, mut v, mut z) = (self.x, self.v, self.z);
         let (xo, vo) = (x, v);
         let mut ao = [0.0; N];
-        let mut dz = [0.0; N];
-        self.deriv(&x, &v, &z, record.at(t), &mut ao, &mut dz);
+        let mut dzo = [0.0; N];
+        self.deriv::<LINEAR>(&x, &v, &z, record.at(t), &mut ao, &mut dzo);
         for j in 0..substeps {
             let t0 = t + j as f64 * h;
             let (g0, g1) = (record.at(t0), record.at(t0 + h));
             let gm = 0.5 * (g0 + g1);
             let (mut a1, mut a2, mut a3, mut a4) = ([0.0; N], [0.0; N], [0.0; N], [0.0; N]);
             let (mut z1, mut z2, mut z3, mut z4) = ([0.0; N], [0.0; N], [0.0; N], [0.0; N]);
-            self.deriv(&x, &v, &z, g0, &mut a1, &mut z1);
+            if j == 0 {
+                // The first stage of the first substep is the sample's own derivative (the
+                // same state at t0 = t + 0 = t).
+                (a1, z1) = (ao, dzo);
+            } else {
+                self.deriv::<LINEAR>(&x, &v, &z, g0, &mut a1, &mut z1);
+            }
             let (x2, v2, zz2) = (
                 lin(&x, 0.5 * h, &v),
                 lin(&v, 0.5 * h, &a1),
                 lin(&z, 0.5 * h, &z1),
             );
-            self.deriv(&x2, &v2, &zz2, gm, &mut a2, &mut z2);
+            self.deriv::<LINEAR>(&x2, &v2, &zz2, gm, &mut a2, &mut z2);
             let (x3, v3, zz3) = (
                 lin(&x, 0.5 * h, &v2),
                 lin(&v, 0.5 * h, &a2),
                 lin(&z, 0.5 * h, &z2),
             );
-            self.deriv(&x3, &v3, &zz3, gm, &mut a3, &mut z3);
+            self.deriv::<LINEAR>(&x3, &v3, &zz3, gm, &mut a3, &mut z3);
             let (x4, v4, zz4) = (lin(&x, h, &v3), lin(&v, h, &a3), lin(&z, h, &z3));
-            self.deriv(&x4, &v4, &zz4, g1, &mut a4, &mut z4);
+            self.deriv::<LINEAR>(&x4, &v4, &zz4, g1, &mut a4, &mut z4);
             for i in 0..N {
                 x[i] += h / 6.0 * (v[i] + 2.0 * v2[i] + 2.0 * v3[i] + v4[i]);
                 v[i] += h / 6.0 * (a1[i] + 2.0 * a2[i] + 2.0 * a3[i] + a4[i]);
-                z[i] += h / 6.0 * (z1[i] + 2.0 * z2[i] + 2.0 * z3[i] + z4[i]);
-                z[i] = self.structure.stories[i].law.project(z[i]);
+                if !LINEAR {
+                    z[i] += h / 6.0 * (z1[i] + 2.0 * z2[i] + 2.0 * z3[i] + z4[i]);
+                    z[i] = self.structure.stories[i].law.project(z[i]);
+                }
             }
         }
         (self.x, self.v, self.z) = (x, v, z);
