@@ -5,10 +5,10 @@ use std::path::{Path, PathBuf};
 
 use divan::counter::{BytesCount, ItemsCount};
 use divan::{Bencher, black_box};
+use eft_io::record::{ReadOptions, Record, read};
 use eft_lab::batch::Sweep;
 use eft_lab::config::LabConfig;
 use eft_lab::mcap_out::{McapOptions, McapRun};
-use eft_lab::record::{ReadOptions, Record, read};
 use eft_lab::run::Variant;
 
 fn main() {

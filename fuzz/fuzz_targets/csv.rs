@@ -1,6 +1,6 @@
-//! Fuzz `eft_lab::record::parse_csv` through `eft_fuzz::check_record_parser`.
+//! Fuzz `eft_io::record::parse_csv` through `eft_fuzz::check_record_parser`.
 #![no_main]
 
 use libfuzzer_sys::fuzz_target;
 
-fuzz_target!(|data: &[u8]| eft_fuzz::check_record_parser(data, eft_lab::record::parse_csv));
+fuzz_target!(|data: &[u8]| eft_fuzz::check_record_parser(data, eft_io::record::parse_csv));

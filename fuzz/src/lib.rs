@@ -2,7 +2,7 @@
 //! a hang or a huge allocation; a record the parser accepts holds only finite samples at a
 //! positive dt.
 
-use eft_lab::record::{ReadOptions, Record, RecordError, Units};
+use eft_io::record::{ReadOptions, Record, RecordError, Units};
 
 /// A record parser's signature (`parse_at2`, `parse_csv`, ...).
 pub type Parser = fn(&[u8], &str, &ReadOptions) -> Result<Record, RecordError>;

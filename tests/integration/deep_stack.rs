@@ -3,9 +3,9 @@
 //! move that work onto a thread with `eft_lab::stack::SIMULATION_STACK`, whatever thread
 //! calls it (a Python thread, a rayon worker, a 512 KiB thread here).
 
+use eft_io::record::{ReadOptions, Record, read};
 use eft_lab::batch::Sweep;
 use eft_lab::config::LabConfig;
-use eft_lab::record::{ReadOptions, Record, read};
 
 fn elcentro(to: f64) -> Record {
     let path = std::path::Path::new(env!("CARGO_MANIFEST_DIR")).join("records/elcentro.csv");

@@ -6,10 +6,10 @@
 use eft_core::Choice;
 use std::collections::BTreeMap;
 
+use eft_io::record::{ReadOptions, Record, read};
 use eft_lab::config::{LabConfig, PredictionChoice};
 use eft_lab::error::LabError;
 use eft_lab::mcap_out::{McapOptions, McapRun};
-use eft_lab::record::{ReadOptions, Record, read};
 use eft_lab::run::{RunOutput, run};
 use proptest::prelude::*;
 use proptest::test_runner::RngSeed;
@@ -241,7 +241,7 @@ proptest! {
     fn no_output_holds_a_nan(d in draw()) {
         let rec = elcentro()
             .segment(1.0, 2.5)
-            .and_then(|r| r.scale_to_pga(d.pga_g * eft_lab::record::G))
+            .and_then(|r| r.scale_to_pga(d.pga_g * eft_io::record::G))
             .unwrap();
         let cfg = d.config();
         let out = match run(&rec, &cfg, "run") {

@@ -5,9 +5,9 @@
 use std::f64::consts::PI;
 
 use eft_analysis::spectra::force_spectra;
+use eft_io::record::{ReadOptions, Record, Units, read};
 use eft_lab::batch::metric_numbers;
 use eft_lab::config::LabConfig;
-use eft_lab::record::{ReadOptions, Record, Units, read};
 use eft_lab::run::run;
 use eft_lab::studies::{Factor, RateStudy, rate_study, robustness, with_factor};
 

@@ -62,7 +62,7 @@ pub(crate) fn run(args: &AnalyzeArgs) -> Result<(), LabError> {
     }
     let cfg = config.load()?;
     // Every output checked before the work and committed together after it.
-    let mut outputs = eft_lab::output::Outputs::new(
+    let mut outputs = eft_io::output::Outputs::new(
         &config
             .config
             .iter()
@@ -131,7 +131,7 @@ fn plot(
     bode: &Bode,
     cfg: &LabConfig,
     stem: &Path,
-    outputs: &mut eft_lab::output::Outputs,
+    outputs: &mut eft_io::output::Outputs,
 ) -> Result<(), LabError> {
     let model = LinearModel::build(cfg)?;
     let fn_hz = model

@@ -39,7 +39,7 @@ pub(crate) fn run(args: &EnvelopeArgs) -> Result<(), LabError> {
         catalogue()
     };
     let inputs = crate::inputs::input_paths(&args.record, &args.config);
-    let mut outputs = eft_lab::output::Outputs::new(&inputs, args.force);
+    let mut outputs = eft_io::output::Outputs::new(&inputs, args.force);
     if let Some(path) = &args.summary {
         outputs.reserve(path)?;
     }

@@ -7,8 +7,8 @@ use clap::{Args, ValueEnum};
 use eft_core::{Timing, VelocitySource};
 use eft_fmu::params::Access;
 use eft_fmu::{Flat, Kind};
+use eft_io::output::Outputs;
 use eft_lab::error::LabError;
-use eft_lab::output::Outputs;
 use eft_lab::setup::Setup;
 use zip::write::SimpleFileOptions;
 

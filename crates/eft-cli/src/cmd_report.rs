@@ -28,7 +28,7 @@ pub(crate) fn run(args: &ReportArgs) -> Result<(), LabError> {
         .out
         .clone()
         .unwrap_or_else(|| args.input.with_extension("html"));
-    let mut outputs = eft_lab::output::Outputs::new(&[&args.input], args.force);
+    let mut outputs = eft_io::output::Outputs::new(&[&args.input], args.force);
     outputs.reserve(&out)?;
     let report = eft_report::html::report(&args.input)?;
     eft_report::html::stage(&report, &out, args.figures.as_deref(), &mut outputs)?;

@@ -49,7 +49,7 @@ pub(crate) fn run(args: &RtArgs) -> Result<(), LabError> {
     // paced run; eft-rt writes and commits it.
     if let Some(out) = &args.out {
         let inputs = crate::inputs::input_paths(&args.record, &args.config);
-        eft_lab::output::Outputs::new(&inputs, args.force).reserve(out)?;
+        eft_io::output::Outputs::new(&inputs, args.force).reserve(out)?;
     }
     let rec = args.record.request().load()?;
     let cfg = args.config.load()?;

@@ -3,11 +3,11 @@
 use std::path::PathBuf;
 
 use clap::Args;
+use eft_io::output::Outputs;
+use eft_io::record::Record;
 use eft_lab::config::LabConfig;
 use eft_lab::error::LabError;
 use eft_lab::mcap_out::{McapOptions, McapRun};
-use eft_lab::output::Outputs;
-use eft_lab::record::Record;
 use eft_lab::report::Summary;
 use eft_lab::run::{Variant, comparison_set};
 

@@ -3,8 +3,8 @@
 use std::path::PathBuf;
 
 use clap::Args;
+use eft_io::output::Outputs;
 use eft_lab::error::LabError;
-use eft_lab::output::Outputs;
 use eft_lab::studies::StudyResult;
 
 /// Where a study writes.

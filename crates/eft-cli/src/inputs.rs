@@ -5,10 +5,10 @@ use eft_core::{Choice, Correction, FlowLaw, Timing};
 use std::path::{Path, PathBuf};
 
 use clap::Args;
+use eft_io::record::{Format, Units};
 use eft_lab::config::{LabConfig, PredictionChoice};
 use eft_lab::error::LabError;
 use eft_lab::inputs::{Overrides, RecordRequest};
-use eft_lab::record::{Format, Units};
 
 /// Which record, how to read it, and what to do to it.
 #[derive(Args, Clone, Debug)]
@@ -45,12 +45,12 @@ pub(crate) struct RecordArgs {
 
 fn parse_format(s: &str) -> Result<Format, String> {
     s.parse()
-        .map_err(|e: eft_lab::record::RecordError| e.to_string())
+        .map_err(|e: eft_io::record::RecordError| e.to_string())
 }
 
 fn parse_units(s: &str) -> Result<Units, String> {
     s.parse()
-        .map_err(|e: eft_lab::record::RecordError| e.to_string())
+        .map_err(|e: eft_io::record::RecordError| e.to_string())
 }
 
 impl RecordArgs {
@@ -148,7 +148,7 @@ impl ConfigArgs {
 }
 
 /// The files a command reads (its record and its configuration, if any): no output may be
-/// one of them (`eft_lab::output::Outputs`).
+/// one of them (`eft_io::output::Outputs`).
 pub(crate) fn input_paths<'a>(record: &'a RecordArgs, config: &'a ConfigArgs) -> Vec<&'a Path> {
     let mut inputs = vec![record.record.as_path()];
     inputs.extend(config.config.as_deref());

@@ -86,7 +86,7 @@ fn remove_temporaries_on_signal() {
         };
         std::thread::spawn(move || {
             if let Some(signal) = signals.forever().next() {
-                eft_lab::output::remove_temporaries();
+                eft_io::output::remove_temporaries();
                 std::process::exit(128 + signal);
             }
         });
@@ -107,7 +107,7 @@ fn quiet_on_closed_pipe() {
             .or_else(|| payload.downcast_ref::<&str>().copied())
             .unwrap_or("");
         if message.starts_with("failed printing to stdout") && message.contains("Broken pipe") {
-            eft_lab::output::remove_temporaries();
+            eft_io::output::remove_temporaries();
             std::process::exit(141);
         }
         default(info);

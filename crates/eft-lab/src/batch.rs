@@ -31,8 +31,8 @@ use serde::{Deserialize, Serialize};
 use crate::config::LabConfig;
 use crate::error::LabError;
 use crate::inputs::RecordRequest;
-use crate::record::Record;
 use crate::run::{RunSummary, run};
+use eft_io::record::Record;
 
 /// A sweep as written in its file.
 #[derive(Clone, Debug, PartialEq, Serialize, Deserialize)]
@@ -147,7 +147,7 @@ pub struct Row {
 
 /// Parse a sweep file and load its records and base configuration.
 pub fn load_sweep(path: &Path) -> Result<Sweep, LabError> {
-    let text = crate::inputs::read_text(path).map_err(|e| LabError::io(path, e))?;
+    let text = eft_io::input::read_text(path).map_err(|e| LabError::io(path, e))?;
     let file: SweepFile =
         toml::from_str(&text).map_err(|e| LabError::config(&path.display().to_string(), &e))?;
     let dir = path.parent().unwrap_or(Path::new("."));
@@ -518,7 +518,7 @@ pub fn run_sweep(
         jsonl.push('\n');
     }
     // Both results files committed together (the journal stays until they are).
-    let mut results = crate::output::Outputs::new(&[], true);
+    let mut results = eft_io::output::Outputs::new(&[], true);
     results.put(&out.dir.join("results.jsonl"), jsonl.into_bytes())?;
     results.put(
         &out.dir.join("results.csv"),

@@ -60,7 +60,7 @@
 //! ```no_run
 //! use eft_lab::config::LabConfig;
 //! use eft_lab::envelope::{DEFAULT_ALPHA, analyse, catalogue};
-//! use eft_lab::record::{ReadOptions, read};
+//! use eft_io::record::{ReadOptions, read};
 //!
 //! let rec = read("records/elcentro.csv", &ReadOptions::default())?;
 //! let report = analyse(&rec, &LabConfig::default(), &catalogue(), DEFAULT_ALPHA)?;
@@ -75,7 +75,7 @@ use serde::{Deserialize, Serialize};
 
 use crate::config::{ActuatorConfig, LabConfig, ValveConfig};
 use crate::error::LabError;
-use crate::record::Record;
+use eft_io::record::Record;
 
 /// The paper's conservative largest spool opening (80 %).
 pub const DEFAULT_ALPHA: f64 = 0.8;

@@ -3,7 +3,8 @@
 use std::fmt;
 use std::path::Path;
 
-use crate::record::RecordError;
+use eft_io::output::OutputError;
+use eft_io::record::RecordError;
 
 /// What went wrong in a run, a config, a record or an output.
 #[derive(Debug, thiserror::Error)]
@@ -140,6 +141,18 @@ impl LabError {
                 }
             }
             other => LabError::Numerical(other),
+        }
+    }
+}
+
+/// An output's error becomes the variant of the same meaning, with the same message.
+impl From<OutputError> for LabError {
+    fn from(e: OutputError) -> Self {
+        match e {
+            OutputError::Io { path, source } => LabError::Io { path, source },
+            OutputError::Exists { path } => LabError::OutputExists { path },
+            OutputError::SameFile { path, what, other } => LabError::SameFile { path, what, other },
+            OutputError::Internal(message) => LabError::Internal(message),
         }
     }
 }

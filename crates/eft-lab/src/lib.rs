@@ -4,22 +4,27 @@
 //! std layer that the command-line front end and the Python bindings both call, so that
 //! they read, check and prepare inputs in exactly the same way.
 //!
-//! It holds what both front ends need, one implementation each: the ground-motion
-//! [`record`] readers (PEER NGA `.AT2`, CSV, single-column text, eqsig; SI on input, with
-//! [`record::Provenance`]), the [`config`] (TOML, presets, dotted keys), the one
-//! construction path from a configuration and a record to a simulation ([`setup`]), runs
-//! and their [`metrics`], the valve [`envelope`], [`batch`] sweeps and [`studies`], and MCAP
-//! output ([`mcap_out`], [`stream`]) and input ([`mcap_in`]). The linear analysis, the figures
-//! and HTML reports, and the paced real-time loop live in `eft-analysis`, `eft-report` and
-//! `eft-rt`, which the Python bindings do not compile.
+//! It holds what both front ends need, one implementation each: the [`config`] (TOML,
+//! presets, dotted keys), the one construction path from a configuration and a record to a
+//! simulation ([`setup`]), runs and their [`metrics`], the valve [`envelope`], [`batch`]
+//! sweeps and [`studies`], and MCAP output ([`mcap_out`], [`stream`]) and input
+//! ([`mcap_in`]). The record readers and atomic outputs live in `eft-io` (re-exported here
+//! as [`record`] and [`output`]); the linear analysis, the figures and HTML reports, and the
+//! paced real-time loop live in `eft-analysis`, `eft-report` and `eft-rt`, which the Python
+//! bindings do not compile.
 //!
 //! ```no_run
-//! use eft_lab::record::{read, ReadOptions};
+//! use eft_lab::inputs::RecordRequest;
 //!
-//! let rec = read("records/elcentro.csv", &ReadOptions::default())?;
-//! let short = rec.segment(0.0, 10.0)?.resample(1.0 / 1024.0)?;
-//! println!("{} samples, PGA {:.3} m/s^2", short.npts(), short.provenance().pga);
-//! # Ok::<(), eft_lab::record::RecordError>(())
+//! let request = RecordRequest {
+//!     path: "records/elcentro.csv".into(),
+//!     to: Some(10.0),
+//!     resample_dt: Some(1.0 / 1024.0),
+//!     ..RecordRequest::default()
+//! };
+//! let rec = request.load()?;
+//! println!("{} samples, PGA {:.3} m/s^2", rec.npts(), rec.provenance().pga);
+//! # Ok::<(), eft_lab::error::LabError>(())
 //! ```
 #![deny(missing_docs)]
 
@@ -32,8 +37,6 @@ pub mod inputs;
 pub mod mcap_in;
 pub mod mcap_out;
 pub mod metrics;
-pub mod output;
-pub mod record;
 pub mod report;
 pub mod run;
 pub mod sample_loop;
@@ -41,6 +44,12 @@ pub mod setup;
 pub mod stack;
 pub mod stream;
 pub mod studies;
+
+/// The record readers and atomic outputs, now in `eft-io`, re-exported so that
+/// `eft_lab::record::...` and `eft_lab::output::...` (and `crate::record`, `crate::output`
+/// inside this crate, such as in the MCAP writer being rewritten elsewhere) keep working;
+/// new callers import from `eft_io`.
+pub use eft_io::{output, record};
 
 /// The core, for the paths in [`with_masses!`]' expansion.
 #[doc(hidden)]

@@ -3,8 +3,8 @@
 
 use serde::{Deserialize, Serialize};
 
-use crate::record::Record;
 use crate::run::RunSummary;
+use eft_io::record::Record;
 
 /// The record's provenance as it travels into every output.
 #[derive(Clone, Debug, PartialEq, Serialize, Deserialize)]
@@ -40,7 +40,7 @@ impl RecordInfo {
             npts: p.npts,
             dt_s: p.dt,
             pga_m_s2: p.pga_sign * p.pga,
-            pga_g: p.pga_sign * p.pga / crate::record::G,
+            pga_g: p.pga_sign * p.pga / eft_io::record::G,
             pga_time_s: p.pga_time,
             processing: p.processing.clone(),
         }

@@ -6,9 +6,9 @@ use serde::{Deserialize, Serialize};
 use crate::config::{LabConfig, PredictionChoice};
 use crate::error::LabError;
 use crate::metrics::{RthsCriteria, Tracking, band_amplitude_ratio, tracking};
-use crate::record::Record;
 use crate::setup::Setup;
 use eft_core::{Correction, Timing, VelocitySource};
+use eft_io::record::Record;
 
 /// Masses the std layer can simulate (the core is generic over a compile-time N, and each
 /// count is compiled at every dispatch site): every count a lab's actuators can make up

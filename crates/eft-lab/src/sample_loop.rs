@@ -12,8 +12,8 @@ use eft_core::{Command, PropagatorStore, Sample, Simulation};
 use crate::config::LabConfig;
 use crate::dispatch::with_masses;
 use crate::error::LabError;
-use crate::record::Record;
 use crate::setup::Setup;
+use eft_io::record::Record;
 
 /// Names of the per-actuator (per-mass) values of a sample, in the order
 /// [`SampleLoop::step_row`] writes them.

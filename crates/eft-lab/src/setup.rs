@@ -8,7 +8,7 @@ use eft_core::{Command, ExpectedResponse, GroundMotion, PropagatorStore, Signal,
 
 use crate::config::LabConfig;
 use crate::error::LabError;
-use crate::record::Record;
+use eft_io::record::Record;
 
 /// Displacement, velocity and acceleration per controller period.
 pub type Trajectory<const N: usize> = (Vec<[f64; N]>, Vec<[f64; N]>, Vec<[f64; N]>);

@@ -25,9 +25,9 @@ use crate::mcap_out::{
     ACTUATOR, CDR_LE_HEADER, CHUNK_SIZE, MASS, MESSAGE_ENCODING, McapOptions, MessageType,
     actuator_topic, mass_topic,
 };
-use crate::record::Record;
 use crate::run::TripSummary;
 use crate::sample_loop::sample_fields;
+use eft_io::record::Record;
 
 /// The variant name (topic prefix) of a streamed run.
 pub const VARIANT: &str = "run";
@@ -73,18 +73,18 @@ pub fn run_to_mcap(
     path: &Path,
     options: &McapOptions,
 ) -> Result<(StreamSummary, u64), LabError> {
-    let out = crate::output::AtomicFile::create(path, options.overwrite)?;
+    let out = eft_io::output::AtomicFile::create(path, options.overwrite)?;
     let done = run_into(record, config, &out, options)?;
     out.commit()?;
     Ok(done)
 }
 
 /// [`run_to_mcap`] into `out`, left for the caller to commit with its other outputs
-/// ([`crate::output::Outputs`]).
+/// ([`eft_io::output::Outputs`]).
 pub fn run_into(
     record: &Record,
     config: &LabConfig,
-    out: &crate::output::AtomicFile,
+    out: &eft_io::output::AtomicFile,
     options: &McapOptions,
 ) -> Result<(StreamSummary, u64), LabError> {
     crate::dispatch::with_masses!(config.masses(), store run_n(record, config, out, options))
@@ -103,7 +103,7 @@ fn mcap_error(path: &Path, e: mcap::McapError) -> LabError {
 fn run_n<const N: usize, S: eft_core::PropagatorStore<N>>(
     record: &Record,
     config: &LabConfig,
-    out: &crate::output::AtomicFile,
+    out: &eft_io::output::AtomicFile,
     options: &McapOptions,
 ) -> Result<(StreamSummary, u64), LabError> {
     check_options(options)?;
@@ -194,7 +194,7 @@ impl<'a> Stream<'a> {
     fn open(
         record: &Record,
         config: &LabConfig,
-        out: &'a crate::output::AtomicFile,
+        out: &'a eft_io::output::AtomicFile,
         options: &McapOptions,
         n: usize,
         steps: usize,

@@ -17,7 +17,7 @@ use rayon::prelude::*;
 use crate::batch::{Row, to_csv};
 use crate::config::{LabConfig, PredictionChoice, validate};
 use crate::error::LabError;
-use crate::record::Record;
+use eft_io::record::Record;
 
 /// The remedies of the rate study, in order: no correction; the velocity feedback
 /// correction; + first-order prediction across hold and delay; + feedforward on the

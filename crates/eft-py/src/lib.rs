@@ -13,8 +13,8 @@ use pyo3::prelude::*;
 use pyo3::sync::PyOnceLock;
 use pyo3::types::{PyDict, PyTuple, PyType};
 
+use eft_io::record::RecordError;
 use eft_lab::error::LabError;
-use eft_lab::record::RecordError;
 
 mod analysis;
 mod config;

@@ -6,8 +6,8 @@ use numpy::{PyArray1, PyReadonlyArray1};
 use pyo3::prelude::*;
 use pyo3::types::PyDict;
 
+use eft_io::record::{Format, Units};
 use eft_lab::inputs::RecordRequest;
-use eft_lab::record::{Format, Units};
 
 use crate::{guard, lab_err, record_err};
 
@@ -21,7 +21,7 @@ use crate::{guard, lab_err, record_err};
 #[pyclass(module = "eft._eft", frozen, name = "Record")]
 #[derive(Clone)]
 pub(crate) struct PyRecord {
-    pub(crate) inner: eft_lab::Record,
+    pub(crate) inner: eft_io::Record,
 }
 
 fn parse_format(s: Option<&str>) -> PyResult<Option<Format>> {
@@ -112,7 +112,7 @@ impl PyRecord {
             let units = parse_units(Some(units))?.unwrap_or(Units::MPerS2);
             let samples = f64_vec(accel)?;
             let inner =
-                eft_lab::Record::from_samples(dt, samples, name, units).map_err(record_err)?;
+                eft_io::Record::from_samples(dt, samples, name, units).map_err(record_err)?;
             Ok(PyRecord { inner })
         })
     }
@@ -193,7 +193,7 @@ impl PyRecord {
             Ok(PyRecord {
                 inner: self
                     .inner
-                    .scale_to_pga(pga_g * eft_lab::record::G)
+                    .scale_to_pga(pga_g * eft_io::record::G)
                     .map_err(record_err)?,
             })
         })
@@ -246,7 +246,7 @@ impl PyRecord {
         processing: Vec<String>,
     ) -> PyResult<Self> {
         guard(|| {
-            let provenance = eft_lab::record::Provenance::origin(
+            let provenance = eft_io::record::Provenance::origin(
                 path,
                 format.parse().map_err(record_err)?,
                 description,
@@ -254,7 +254,7 @@ impl PyRecord {
                 processing,
             );
             let inner =
-                eft_lab::Record::restore(dt, f64_vec(accel)?, provenance).map_err(record_err)?;
+                eft_io::Record::restore(dt, f64_vec(accel)?, provenance).map_err(record_err)?;
             Ok(PyRecord { inner })
         })
     }

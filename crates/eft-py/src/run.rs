@@ -33,7 +33,7 @@ const MASS_SIGNALS: &[&str] = MassSignals::NAMES;
 pub(crate) struct PyRunResult {
     summary: RunSummary,
     config: LabConfig,
-    record: eft_lab::Record,
+    record: eft_io::Record,
     dt: f64,
     time: Py<PyArray1<f64>>,
     ground_accel: Py<PyArray1<f64>>,
@@ -48,7 +48,7 @@ impl PyRunResult {
         py: Python<'_>,
         out: RunOutput,
         config: LabConfig,
-        record: eft_lab::Record,
+        record: eft_io::Record,
     ) -> PyResult<Self> {
         let RunOutput { summary, signals } = out;
         let Signals {
@@ -790,7 +790,7 @@ fn batch<'py>(
     threads: usize,
 ) -> PyResult<Bound<'py, PyDict>> {
     guard(|| {
-        let recs: Vec<eft_lab::Record> = match records.cast::<PyRecord>() {
+        let recs: Vec<eft_io::Record> = match records.cast::<PyRecord>() {
             Ok(r) => vec![r.get().inner.clone()],
             Err(_) => {
                 let mut v = Vec::new();
@@ -923,11 +923,11 @@ fn read_mcap(py: Python<'_>, path: PathBuf) -> PyResult<Vec<PyRunResult>> {
             .map(|run| {
                 let s = &run.signals;
                 let label = format!("{source} (as stored in {})", path.display());
-                let record = eft_lab::Record::from_samples(
+                let record = eft_io::Record::from_samples(
                     s.dt,
                     s.ground_accel.clone(),
                     &label,
-                    eft_lab::record::Units::MPerS2,
+                    eft_io::record::Units::MPerS2,
                 )
                 .map_err(|e| lab_err(e.into()))?;
                 let out = RunOutput {

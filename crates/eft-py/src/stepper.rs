@@ -175,7 +175,7 @@ impl<const N: usize, S: eft_core::PropagatorStore<N>> Loop for Simulation<N, Loo
 #[derive(Clone, Copy)]
 enum Source<'a> {
     Stream { controller_only: bool },
-    Record(&'a eft_lab::Record),
+    Record(&'a eft_io::Record),
 }
 
 /// The loop of `config` for N masses.

@@ -31,7 +31,7 @@ pub fn report(input: &Path) -> Result<Report, LabError> {
     match input.extension().and_then(|e| e.to_str()) {
         Some("mcap") => run_report(&eft_lab::mcap_in::read(input)?, &source),
         Some("csv") => {
-            let text = eft_lab::inputs::read_text(input).map_err(|e| LabError::io(input, e))?;
+            let text = eft_io::input::read_text(input).map_err(|e| LabError::io(input, e))?;
             sweep_report(&text, &source)
         }
         _ => Err(LabError::field(
@@ -49,9 +49,9 @@ pub fn save(
     figures_dir: Option<&Path>,
     overwrite: bool,
 ) -> Result<(), LabError> {
-    let mut outputs = eft_lab::output::Outputs::new(&[], overwrite);
+    let mut outputs = eft_io::output::Outputs::new(&[], overwrite);
     stage(report, out, figures_dir, &mut outputs)?;
-    outputs.commit()
+    outputs.commit().map_err(LabError::from)
 }
 
 /// [`save`] as outputs of a command, committed with the others.
@@ -59,7 +59,7 @@ pub fn stage(
     report: &Report,
     out: &Path,
     figures_dir: Option<&Path>,
-    outputs: &mut eft_lab::output::Outputs,
+    outputs: &mut eft_io::output::Outputs,
 ) -> Result<(), LabError> {
     if let Some(dir) = figures_dir {
         if dir.exists() && !dir.is_dir() {
@@ -73,7 +73,9 @@ pub fn stage(
             fig.stage(&dir.join(stem), outputs)?;
         }
     }
-    outputs.put(out, report.html.clone().into_bytes())
+    outputs
+        .put(out, report.html.clone().into_bytes())
+        .map_err(LabError::from)
 }
 
 /// HTML-escape text.

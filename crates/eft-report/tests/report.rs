@@ -2,9 +2,9 @@
 //! the page is self-contained (inline SVG, no script, no external reference) and carries
 //! the provenance, the configuration and every variant's numbers.
 
+use eft_io::record::{ReadOptions, read};
 use eft_lab::config::LabConfig;
 use eft_lab::mcap_out::{McapOptions, McapRun, write};
-use eft_lab::record::{ReadOptions, read};
 use eft_lab::run::{comparison_set, run_all};
 use eft_report::html::{report, run_report, sweep_report};
 

@@ -52,10 +52,10 @@ use std::time::Duration;
 use serde::Serialize;
 
 use eft_core::{Command, Controller, ControllerInput};
+use eft_io::output::AtomicFile;
+use eft_io::record::Record;
 use eft_lab::config::LabConfig;
 use eft_lab::error::LabError;
-use eft_lab::output::AtomicFile;
-use eft_lab::record::Record;
 use eft_lab::sample_loop::{SAMPLE_FIELDS, row_len};
 use eft_lab::setup::Setup;
 use stats::Percentiles;

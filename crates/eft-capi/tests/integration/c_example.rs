@@ -10,8 +10,8 @@ use std::path::{Path, PathBuf};
 use std::process::Command;
 
 use eft_core::{Dense, Simulation};
+use eft_io::record::{ReadOptions, read};
 use eft_lab::config::LabConfig;
-use eft_lab::record::{ReadOptions, read};
 use eft_lab::setup::Setup;
 
 /// The repository root (this crate is `crates/eft-capi`).

@@ -68,7 +68,7 @@ fn rt_reports_every_field_and_streams_the_same_signals_as_a_plain_run() {
     // The streamed signals against a plain, unpaced run of the same configuration.
     let mut cfg = eft_lab::config::LabConfig::default();
     cfg.controller.rate_hz = 2048.0;
-    let record = eft_lab::record::read(&rec, &Default::default()).unwrap();
+    let record = eft_io::record::read(&rec, &Default::default()).unwrap();
     let plain = eft_lab::run::run(&record, &cfg, "plain").unwrap().signals;
     let text = std::fs::read_to_string(dir.path().join("rt.csv")).unwrap();
     let mut lines = text.lines();

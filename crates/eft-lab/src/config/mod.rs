@@ -700,7 +700,7 @@ fn merge(base: &mut toml::Value, over: toml::Value) {
 
 /// Read and parse a configuration file.
 pub fn load_config(path: &std::path::Path) -> Result<LabConfig, LabError> {
-    let text = crate::inputs::read_text(path).map_err(|e| LabError::io(path, e))?;
+    let text = eft_io::input::read_text(path).map_err(|e| LabError::io(path, e))?;
     parse_config(&text, &path.display().to_string())
 }
 

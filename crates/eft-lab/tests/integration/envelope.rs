@@ -3,13 +3,13 @@
 //! the published facts of records/README.md (peak relative velocity 0.233 m/s, PGA
 //! 0.31882 g) and the paper's statements about the first 2 s of El Centro.
 
+use eft_io::record::{ReadOptions, Record, read};
 use eft_lab::config::{LabConfig, ValveConfig};
 use eft_lab::envelope::{
     CATALOGUE, DEFAULT_ALPHA, EnvelopeReport, ValveEnvelope, ValveVerdict, analyse,
     analyse_catalogue, catalogue, check, demand,
 };
 use eft_lab::error::LabError;
-use eft_lab::record::{ReadOptions, Record, read};
 use proptest::prelude::*;
 
 /// Standard gravity (m/s^2).

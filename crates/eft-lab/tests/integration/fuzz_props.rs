@@ -3,12 +3,12 @@
 //! arbitrary, mutated and structured TOML through the config loader and its validation.
 //! Nothing may panic; whatever is accepted must be well formed.
 
-use eft_lab::config::{LabConfig, dump_default, field_docs, parse_config, validate};
-use eft_lab::error::LabError;
-use eft_lab::record::{
+use eft_io::record::{
     ReadOptions, Record, RecordError, Units, parse, parse_at2, parse_csv, parse_eqsig,
     parse_single_column,
 };
+use eft_lab::config::{LabConfig, dump_default, field_docs, parse_config, validate};
+use eft_lab::error::LabError;
 use proptest::prelude::*;
 
 fn shipped_bytes() -> Vec<(String, Vec<u8>)> {

@@ -6,7 +6,6 @@ mod fuzz_props;
 mod mcap_crc;
 mod mcap_out;
 mod metrics;
-mod output;
-mod records;
+mod output_errors;
 mod setup;
 mod stream;

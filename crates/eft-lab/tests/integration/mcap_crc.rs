@@ -2,9 +2,9 @@
 //! default and streamed) makes `mcap_in::read` fail, because every record lies under a
 //! CRC the writer stored (chunks, data section, summary section with the footer).
 
+use eft_io::record::{ReadOptions, Record, read};
 use eft_lab::config::LabConfig;
 use eft_lab::mcap_out::McapOptions;
-use eft_lab::record::{ReadOptions, Record, read};
 
 fn elcentro(to: f64) -> Record {
     let path = std::path::Path::new(env!("CARGO_MANIFEST_DIR")).join("../../records/elcentro.csv");

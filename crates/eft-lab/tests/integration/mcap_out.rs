@@ -7,10 +7,10 @@ use std::path::{Path, PathBuf};
 use std::sync::OnceLock;
 use std::time::Instant;
 
+use eft_io::record::Record;
 use eft_lab::config::LabConfig;
 use eft_lab::error::LabError;
 use eft_lab::mcap_out::{McapOptions, McapRun, McapStats, write, write_run};
-use eft_lab::record::Record;
 use eft_lab::run::{RunOutput, RunSummary, Variant, comparison_set, run};
 
 const ACTUATOR_TEXT: &str = "float64 force_cmd\nfloat64 command_volts\nfloat64 correction_volts\n\
@@ -29,7 +29,7 @@ fn fixture() -> &'static Fixture {
     static F: OnceLock<Fixture> = OnceLock::new();
     F.get_or_init(|| {
         let path = Path::new(env!("CARGO_MANIFEST_DIR")).join("../../records/elcentro.csv");
-        let record = eft_lab::record::read(&path, &Default::default()).expect("read El Centro");
+        let record = eft_io::record::read(&path, &Default::default()).expect("read El Centro");
         let variants = comparison_set(&LabConfig::default());
         let outputs = variants
             .iter()

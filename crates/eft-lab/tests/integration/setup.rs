@@ -1,9 +1,9 @@
 //! The one construction path (`Setup`) and the one dotted-key setter (`LabConfig::set`).
 
+use eft_io::{Record, Units};
 use eft_lab::config::LabConfig;
 use eft_lab::error::LabError;
 use eft_lab::setup::{MAX_PERIODS, Setup};
-use eft_lab::{Record, Units};
 
 fn record(dt: f64, n: usize) -> Record {
     let accel = (0..n).map(|k| (k as f64 * 0.37).sin()).collect();

@@ -1,10 +1,10 @@
 //! The streamed run (`eft_lab::stream`) against the in-memory run and its MCAP writer: the
 //! same messages byte for byte, the same peaks, and nothing left behind on an error.
 
+use eft_io::record::{ReadOptions, Record, read};
 use eft_lab::config::LabConfig;
 use eft_lab::error::LabError;
 use eft_lab::mcap_out::{McapOptions, write_run};
-use eft_lab::record::{ReadOptions, Record, read};
 use eft_lab::run::run;
 use eft_lab::stream::{VARIANT, run_to_mcap};
 

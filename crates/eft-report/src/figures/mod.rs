@@ -126,19 +126,21 @@ pub struct Figure {
 impl Figure {
     /// Write `{stem}.svg` and `{stem}.png` atomically.
     pub fn save(&self, stem: &std::path::Path, overwrite: bool) -> Result<(), LabError> {
-        let mut outputs = eft_lab::output::Outputs::new(&[], overwrite);
+        let mut outputs = eft_io::output::Outputs::new(&[], overwrite);
         self.stage(stem, &mut outputs)?;
-        outputs.commit()
+        outputs.commit().map_err(LabError::from)
     }
 
     /// `{stem}.svg` and `{stem}.png` as outputs of a command, committed with the others.
     pub fn stage(
         &self,
         stem: &std::path::Path,
-        outputs: &mut eft_lab::output::Outputs,
+        outputs: &mut eft_io::output::Outputs,
     ) -> Result<(), LabError> {
         outputs.put(&stem.with_extension("svg"), self.svg.clone().into_bytes())?;
-        outputs.put(&stem.with_extension("png"), self.png.clone())
+        outputs
+            .put(&stem.with_extension("png"), self.png.clone())
+            .map_err(LabError::from)
     }
 }
 

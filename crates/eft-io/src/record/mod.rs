@@ -470,7 +470,7 @@ pub fn detect_format(path: &str, bytes: &[u8]) -> Format {
 pub fn read(path: impl AsRef<Path>, options: &ReadOptions) -> Result<Record, RecordError> {
     let path = path.as_ref();
     let label = path.to_string_lossy();
-    let bytes = crate::inputs::read_file(path).map_err(|source| RecordError::Io {
+    let bytes = crate::input::read_file(path).map_err(|source| RecordError::Io {
         path: label.to_string(),
         source,
     })?;

@@ -3,8 +3,7 @@
 
 use std::io::Write;
 
-use eft_lab::error::LabError;
-use eft_lab::output::AtomicFile;
+use eft_io::output::{AtomicFile, OutputError};
 
 #[test]
 fn a_target_created_during_the_write_is_kept_and_the_commit_refused() {
@@ -15,8 +14,8 @@ fn a_target_created_during_the_write_is_kept_and_the_commit_refused() {
     // Another process wins the race for the name.
     std::fs::write(&path, b"theirs").unwrap();
     match out.commit() {
-        Err(LabError::OutputExists { path: p }) => assert!(p.ends_with("out.csv"), "{p}"),
-        other => panic!("expected OutputExists, got {other:?}"),
+        Err(OutputError::Exists { path: p }) => assert!(p.ends_with("out.csv"), "{p}"),
+        other => panic!("expected Exists, got {other:?}"),
     }
     assert_eq!(std::fs::read(&path).unwrap(), b"theirs");
     // And the temporary file is gone: only their file is left.

@@ -15,7 +15,48 @@ use std::path::{Path, PathBuf};
 use std::sync::Mutex;
 use std::sync::atomic::{AtomicUsize, Ordering};
 
-use crate::error::LabError;
+/// What can go wrong with an output; each message names the file. `eft-lab` turns it into
+/// its `LabError` with the same message.
+#[derive(Debug, thiserror::Error)]
+pub enum OutputError {
+    /// Writing, syncing or renaming the file failed, or its path names no file.
+    #[error("{path}: {source}")]
+    Io {
+        /// The file, as the caller named it.
+        path: String,
+        /// The operating system's error.
+        source: io::Error,
+    },
+    /// The file exists and overwriting was not asked for.
+    #[error("{path}: already exists")]
+    Exists {
+        /// The file.
+        path: String,
+    },
+    /// The output is the same file as an input or as another output of the command.
+    #[error("{path}: is the same file as the {what} {other}")]
+    SameFile {
+        /// The output.
+        path: String,
+        /// "input" or "output".
+        what: &'static str,
+        /// The file it is the same as.
+        other: String,
+    },
+    /// A bug in the caller: an output used before it was reserved.
+    #[error("internal error: {0}")]
+    Internal(String),
+}
+
+impl OutputError {
+    /// An I/O error on `path`.
+    fn io(path: &Path, source: io::Error) -> Self {
+        OutputError::Io {
+            path: path.display().to_string(),
+            source,
+        }
+    }
+}
 
 /// A file being written: a temporary file that becomes the target on
 /// [`AtomicFile::commit`], removed if dropped before.
@@ -32,13 +73,13 @@ pub struct AtomicFile {
 
 impl AtomicFile {
     /// Start writing `path`; refuses an existing target unless `overwrite`.
-    pub fn create(path: &Path, overwrite: bool) -> Result<Self, LabError> {
-        let exists = || LabError::OutputExists {
+    pub fn create(path: &Path, overwrite: bool) -> Result<Self, OutputError> {
+        let exists = || OutputError::Exists {
             path: path.display().to_string(),
         };
         let dest = match fs::metadata(path) {
             Ok(m) if m.is_dir() => {
-                return Err(LabError::io(
+                return Err(OutputError::io(
                     path,
                     io::Error::new(io::ErrorKind::IsADirectory, "is a directory"),
                 ));
@@ -47,7 +88,7 @@ impl AtomicFile {
                 if !overwrite {
                     return Err(exists());
                 }
-                Some(fs::canonicalize(path).map_err(|e| LabError::io(path, e))?)
+                Some(fs::canonicalize(path).map_err(|e| OutputError::io(path, e))?)
             }
             Ok(_) => None,
             Err(e) if e.kind() == io::ErrorKind::NotFound => {
@@ -57,11 +98,11 @@ impl AtomicFile {
                 }
                 Some(path.to_path_buf())
             }
-            Err(e) => return Err(LabError::io(path, e)),
+            Err(e) => return Err(OutputError::io(path, e)),
         };
         let (rename, file) = match dest {
             Some(dest) => {
-                let (temp, file) = create_temp(&dest).map_err(|e| LabError::io(path, e))?;
+                let (temp, file) = create_temp(&dest).map_err(|e| OutputError::io(path, e))?;
                 register(&temp);
                 (Some((dest, temp)), file)
             }
@@ -70,7 +111,7 @@ impl AtomicFile {
                 OpenOptions::new()
                     .write(true)
                     .open(path)
-                    .map_err(|e| LabError::io(path, e))?,
+                    .map_err(|e| OutputError::io(path, e))?,
             ),
         };
         Ok(AtomicFile {
@@ -102,19 +143,19 @@ impl AtomicFile {
     }
 
     /// Flush and rename onto the target.
-    pub fn commit(mut self) -> Result<(), LabError> {
+    pub fn commit(mut self) -> Result<(), OutputError> {
         let path = self.path.clone();
-        self.sync().map_err(|e| LabError::io(&path, e))?;
+        self.sync().map_err(|e| OutputError::io(&path, e))?;
         if let Some((dest, temp)) = &self.rename {
             if self.overwrite {
-                fs::rename(temp, dest).map_err(|e| LabError::io(&path, e))?;
+                fs::rename(temp, dest).map_err(|e| OutputError::io(&path, e))?;
             } else {
                 persist_noclobber(temp, dest).map_err(|e| match e.kind() {
                     // Someone created the target meanwhile.
-                    io::ErrorKind::AlreadyExists => LabError::OutputExists {
+                    io::ErrorKind::AlreadyExists => OutputError::Exists {
                         path: path.display().to_string(),
                     },
-                    _ => LabError::io(&path, e),
+                    _ => OutputError::io(&path, e),
                 })?;
             }
             unregister(temp);
@@ -176,16 +217,16 @@ fn create_temp(dest: &Path) -> io::Result<(PathBuf, File)> {
 /// refusals (a directory; an existing file without `overwrite`), and a probe temporary file
 /// in the target's directory, so that a missing or unwritable directory fails before a
 /// long run rather than after it.
-pub fn check_target(path: &Path, overwrite: bool) -> Result<(), LabError> {
+pub fn check_target(path: &Path, overwrite: bool) -> Result<(), OutputError> {
     // Creating and dropping the writer does both checks and removes its temporary file.
     AtomicFile::create(path, overwrite).map(drop)
 }
 
 /// Write `bytes` to `path` atomically.
-pub fn write_atomic(path: &Path, bytes: &[u8], overwrite: bool) -> Result<(), LabError> {
+pub fn write_atomic(path: &Path, bytes: &[u8], overwrite: bool) -> Result<(), OutputError> {
     let out = AtomicFile::create(path, overwrite)?;
     let mut f = out.file();
-    f.write_all(bytes).map_err(|e| LabError::io(path, e))?;
+    f.write_all(bytes).map_err(|e| OutputError::io(path, e))?;
     out.commit()
 }
 
@@ -225,7 +266,7 @@ enum Identity {
     Path(PathBuf),
 }
 
-fn identity(path: &Path) -> Result<Identity, LabError> {
+fn identity(path: &Path) -> Result<Identity, OutputError> {
     match fs::metadata(path) {
         #[cfg(unix)]
         Ok(m) => {
@@ -234,11 +275,11 @@ fn identity(path: &Path) -> Result<Identity, LabError> {
         }
         #[cfg(not(unix))]
         Ok(_) => Ok(Identity::Path(
-            fs::canonicalize(path).map_err(|e| LabError::io(path, e))?,
+            fs::canonicalize(path).map_err(|e| OutputError::io(path, e))?,
         )),
         Err(_) => {
             let name = path.file_name().ok_or_else(|| {
-                LabError::io(
+                OutputError::io(
                     path,
                     io::Error::new(io::ErrorKind::InvalidInput, "names no file"),
                 )
@@ -247,7 +288,7 @@ fn identity(path: &Path) -> Result<Identity, LabError> {
                 Some(p) if !p.as_os_str().is_empty() => p,
                 _ => Path::new("."),
             };
-            let dir = fs::canonicalize(dir).map_err(|e| LabError::io(path, e))?;
+            let dir = fs::canonicalize(dir).map_err(|e| OutputError::io(path, e))?;
             Ok(Identity::Path(dir.join(name)))
         }
     }
@@ -288,9 +329,9 @@ impl Outputs {
 
     /// Reserve `path` before the work: the checks of [`check_target`], and refusal of a
     /// path that is one of the inputs or of the outputs already reserved.
-    pub fn reserve(&mut self, path: &Path) -> Result<(), LabError> {
+    pub fn reserve(&mut self, path: &Path) -> Result<(), OutputError> {
         let id = identity(path)?;
-        let clash = |what: &'static str, other: &Path| LabError::SameFile {
+        let clash = |what: &'static str, other: &Path| OutputError::SameFile {
             path: path.display().to_string(),
             what,
             other: other.display().to_string(),
@@ -307,23 +348,23 @@ impl Outputs {
         Ok(())
     }
 
-    fn slot(&mut self, path: &Path) -> Result<&mut Pending, LabError> {
+    fn slot(&mut self, path: &Path) -> Result<&mut Pending, OutputError> {
         self.outputs
             .iter_mut()
             .find(|(p, ..)| p == path)
             .map(|(.., pending)| pending)
-            .ok_or_else(|| LabError::internal(format!("{}: not reserved", path.display())))
+            .ok_or_else(|| OutputError::Internal(format!("{}: not reserved", path.display())))
     }
 
     /// Set the contents of reserved output `path`, written at [`Outputs::commit`].
-    pub fn set(&mut self, path: &Path, bytes: Vec<u8>) -> Result<(), LabError> {
+    pub fn set(&mut self, path: &Path, bytes: Vec<u8>) -> Result<(), OutputError> {
         *self.slot(path)? = Pending::Bytes(bytes);
         Ok(())
     }
 
     /// [`Outputs::reserve`] `path` unless it is reserved, then [`Outputs::set`] it: for
     /// outputs whose names are known only after the work (a report's figures).
-    pub fn put(&mut self, path: &Path, bytes: Vec<u8>) -> Result<(), LabError> {
+    pub fn put(&mut self, path: &Path, bytes: Vec<u8>) -> Result<(), OutputError> {
         if !self.outputs.iter().any(|(p, ..)| p == path) {
             self.reserve(path)?;
         }
@@ -331,7 +372,7 @@ impl Outputs {
     }
 
     /// The temporary file of reserved output `path`, to write now and commit with the rest.
-    pub fn file(&mut self, path: &Path) -> Result<&AtomicFile, LabError> {
+    pub fn file(&mut self, path: &Path) -> Result<&AtomicFile, OutputError> {
         let overwrite = self.overwrite;
         let slot = self.slot(path)?;
         if !matches!(slot, Pending::File(_)) {
@@ -339,13 +380,13 @@ impl Outputs {
         }
         match slot {
             Pending::File(f) => Ok(f),
-            _ => Err(LabError::internal("output slot")),
+            _ => Err(OutputError::Internal("output slot".into())),
         }
     }
 
     /// Write every pending output to its temporary file and sync it, then rename them all
     /// onto their targets; on an error before the renames nothing is left behind.
-    pub fn commit(self) -> Result<(), LabError> {
+    pub fn commit(self) -> Result<(), OutputError> {
         let mut staged = Vec::with_capacity(self.outputs.len());
         for (path, _, pending) in self.outputs {
             let file = match pending {
@@ -355,11 +396,11 @@ impl Outputs {
                     let f = AtomicFile::create(&path, self.overwrite)?;
                     f.file()
                         .write_all(&bytes)
-                        .map_err(|e| LabError::io(&path, e))?;
+                        .map_err(|e| OutputError::io(&path, e))?;
                     f
                 }
             };
-            file.sync().map_err(|e| LabError::io(&path, e))?;
+            file.sync().map_err(|e| OutputError::io(&path, e))?;
             staged.push(file);
         }
         for file in staged {

@@ -3,7 +3,7 @@
 
 use std::io::Write;
 
-use eft_lab::record::{
+use eft_io::record::{
     Format, G, MAX_RESAMPLED_NPTS, ReadOptions, Record, RecordError, Units, detect_format, parse,
     parse_at2, parse_csv, parse_eqsig, parse_single_column, read,
 };
