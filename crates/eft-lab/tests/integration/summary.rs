@@ -5,7 +5,7 @@
 //! response.
 
 use eft_lab::config::LabConfig;
-use eft_lab::record::{ReadOptions, Record, read};
+use eft_io::record::{ReadOptions, Record, read};
 use eft_lab::run::{run, run_summary};
 
 fn elcentro(to: f64) -> Record {
