@@ -2,7 +2,7 @@
 
 use core::ffi::c_void;
 
-use eft_core::{Controller, ControllerInput};
+use eft_core::{Controller, ControllerInput, ControllerParams};
 
 use crate::convert;
 use crate::types::*;
@@ -47,8 +47,7 @@ pub unsafe extern "C" fn eft_controller_params_default(
         return EFT_ERR_NULL;
     }
     guard(|| {
-        let c = convert::default_config();
-        let p = convert::sim_params_of(&c, c.plant.structure.mass[0]).controller;
+        let p = EftControllerParams::default();
         // SAFETY: non-null, and the caller guarantees it is valid for writes.
         unsafe { params.write(p) };
         EFT_OK
@@ -82,8 +81,9 @@ pub unsafe extern "C" fn eft_controller_init(
         }
         // SAFETY: non-null, and the caller guarantees it points to an `EftControllerParams`.
         let p = unsafe { &*params };
-        let inner = match convert::controller(p)
-            .and_then(|p| Controller::new(p, 0).map_err(convert::core_error))
+        let inner = match ControllerParams::try_from(p)
+            .and_then(|c| force_loop(p).map(|()| c))
+            .and_then(|c| Controller::new(c, 0).map_err(convert::core_error))
         {
             Ok(c) => c,
             // SAFETY: as above.
@@ -108,6 +108,22 @@ pub unsafe extern "C" fn eft_controller_init(
         unsafe { report(error, EftError::status(EFT_ERR_PANIC)) };
     }
     built
+}
+
+/// The force-loop multiple of a controller alone: from 1 to the simulation's maximum.
+/// `Lead::of` reads a multiple of 0 as 1; a zero here is more likely a struct left unset,
+/// which the simulation (the core, when it builds) refuses too.
+fn force_loop(p: &EftControllerParams) -> Result<(), EftError> {
+    let m = p.clock.force_loop_multiple;
+    if m == 0 || m as usize > eft_core::sim::MAX_FORCE_LOOP_MULTIPLE {
+        return Err(EftError::named(
+            EFT_ERR_BAD_PARAM,
+            EFT_FIELD_FORCE_LOOP,
+            0,
+            f64::from(m),
+        ));
+    }
+    Ok(())
 }
 
 /// The controller behind `ctrl`, or the status that refuses it.

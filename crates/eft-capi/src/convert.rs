@@ -100,36 +100,53 @@ pub(crate) fn limit_code(limit: Limit) -> u32 {
     }
 }
 
-/// One code table per choice: code to value, and value back to code. Written once here so
-/// the two directions cannot disagree.
+/// A core choice with a `uint32_t` code of the C ABI (`EFT_TIMING_*`, ...): the one table
+/// between the two, read by this crate's conversions and by eft-fmu's parameter table.
+pub trait Code: Copy {
+    /// The `EFT_FIELD_*` code an unknown code of this choice is reported under.
+    const FIELD: u32;
+    /// The choice of `code`, or `None` for a code this ABI does not define.
+    fn from_code(code: u32) -> Option<Self>;
+    /// The code of the choice.
+    fn code(self) -> u32;
+}
+
+/// One exhaustive match each way per choice, written once so the two directions cannot
+/// disagree (and a new variant of a core choice fails to compile here).
 macro_rules! codes {
-    ($to:ident, $from:ident, $ty:ty, $field:expr, { $($code:expr => $value:expr),+ $(,)? }) => {
-        fn $to(code: u32) -> Result<$ty, EftError> {
-            $(if code == $code { return Ok($value); })+
-            Err(EftError::code($field, code))
-        }
-        fn $from(value: $ty) -> u32 {
-            $(if value == $value { return $code; })+
-            unreachable!("every value of the choice has a code")
+    ($ty:ty, $field:expr, { $($code:ident => $value:path),+ $(,)? }) => {
+        impl Code for $ty {
+            const FIELD: u32 = $field;
+            fn from_code(code: u32) -> Option<Self> {
+                match code {
+                    $($code => Some($value),)+
+                    _ => None,
+                }
+            }
+            fn code(self) -> u32 {
+                match self {
+                    $($value => $code,)+
+                }
+            }
         }
     };
 }
 
-codes!(timing, timing_code, Timing, EFT_FIELD_TIMING, {
+codes!(Timing, EFT_FIELD_TIMING, {
     EFT_TIMING_ANALOG => Timing::Analog,
     EFT_TIMING_DIGITAL => Timing::Digital,
     EFT_TIMING_MIXED => Timing::Mixed,
 });
-codes!(correction, correction_code, Correction, EFT_FIELD_CORRECTION_LAW, {
+codes!(Correction, EFT_FIELD_CORRECTION_LAW, {
     EFT_CORRECTION_NONE => Correction::None,
     EFT_CORRECTION_LINEAR => Correction::Linear,
     EFT_CORRECTION_NONLINEAR => Correction::Nonlinear,
 });
-codes!(velocity_source, velocity_source_code, VelocitySource, EFT_FIELD_VELOCITY_SOURCE, {
+codes!(VelocitySource, EFT_FIELD_VELOCITY_SOURCE, {
     EFT_VELOCITY_MEASURED => VelocitySource::Measured,
     EFT_VELOCITY_PRECORRECTED => VelocitySource::Precorrected,
 });
-codes!(prediction, prediction_code, Prediction, EFT_FIELD_PREDICTION, {
+codes!(Prediction, EFT_FIELD_PREDICTION, {
     EFT_PREDICTION_NONE => Prediction::None,
     EFT_PREDICTION_FIRST => Prediction::First,
     EFT_PREDICTION_SECOND => Prediction::Second,
@@ -137,15 +154,20 @@ codes!(prediction, prediction_code, Prediction, EFT_FIELD_PREDICTION, {
     EFT_PREDICTION_POLYNOMIAL => Prediction::Polynomial,
     EFT_PREDICTION_ADAPTIVE => Prediction::Adaptive,
 });
-codes!(flow_law, flow_law_code, FlowLaw, EFT_FIELD_FLOW_LAW, {
+codes!(FlowLaw, EFT_FIELD_FLOW_LAW, {
     EFT_FLOW_LINEAR => FlowLaw::Linear,
     EFT_FLOW_NONLINEAR => FlowLaw::Nonlinear,
 });
-codes!(integrator, integrator_code, Integrator, EFT_FIELD_INTEGRATOR, {
+codes!(Integrator, EFT_FIELD_INTEGRATOR, {
     EFT_INTEGRATOR_AUTO => Integrator::Auto,
     EFT_INTEGRATOR_RK4 => Integrator::Rk4,
     EFT_INTEGRATOR_PROPAGATOR => Integrator::Propagator,
 });
+
+/// The choice of `code`, or the error naming its field.
+fn decode<T: Code>(code: u32) -> Result<T, EftError> {
+    T::from_code(code).ok_or(EftError::code(T::FIELD, code))
+}
 
 fn flag(code: u32, field: u32) -> Result<bool, EftError> {
     match code {
@@ -157,7 +179,7 @@ fn flag(code: u32, field: u32) -> Result<bool, EftError> {
 
 pub(crate) fn clock(c: &EftClock) -> Result<Clock, EftError> {
     Ok(Clock {
-        timing: timing(c.timing)?,
+        timing: decode(c.timing)?,
         rate: c.rate_hz,
         substeps: c.substeps as usize,
         delay: c.delay_periods as usize,
@@ -167,7 +189,7 @@ pub(crate) fn clock(c: &EftClock) -> Result<Clock, EftError> {
 
 fn clock_of(c: &Clock) -> EftClock {
     EftClock {
-        timing: timing_code(c.timing),
+        timing: c.timing.code(),
         rate_hz: c.rate,
         substeps: to_u32(c.substeps),
         delay_periods: to_u32(c.delay),
@@ -179,42 +201,36 @@ fn to_u32(n: usize) -> u32 {
     u32::try_from(n).unwrap_or(u32::MAX)
 }
 
-/// The controller's parameters with the lead of its clock and velocity channel set by the
-/// core's [`Lead::of`], the one place the simulation takes it from too.
-pub(crate) fn controller(p: &EftControllerParams) -> Result<ControllerParams, EftError> {
-    let clock = clock(&p.clock)?;
-    // `Lead::of` reads a multiple of 0 as 1; a zero here is more likely a struct left
-    // unset, which the simulation refuses too.
-    let m = clock.force_loop_multiple;
-    if m == 0 || m > eft_core::sim::MAX_FORCE_LOOP_MULTIPLE {
-        return Err(EftError::named(
-            EFT_ERR_BAD_PARAM,
-            EFT_FIELD_FORCE_LOOP,
-            0,
-            m as f64,
-        ));
+/// The controller's parameters, with the lead of its clock and velocity channel set by
+/// the core's [`Lead::of`], the one place the simulation takes it from too. Only the codes
+/// are checked here; the ranges are the core's (`ControllerParams::validate`).
+impl TryFrom<&EftControllerParams> for ControllerParams {
+    type Error = EftError;
+
+    fn try_from(p: &EftControllerParams) -> Result<Self, EftError> {
+        let clock = clock(&p.clock)?;
+        Ok(ControllerParams {
+            cf: p.cf,
+            correction: decode(p.correction)?,
+            velocity_source: decode(p.velocity_source)?,
+            prediction: decode(p.prediction)?,
+            feedforward: flag(p.feedforward, EFT_FIELD_FEEDFORWARD)?,
+            correction_gain: p.correction_gain,
+            area: p.area,
+            compressibility: p.compressibility,
+            flow_gain: p.flow_gain,
+            q_max: p.q_max,
+            kc: p.kc,
+            supply_pressure: p.supply_pressure,
+            min_root: p.min_root,
+            model: MassModel {
+                mass: p.model_mass,
+                stiffness: p.model_stiffness,
+                damping: p.model_damping,
+            },
+            lead: Lead::of(&clock, p.velocity_delay_periods as usize),
+        })
     }
-    Ok(ControllerParams {
-        cf: p.cf,
-        correction: correction(p.correction)?,
-        velocity_source: velocity_source(p.velocity_source)?,
-        prediction: prediction(p.prediction)?,
-        feedforward: flag(p.feedforward, EFT_FIELD_FEEDFORWARD)?,
-        correction_gain: p.correction_gain,
-        area: p.area,
-        compressibility: p.compressibility,
-        flow_gain: p.flow_gain,
-        q_max: p.q_max,
-        kc: p.kc,
-        supply_pressure: p.supply_pressure,
-        min_root: p.min_root,
-        model: MassModel {
-            mass: p.model_mass,
-            stiffness: p.model_stiffness,
-            damping: p.model_damping,
-        },
-        lead: Lead::of(&clock, p.velocity_delay_periods as usize),
-    })
 }
 
 fn controller_of(
@@ -224,9 +240,9 @@ fn controller_of(
 ) -> EftControllerParams {
     EftControllerParams {
         cf: p.cf,
-        correction: correction_code(p.correction),
-        velocity_source: velocity_source_code(p.velocity_source),
-        prediction: prediction_code(p.prediction),
+        correction: p.correction.code(),
+        velocity_source: p.velocity_source.code(),
+        prediction: p.prediction.code(),
         feedforward: u32::from(p.feedforward),
         correction_gain: p.correction_gain,
         area: p.area,
@@ -370,7 +386,7 @@ fn valve(v: &EftValveParams) -> Result<Valve, EftError> {
         q_max: v.q_max,
         flow_gain: v.flow_gain,
         pressure_coeff: v.pressure_coeff,
-        law: flow_law(v.flow_law)?,
+        law: decode(v.flow_law)?,
     })
 }
 
@@ -395,7 +411,7 @@ fn valve_of(v: &Valve) -> EftValveParams {
         q_max: v.q_max,
         flow_gain: v.flow_gain,
         pressure_coeff: v.pressure_coeff,
-        flow_law: flow_law_code(v.law),
+        flow_law: v.law.code(),
     }
 }
 
@@ -421,82 +437,102 @@ fn limits_of(l: &Limits) -> EftLimits {
     }
 }
 
-/// The core configuration of `p` and its command mass. The controller's lead is left to
-/// [`Config::controller`], which the simulation calls; the velocity delay the controller
-/// parameters carry must agree with the velocity sensor's, which sets it there.
-pub(crate) fn sim_config(p: &EftSimParams) -> Result<(Config<1>, f64), EftError> {
-    let clock = clock(&p.controller.clock)?;
-    let ctrl = controller(&p.controller)?;
-    let sensors = SensorSet {
-        force: sensor(&p.sensors.force),
-        displacement: sensor(&p.sensors.displacement),
-        velocity: sensor(&p.sensors.velocity),
-        acceleration: sensor(&p.sensors.acceleration),
-    };
-    if p.controller.velocity_delay_periods != p.sensors.velocity.delay_periods {
-        return Err(EftError::named(
-            EFT_ERR_BAD_PARAM,
-            EFT_FIELD_SENSOR,
-            0,
-            f64::from(p.controller.velocity_delay_periods),
-        ));
-    }
-    let shutdown = if p.ramp_down_s == 0.0 {
-        Shutdown::Close
-    } else {
-        // The core refuses a ramp that is not a finite time > 0, naming the field.
-        Shutdown::Ramp {
-            seconds: p.ramp_down_s,
+/// The core configuration of `p` (its command mass is `p.command_mass`, which the core
+/// configuration does not hold). The controller's lead is left to [`Config::controller`],
+/// which the simulation calls; the velocity delay the controller parameters carry must
+/// agree with the velocity sensor's, which sets it there. Only the codes and that
+/// agreement are checked here; the ranges are the core's, when it builds.
+impl TryFrom<&EftSimParams> for Config<1> {
+    type Error = EftError;
+
+    fn try_from(p: &EftSimParams) -> Result<Self, EftError> {
+        let clock = clock(&p.controller.clock)?;
+        let ctrl = ControllerParams::try_from(&p.controller)?;
+        let sensors = SensorSet {
+            force: sensor(&p.sensors.force),
+            displacement: sensor(&p.sensors.displacement),
+            velocity: sensor(&p.sensors.velocity),
+            acceleration: sensor(&p.sensors.acceleration),
+        };
+        if p.controller.velocity_delay_periods != p.sensors.velocity.delay_periods {
+            return Err(EftError::named(
+                EFT_ERR_BAD_PARAM,
+                EFT_FIELD_SENSOR,
+                0,
+                f64::from(p.controller.velocity_delay_periods),
+            ));
         }
-    };
-    let config = Config {
-        plant: Plant {
-            structure: structure(&p.structure)?,
-            actuators: [actuator(&p.actuator)],
-            valves: [valve(&p.valve)?],
-        },
-        controllers: [ctrl],
-        sensors: [sensors],
-        limits: [limits(&p.limits)],
-        clock,
-        integrator: integrator(p.integrator)?,
-        seed: p.seed,
-        shutdown,
-    };
-    Ok((config, p.command_mass))
-}
-
-/// The C parameters of a core configuration (its command formed on `command_mass`).
-pub(crate) fn sim_params_of(c: &Config<1>, command_mass: f64) -> EftSimParams {
-    let s = &c.sensors[0];
-    EftSimParams {
-        structure: structure_of(&c.plant.structure),
-        actuator: actuator_of(&c.plant.actuators[0]),
-        valve: valve_of(&c.plant.valves[0]),
-        controller: controller_of(&c.controllers[0], &c.clock, s.velocity.delay),
-        command_mass,
-        sensors: EftSensorSet {
-            force: sensor_of(&s.force),
-            displacement: sensor_of(&s.displacement),
-            velocity: sensor_of(&s.velocity),
-            acceleration: sensor_of(&s.acceleration),
-        },
-        limits: limits_of(&c.limits[0]),
-        integrator: integrator_code(c.integrator),
-        seed: c.seed,
-        ramp_down_s: match c.shutdown {
-            Shutdown::Close => 0.0,
-            Shutdown::Ramp { seconds } => seconds,
-        },
+        let shutdown = if p.ramp_down_s == 0.0 {
+            Shutdown::Close
+        } else {
+            // The core refuses a ramp that is not a finite time > 0, naming the field.
+            Shutdown::Ramp {
+                seconds: p.ramp_down_s,
+            }
+        };
+        Ok(Config {
+            plant: Plant {
+                structure: structure(&p.structure)?,
+                actuators: [actuator(&p.actuator)],
+                valves: [valve(&p.valve)?],
+            },
+            controllers: [ctrl],
+            sensors: [sensors],
+            limits: [limits(&p.limits)],
+            clock,
+            integrator: decode(p.integrator)?,
+            seed: p.seed,
+            shutdown,
+        })
     }
 }
 
-/// The default configuration: the paper's specimen, actuator and 90 gpm three-stage valve
-/// (linear flow), a digital controller at 4096 Hz with one period of delay and the linear
-/// correction, ideal sensors and physical interlocks. It is what `eft_lab`'s default
-/// configuration resolves to (`tests/integration/controller.rs` compares the two field by field).
-pub(crate) fn default_config() -> Config<1> {
-    Config::paper(Valve::gpm90(FlowLaw::Linear), Correction::Linear)
+impl EftSimParams {
+    /// The C parameters of an SDOF core configuration whose command is formed on
+    /// `command_mass` (kg).
+    pub fn of(c: &Config<1>, command_mass: f64) -> EftSimParams {
+        let s = &c.sensors[0];
+        EftSimParams {
+            structure: structure_of(&c.plant.structure),
+            actuator: actuator_of(&c.plant.actuators[0]),
+            valve: valve_of(&c.plant.valves[0]),
+            controller: controller_of(&c.controllers[0], &c.clock, s.velocity.delay),
+            command_mass,
+            sensors: EftSensorSet {
+                force: sensor_of(&s.force),
+                displacement: sensor_of(&s.displacement),
+                velocity: sensor_of(&s.velocity),
+                acceleration: sensor_of(&s.acceleration),
+            },
+            limits: limits_of(&c.limits[0]),
+            integrator: c.integrator.code(),
+            seed: c.seed,
+            ramp_down_s: match c.shutdown {
+                Shutdown::Close => 0.0,
+                Shutdown::Ramp { seconds } => seconds,
+            },
+        }
+    }
+}
+
+/// The default simulation, what `eft_sim_params_default` writes: the paper's specimen,
+/// actuator and 90 gpm three-stage valve (linear flow), a digital controller at 4096 Hz
+/// with one period of delay and the linear correction, ideal sensors and physical
+/// interlocks, the command formed on the specimen's mass. It is what `eft_lab`'s default
+/// configuration resolves to (`tests/integration/controller.rs` compares the two field by
+/// field).
+impl Default for EftSimParams {
+    fn default() -> Self {
+        let c = Config::paper(Valve::gpm90(FlowLaw::Linear), Correction::Linear);
+        EftSimParams::of(&c, c.plant.structure.mass[0])
+    }
+}
+
+/// The default simulation's controller, what `eft_controller_params_default` writes.
+impl Default for EftControllerParams {
+    fn default() -> Self {
+        EftSimParams::default().controller
+    }
 }
 
 /// The record `r` as the core reads it, or `None` for NULL samples with a length, or an

@@ -28,6 +28,7 @@ mod sim;
 mod types;
 
 pub use controller::*;
+pub use convert::Code;
 pub use sim::*;
 pub use types::*;
 

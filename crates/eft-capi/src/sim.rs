@@ -2,7 +2,7 @@
 
 use core::ffi::c_void;
 
-use eft_core::{Dense, Error, Field, STREAM_CAPACITY, Simulation, StreamedGround};
+use eft_core::{Config, Dense, Error, Field, STREAM_CAPACITY, Simulation, StreamedGround};
 
 use crate::convert;
 use crate::types::*;
@@ -50,8 +50,7 @@ pub unsafe extern "C" fn eft_sim_params_default(params: *mut EftSimParams) -> Ef
         return EFT_ERR_NULL;
     }
     guard(|| {
-        let c = convert::default_config();
-        let p = convert::sim_params_of(&c, c.plant.structure.mass[0]);
+        let p = EftSimParams::default();
         // SAFETY: non-null, and the caller guarantees it is writable.
         unsafe { params.write(p) };
         EFT_OK
@@ -109,7 +108,8 @@ pub unsafe extern "C" fn eft_sim_init(
 
 /// The simulation of `p`, refused as the core refuses it.
 fn build(p: &EftSimParams) -> Result<EftSim, EftError> {
-    let (config, command_mass) = convert::sim_config(p)?;
+    let config = Config::try_from(p)?;
+    let command_mass = p.command_mass;
     if !(command_mass.is_finite() && command_mass > 0.0) {
         return Err(convert::core_error(Error::Invalid {
             field: Field::Mass,

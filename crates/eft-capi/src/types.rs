@@ -242,6 +242,25 @@ impl EftError {
     }
 }
 
+/// The status, and the field, index and value it names: for Rust callers (eft-fmu), which
+/// report the conversion's refusals as text.
+impl core::fmt::Display for EftError {
+    fn fmt(&self, f: &mut core::fmt::Formatter<'_>) -> core::fmt::Result {
+        let text = |s: &'static CStr| s.to_str().unwrap_or("?");
+        f.write_str(text(status_name(self.status)))?;
+        if self.field != 0 {
+            write!(
+                f,
+                ": {} {} (index {})",
+                text(field_name(self.field)),
+                self.value,
+                self.index
+            )?;
+        }
+        Ok(())
+    }
+}
+
 /// Controller rate, plant substeps and computation delay.
 #[repr(C)]
 #[derive(Clone, Copy, Debug, PartialEq)]

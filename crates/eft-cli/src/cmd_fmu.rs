@@ -100,7 +100,7 @@ pub(crate) fn run(args: &FmuArgs) -> Result<(), LabError> {
             ),
         ));
     }
-    let flat = Flat::from_config(core, setup.command_masses[0]);
+    let flat = Flat::of(core, setup.command_masses[0]);
     check_integers(&flat)?;
     let resources = eft_fmu::resources_text(kind, &flat);
     // The library refuses what the core refuses: check it here, before the output exists.
@@ -123,7 +123,7 @@ pub(crate) fn run(args: &FmuArgs) -> Result<(), LabError> {
         "fmu     {} ({} FMU, modelIdentifier {id}, guid {guid}, step {} s, {bytes} bytes)",
         args.out.display(),
         kind.name(),
-        1.0 / flat.clock.rate
+        1.0 / flat.controller.clock.rate_hz
     );
     Ok(())
 }

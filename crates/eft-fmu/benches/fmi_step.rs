@@ -40,7 +40,7 @@ struct Fmu(Component);
 
 impl Fmu {
     fn new(kind: Kind) -> Self {
-        let flat = Flat::paper();
+        let flat = Flat::default();
         let dir =
             std::env::temp_dir().join(format!("eft-fmu-bench-{}-{kind:?}", std::process::id()));
         std::fs::create_dir_all(&dir).unwrap();
@@ -79,7 +79,7 @@ impl Drop for Fmu {
 
 /// The controller period (s).
 fn period() -> f64 {
-    1.0 / Flat::paper().clock.rate
+    1.0 / Flat::default().controller.clock.rate_hz
 }
 
 /// `fmi2DoStep` of one FMU per period, its time advancing by one period per call.
@@ -103,7 +103,7 @@ fn plant_do_step(b: Bencher) {
 
 #[divan::bench(sample_count = 100, sample_size = 10_000)]
 fn plant_held_plant_step(b: Bencher) {
-    let mut plant = HeldPlant::new(&Flat::paper().to_config()).unwrap();
+    let mut plant = HeldPlant::new(&eft_fmu::params::config(&Flat::default()).unwrap()).unwrap();
     b.bench_local(|| black_box(plant.step(black_box(&[0.0]))));
 }
 
@@ -114,7 +114,10 @@ fn controller_do_step(b: Bencher) {
 
 #[divan::bench(sample_count = 100, sample_size = 10_000)]
 fn controller_update(b: Bencher) {
-    let mut ctrl = Flat::paper().to_config().controller(0).unwrap();
+    let mut ctrl = eft_fmu::params::config(&Flat::default())
+        .unwrap()
+        .controller(0)
+        .unwrap();
     b.bench_local(|| black_box(ctrl.update(&black_box(ControllerInput::default()))));
 }
 
@@ -160,7 +163,7 @@ fn coupled_period(b: Bencher) {
     // SAFETY: as above.
     unsafe { assert_eq!(get(plant.0, &P_FORCE, 1, &mut force), 0) };
     assert!(
-        (force + Flat::paper().command_mass * 0.1 * eft_core::G).abs() < 1.0,
+        (force + Flat::default().command_mass * 0.1 * eft_core::G).abs() < 1.0,
         "{force}"
     );
 }

@@ -375,7 +375,7 @@ impl Instance {
             return s;
         }
         self.state = State::StepComplete;
-        let (kind, period) = (self.kind.name(), 1.0 / self.flat.clock.rate);
+        let (kind, period) = (self.kind.name(), 1.0 / self.flat.controller.clock.rate_hz);
         self.event(format_args!(
             "{kind} initialized: communication step {period} s, start {} s",
             self.start

@@ -497,6 +497,21 @@ pub unsafe extern "C" fn fmi2GetBoolean(
     }
 }
 
+/// Refuse every value reference of a String call: these FMUs have no String variable.
+///
+/// # Safety
+/// `c` NULL or a live instance; `vr` NULL or `nvr` elements.
+unsafe fn no_string(c: Component, call: &str, vr: *const u32, nvr: usize) -> Status {
+    // SAFETY: the caller's guarantees on `c` and `vr`.
+    unsafe {
+        each(c, call, vr, nvr, |inst, r, _| {
+            Err(inst.error(format_args!(
+                "no String variable of this FMU has value reference {r}"
+            )))
+        })
+    }
+}
+
 /// Read String variables: these FMUs have none, so any value reference is an error.
 ///
 /// # Safety
@@ -509,13 +524,7 @@ pub unsafe extern "C" fn fmi2GetString(
     _value: *mut *const c_char,
 ) -> Status {
     // SAFETY: the caller's guarantees on `c` and `vr`.
-    unsafe {
-        each(c, "fmi2GetString", vr, nvr, |inst, r, _| {
-            Err(inst.error(format_args!(
-                "no String variable of this FMU has value reference {r}"
-            )))
-        })
-    }
+    unsafe { no_string(c, "fmi2GetString", vr, nvr) }
 }
 
 /// Set Real inputs and parameters.
@@ -599,13 +608,7 @@ pub unsafe extern "C" fn fmi2SetString(
     _value: *const *const c_char,
 ) -> Status {
     // SAFETY: the caller's guarantees on `c` and `vr`.
-    unsafe {
-        each(c, "fmi2SetString", vr, nvr, |inst, r, _| {
-            Err(inst.error(format_args!(
-                "no String variable of this FMU has value reference {r}"
-            )))
-        })
-    }
+    unsafe { no_string(c, "fmi2SetString", vr, nvr) }
 }
 
 /// Refuse a capability the modelDescription.xml declares absent.

@@ -7,7 +7,7 @@ use eft_core::{
     Controller, ControllerInput, Error, Field, HeldPlant, Timing, Trip, VelocitySource,
 };
 
-use crate::params::{Flat, Kind, holds_reference};
+use crate::params::{Flat, Kind, config, holds_reference};
 use crate::variables::*;
 
 /// The parameters a core field may come from, to name them in an error.
@@ -62,7 +62,7 @@ pub(crate) struct PlantModel {
 
 impl PlantModel {
     pub(crate) fn new(flat: &Flat) -> Result<Self, String> {
-        let plant = HeldPlant::new(&flat.to_config()).map_err(build_error)?;
+        let plant = HeldPlant::new(&config(flat)?).map_err(build_error)?;
         let mut m = PlantModel {
             plant,
             out: [0.0; 10],
@@ -154,7 +154,7 @@ pub(crate) struct ControllerModel {
 
 impl ControllerModel {
     pub(crate) fn new(flat: &Flat) -> Result<Self, String> {
-        let config = flat.to_config();
+        let config = config(flat)?;
         let clock = &config.clock;
         if clock.timing == Timing::Analog {
             return Err(

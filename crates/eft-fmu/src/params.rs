@@ -6,10 +6,12 @@
 
 use core::fmt::Write as _;
 
+use eft::{
+    Code, EFT_FIELD_STORY_LAW, EFT_FIELD_VALVE_STAGES, EFT_STORY_BILINEAR, EFT_STORY_BOUC_WEN,
+    EFT_STORY_LINEAR, EFT_TIMING_MIXED, EFT_VALVE_THREE_STAGE, EFT_VALVE_TWO_STAGE, EftSimParams,
+};
 use eft_core::{
-    Actuator, Choice, Clock, Config, ControllerParams, Correction, FlowLaw, Integrator, Limits,
-    Plant, Prediction, Rayleigh, SensorSet, Shutdown, Story, StoryLaw, Structure, Timing, Valve,
-    ValveDrive, VelocitySource,
+    Choice, Config, Correction, FlowLaw, Integrator, Prediction, Timing, VelocitySource,
 };
 
 /// The file in the FMU's `resources/` directory that holds the kind and every parameter.
@@ -66,236 +68,55 @@ pub enum Stages {
 
 eft_core::choice!(Stages { Two => "two", Three => "three" });
 
-/// The SDOF specimen with its story law's parameters side by side.
-#[derive(Clone, Copy, Debug, PartialEq)]
-pub struct FlatStructure {
-    /// Mass (kg).
-    pub mass: f64,
-    /// Story stiffness (N/m).
-    pub stiffness: f64,
-    /// Story dashpot (N s/m).
-    pub damping: f64,
-    /// Rayleigh mass coefficient a0 (1/s).
-    pub rayleigh_mass_coeff: f64,
-    /// Rayleigh stiffness coefficient a1 (s).
-    pub rayleigh_stiffness_coeff: f64,
-    /// Story law.
-    pub story_law: StoryKind,
-    /// Hysteretic laws: post-yield to initial stiffness ratio.
-    pub post_yield_ratio: f64,
-    /// Hysteretic laws: yield drift (m).
-    pub yield_drift: f64,
-    /// Bouc-Wen: sharpness n.
-    pub exponent: f64,
-    /// Bouc-Wen: share b = beta / (beta + gamma).
-    pub beta_share: f64,
-}
+/// Every value of an SDOF configuration, each settable on its own: eft-capi's flat C
+/// parameters (the core's enums with parameters split into a code and plain numbers),
+/// converted to the core's configuration by eft-capi's own conversion ([`config`]). The
+/// controller's clock is the FMUs' clock, and its velocity delay is the velocity sensor's
+/// (the one parameter `sensors.velocity.delay_periods` sets both).
+pub type Flat = EftSimParams;
 
-/// The servovalve with its drive chain's gains side by side.
-#[derive(Clone, Copy, Debug, PartialEq)]
-pub struct FlatValve {
-    /// Drive chain.
-    pub stages: Stages,
-    /// Mechanical gain Kd (opening per ampere).
-    pub kd: f64,
-    /// Controller gain Gain1 (V/V).
-    pub gain1: f64,
-    /// Inner spool-loop gain Gain2 (V/V; three-stage only).
-    pub gain2: f64,
-    /// Spool LVDT gain Ksp (opening per volt; three-stage only).
-    pub ksp: f64,
-    /// Controller resistance R (ohm).
-    pub r_ohm: f64,
-    /// Maximum flow q_max (m^3/s).
-    pub q_max: f64,
-    /// Linear flow gain Kv (m^3/s).
-    pub flow_gain: f64,
-    /// Linear flow-pressure coefficient Gv (m^5/(N s)).
-    pub pressure_coeff: f64,
-    /// Flow law.
-    pub flow_law: FlowLaw,
-}
-
-/// Every value of an SDOF configuration, each settable on its own (the core's enums with
-/// parameters are split into a choice and plain numbers).
-#[derive(Clone, Copy, Debug, PartialEq)]
-pub struct Flat {
-    /// The specimen.
-    pub structure: FlatStructure,
-    /// The actuator.
-    pub actuator: Actuator,
-    /// The servovalve.
-    pub valve: FlatValve,
-    /// The controller (its lead is set from the clock by [`Config::controller`]).
-    pub controller: ControllerParams,
-    /// Timing.
-    pub clock: Clock,
-    /// Mass the command `f_cmd = -m ag` is formed with (kg): the controller's assumption.
-    pub command_mass: f64,
-    /// Sensors.
-    pub sensors: SensorSet,
-    /// Interlock limits.
-    pub limits: Limits,
-    /// Integrator.
-    pub integrator: Integrator,
-    /// Seed of the sensor noise.
-    pub seed: u64,
-    /// Ramp-down time after a trip (s); 0 closes the valve at once.
-    pub ramp_down_s: f64,
-}
-
-impl Flat {
-    /// The flat form of an SDOF core configuration whose command is formed on
-    /// `command_mass`.
-    pub fn from_config(c: &Config<1>, command_mass: f64) -> Flat {
-        let s = &c.plant.structure;
-        let story = &s.stories[0];
-        let (story_law, post_yield_ratio, yield_drift, exponent, beta_share) = match story.law {
-            StoryLaw::Linear => (StoryKind::Linear, 0.0, 0.0, 0.0, 0.0),
-            StoryLaw::Bilinear {
-                post_yield_ratio,
-                yield_drift,
-            } => (StoryKind::Bilinear, post_yield_ratio, yield_drift, 0.0, 0.0),
-            StoryLaw::BoucWen {
-                post_yield_ratio,
-                yield_drift,
-                exponent,
-                beta_share,
-            } => (
-                StoryKind::BoucWen,
-                post_yield_ratio,
-                yield_drift,
-                exponent,
-                beta_share,
-            ),
-        };
-        let v = &c.plant.valves[0];
-        let (stages, kd, gain1, gain2, ksp, r_ohm) = match v.drive {
-            ValveDrive::TwoStage { kd, gain1, r } => (Stages::Two, kd, gain1, 0.0, 0.0, r),
-            ValveDrive::ThreeStage {
-                kd,
-                gain1,
-                gain2,
-                ksp,
-                r,
-            } => (Stages::Three, kd, gain1, gain2, ksp, r),
-        };
-        Flat {
-            structure: FlatStructure {
-                mass: s.mass[0],
-                stiffness: story.stiffness,
-                damping: story.damping,
-                rayleigh_mass_coeff: s.rayleigh.mass_coeff,
-                rayleigh_stiffness_coeff: s.rayleigh.stiffness_coeff,
-                story_law,
-                post_yield_ratio,
-                yield_drift,
-                exponent,
-                beta_share,
-            },
-            actuator: c.plant.actuators[0],
-            valve: FlatValve {
-                stages,
-                kd,
-                gain1,
-                gain2,
-                ksp,
-                r_ohm,
-                q_max: v.q_max,
-                flow_gain: v.flow_gain,
-                pressure_coeff: v.pressure_coeff,
-                flow_law: v.law,
-            },
-            controller: c.controllers[0],
-            clock: c.clock,
-            command_mass,
-            sensors: c.sensors[0],
-            limits: c.limits[0],
-            integrator: c.integrator,
-            seed: c.seed,
-            ramp_down_s: match c.shutdown {
-                Shutdown::Close => 0.0,
-                Shutdown::Ramp { seconds } => seconds,
-            },
+impl Code for StoryKind {
+    const FIELD: u32 = EFT_FIELD_STORY_LAW;
+    fn from_code(code: u32) -> Option<Self> {
+        match code {
+            EFT_STORY_LINEAR => Some(StoryKind::Linear),
+            EFT_STORY_BILINEAR => Some(StoryKind::Bilinear),
+            EFT_STORY_BOUC_WEN => Some(StoryKind::BoucWen),
+            _ => None,
         }
     }
-
-    /// The core configuration (not yet validated: the core does that when it builds).
-    pub fn to_config(&self) -> Config<1> {
-        let s = &self.structure;
-        let law = match s.story_law {
-            StoryKind::Linear => StoryLaw::Linear,
-            StoryKind::Bilinear => StoryLaw::Bilinear {
-                post_yield_ratio: s.post_yield_ratio,
-                yield_drift: s.yield_drift,
-            },
-            StoryKind::BoucWen => StoryLaw::BoucWen {
-                post_yield_ratio: s.post_yield_ratio,
-                yield_drift: s.yield_drift,
-                exponent: s.exponent,
-                beta_share: s.beta_share,
-            },
-        };
-        let v = &self.valve;
-        let drive = match v.stages {
-            Stages::Two => ValveDrive::TwoStage {
-                kd: v.kd,
-                gain1: v.gain1,
-                r: v.r_ohm,
-            },
-            Stages::Three => ValveDrive::ThreeStage {
-                kd: v.kd,
-                gain1: v.gain1,
-                gain2: v.gain2,
-                ksp: v.ksp,
-                r: v.r_ohm,
-            },
-        };
-        Config {
-            plant: Plant {
-                structure: Structure {
-                    mass: [s.mass],
-                    stories: [Story {
-                        law,
-                        ..Story::linear(s.stiffness, s.damping)
-                    }],
-                    rayleigh: Rayleigh {
-                        mass_coeff: s.rayleigh_mass_coeff,
-                        stiffness_coeff: s.rayleigh_stiffness_coeff,
-                    },
-                },
-                actuators: [self.actuator],
-                valves: [Valve {
-                    drive,
-                    q_max: v.q_max,
-                    flow_gain: v.flow_gain,
-                    pressure_coeff: v.pressure_coeff,
-                    law: v.flow_law,
-                }],
-            },
-            controllers: [self.controller],
-            sensors: [self.sensors],
-            limits: [self.limits],
-            clock: self.clock,
-            integrator: self.integrator,
-            seed: self.seed,
-            // The core refuses a ramp that is not a finite time > 0, naming the field.
-            shutdown: if self.ramp_down_s == 0.0 {
-                Shutdown::Close
-            } else {
-                Shutdown::Ramp {
-                    seconds: self.ramp_down_s,
-                }
-            },
+    fn code(self) -> u32 {
+        match self {
+            StoryKind::Linear => EFT_STORY_LINEAR,
+            StoryKind::Bilinear => EFT_STORY_BILINEAR,
+            StoryKind::BoucWen => EFT_STORY_BOUC_WEN,
         }
     }
+}
 
-    /// The paper's default: what `eft run --single` runs without a configuration (for the
-    /// library's own tests; the CLI resolves its configuration with eft-lab).
-    pub fn paper() -> Flat {
-        let c = Config::paper(Valve::gpm90(FlowLaw::Linear), Correction::Linear);
-        Flat::from_config(&c, c.plant.structure.mass[0])
+impl Code for Stages {
+    const FIELD: u32 = EFT_FIELD_VALVE_STAGES;
+    fn from_code(code: u32) -> Option<Self> {
+        match code {
+            EFT_VALVE_TWO_STAGE => Some(Stages::Two),
+            EFT_VALVE_THREE_STAGE => Some(Stages::Three),
+            _ => None,
+        }
     }
+    fn code(self) -> u32 {
+        match self {
+            Stages::Two => EFT_VALVE_TWO_STAGE,
+            Stages::Three => EFT_VALVE_THREE_STAGE,
+        }
+    }
+}
+
+/// The core configuration of `flat` (not yet range-checked: the core does that when it
+/// builds). eft-capi's conversion refuses only an unknown code, which the parameter table
+/// cannot store (it sets choices by name), or a controller velocity delay other than the
+/// sensor's, which [`set_text`] and the FMI setters keep equal.
+pub fn config(flat: &Flat) -> Result<Config<1>, String> {
+    Config::try_from(flat).map_err(|e| e.to_string())
 }
 
 /// Which FMUs list a parameter in their modelDescription.xml (every parameter is in the
@@ -385,10 +206,17 @@ fn item<T: Choice>(i: usize) -> Option<&'static str> {
     T::ALL.get(i).map(|c| c.name())
 }
 
-fn set_choice<T: Choice>(slot: &mut T, name: &str) -> bool {
+/// The name of the choice stored as `code` ("unknown" for a code no choice has: the table
+/// stores only codes of names, so it is never read).
+fn code_name<T: Choice + Code>(code: u32) -> &'static str {
+    T::from_code(code).map_or("unknown", Choice::name)
+}
+
+/// Store the code of the choice called `name`; false for an unknown name.
+fn set_code<T: Choice + Code>(slot: &mut u32, name: &str) -> bool {
     match T::from_name(name) {
         Some(c) => {
-            *slot = c;
+            *slot = c.code();
             true
         }
         None => false,
@@ -483,13 +311,13 @@ macro_rules! count_param {
 }
 
 macro_rules! choice_param {
-    ($name:literal, $ty:expr, $used:ident, $desc:literal, $($path:tt)+) => {
+    ($name:literal, $ty:expr, $choice:ty, $used:ident, $desc:literal, $($path:tt)+) => {
         Param {
             name: $name,
             access: Access::Enum {
                 ty: &$ty,
-                get: |f| f.$($path)+.name(),
-                set: |f, n| set_choice(&mut f.$($path)+, n),
+                get: |f| code_name::<$choice>(f.$($path)+),
+                set: |f, n| set_code::<$choice>(&mut f.$($path)+, n),
             },
             unit: None,
             description: $desc,
@@ -505,15 +333,28 @@ macro_rules! sensor_params {
             real!(concat!("sensors.", $ch, ".noise_std"), Some($unit), Plant, "White-noise standard deviation per sample.", sensors.$($path)+.noise_std),
             count_param!(concat!("sensors.", $ch, ".bits"), Plant, "ADC bits (0 = no quantisation).", sensors.$($path)+.bits),
             real!(concat!("sensors.", $ch, ".range"), Some($unit), Plant, "ADC full scale +-range (needed when bits > 0).", sensors.$($path)+.range),
-            count_param!(concat!("sensors.", $ch, ".delay_periods"), $used_delay, "Delay of the channel (controller samples, at most 64).", sensors.$($path)+.delay),
+            count_param!(concat!("sensors.", $ch, ".delay_periods"), $used_delay, "Delay of the channel (controller samples, at most 64).", sensors.$($path)+.delay_periods),
         ]
     };
 }
 
 const S_FORCE: [Param; 5] = sensor_params!("force", "N", Plant, force);
 const S_DISPLACEMENT: [Param; 5] = sensor_params!("displacement", "m", Plant, displacement);
-// The velocity channel's delay sets the controller's lead too.
-const S_VELOCITY: [Param; 5] = sensor_params!("velocity", "m/s", Both, velocity);
+// The velocity channel's delay sets the controller's lead too: its one parameter writes
+// the sensor's delay and the controller's, which eft-capi's conversion requires equal.
+const S_VELOCITY: [Param; 5] = {
+    let mut p = sensor_params!("velocity", "m/s", Both, velocity);
+    p[4].access = Access::Integer {
+        get: |f| count(f.sensors.velocity.delay_periods as usize),
+        set: |f, v| {
+            let d = to_count(v)?.try_into().map_err(|_| "a smaller count")?;
+            f.sensors.velocity.delay_periods = d;
+            f.controller.velocity_delay_periods = d;
+            Ok(())
+        },
+    };
+    p
+};
 const S_ACCELERATION: [Param; 5] = sensor_params!("acceleration", "m/s2", Plant, acceleration);
 
 const MAIN: &[Param] = &[
@@ -555,6 +396,7 @@ const MAIN: &[Param] = &[
     choice_param!(
         "structure.story_law",
         enums::STORY_LAW,
+        StoryKind,
         Plant,
         "Story force law.",
         structure.story_law
@@ -632,6 +474,7 @@ const MAIN: &[Param] = &[
     choice_param!(
         "valve.stages",
         enums::STAGES,
+        Stages,
         Plant,
         "Valve drive chain: two or three stages.",
         valve.stages
@@ -695,6 +538,7 @@ const MAIN: &[Param] = &[
     choice_param!(
         "valve.flow_law",
         enums::FLOW_LAW,
+        FlowLaw,
         Plant,
         "Flow law: linear (eq. 14) or nonlinear (eq. 13).",
         valve.flow_law
@@ -709,6 +553,7 @@ const MAIN: &[Param] = &[
     choice_param!(
         "controller.correction",
         enums::CORRECTION,
+        Correction,
         Controller,
         "Velocity feedback correction.",
         controller.correction
@@ -716,6 +561,7 @@ const MAIN: &[Param] = &[
     choice_param!(
         "controller.velocity_source",
         enums::VELOCITY_SOURCE,
+        VelocitySource,
         Controller,
         "Velocity of the correction (the FMU takes the measured one).",
         controller.velocity_source
@@ -723,6 +569,7 @@ const MAIN: &[Param] = &[
     choice_param!(
         "controller.prediction",
         enums::PREDICTION,
+        Prediction,
         Controller,
         "Velocity prediction across the hold and delay.",
         controller.prediction
@@ -730,8 +577,8 @@ const MAIN: &[Param] = &[
     Param {
         name: "controller.feedforward",
         access: Access::Boolean {
-            get: |f| f.controller.feedforward,
-            set: |f, v| f.controller.feedforward = v,
+            get: |f| f.controller.feedforward != 0,
+            set: |f, v| f.controller.feedforward = u32::from(v),
         },
         unit: None,
         description: "Feed the command forward with its look-ahead (reads the window inputs).",
@@ -798,53 +645,54 @@ const MAIN: &[Param] = &[
         Some("kg"),
         Controller,
         "Mass of the controller's model (0 = none).",
-        controller.model.mass
+        controller.model_mass
     ),
     real!(
         "controller.model_stiffness",
         Some("N/m"),
         Controller,
         "Stiffness of the controller's model.",
-        controller.model.stiffness
+        controller.model_stiffness
     ),
     real!(
         "controller.model_damping",
         Some("N.s/m"),
         Controller,
         "Damping of the controller's model.",
-        controller.model.damping
+        controller.model_damping
     ),
     choice_param!(
         "clock.timing",
         enums::TIMING,
+        Timing,
         Both,
         "Controller timing: digital (held drive) or mixed (held reference, analog force loop in the plant).",
-        clock.timing
+        controller.clock.timing
     ),
     real!(
         "clock.rate_hz",
         Some("Hz"),
         Both,
         "Controller rate: the FMU's communication step is its period.",
-        clock.rate
+        controller.clock.rate_hz
     ),
     count_param!(
         "clock.substeps",
         Plant,
         "RK4 substeps of the plant per controller period.",
-        clock.substeps
+        controller.clock.substeps
     ),
     count_param!(
         "clock.delay_periods",
         Controller,
         "Computation delay (controller periods).",
-        clock.delay
+        controller.clock.delay_periods
     ),
     count_param!(
         "clock.force_loop_multiple",
         Both,
         "Digital: inner force-loop periods per controller period (1 = none).",
-        clock.force_loop_multiple
+        controller.clock.force_loop_multiple
     ),
     real!(
         "command.mass",
@@ -905,6 +753,7 @@ const MAIN: &[Param] = &[
     choice_param!(
         "integrator",
         enums::INTEGRATOR,
+        Integrator,
         Plant,
         "Plant integrator: auto, rk4 or propagator.",
         integrator
@@ -1022,7 +871,7 @@ pub fn resources_text(kind: Kind, flat: &Flat) -> String {
 /// the error names the line and the key.
 pub fn parse_resources(text: &str) -> Result<(Kind, Flat), String> {
     let mut kind = None;
-    let mut flat = Flat::paper();
+    let mut flat = Flat::default();
     let mut seen = vec![false; params().count()];
     for (n, raw) in text.lines().enumerate() {
         let line = raw.split('#').next().unwrap_or("").trim();
@@ -1063,5 +912,6 @@ pub fn parse_resources(text: &str) -> Result<(Kind, Flat), String> {
 /// Whether the controller's hold carries the reference `Vc + Vvfc` (mixed timing, or an
 /// inner force loop: the plant closes the force loop) rather than the valve drive `Ve`.
 pub fn holds_reference(flat: &Flat) -> bool {
-    flat.clock.timing == Timing::Mixed || flat.clock.force_loop_multiple > 1
+    let clock = &flat.controller.clock;
+    clock.timing == EFT_TIMING_MIXED || clock.force_loop_multiple > 1
 }

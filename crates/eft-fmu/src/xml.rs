@@ -143,7 +143,7 @@ pub fn model_description(kind: Kind, flat: &Flat, model_identifier: &str, guid: 
     let _ = writeln!(
         x,
         r#"  <DefaultExperiment startTime="0" stepSize="{}"/>"#,
-        real_text(1.0 / flat.clock.rate)
+        real_text(1.0 / flat.controller.clock.rate_hz)
     );
     let _ = writeln!(x, "  <ModelVariables>");
     let mut index = 0usize;
@@ -232,7 +232,7 @@ pub fn model_description(kind: Kind, flat: &Flat, model_identifier: &str, guid: 
     // The plant's outputs are its state and sensors: no direct feedthrough from the volts.
     // The controller's output is the held value computed at a previous step, unless it has
     // no computation delay, when it depends on this communication point's inputs.
-    let feedthrough = kind == Kind::Controller && flat.clock.delay == 0;
+    let feedthrough = kind == Kind::Controller && flat.controller.clock.delay_periods == 0;
     for o in &outputs {
         let deps = if feedthrough {
             inputs

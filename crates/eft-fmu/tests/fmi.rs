@@ -120,7 +120,7 @@ fn set(c: Component, vrs: &[u32], values: &[f64]) {
 fn coupled_equals_the_simulation(flat: &Flat, steps: usize, tag: &str) -> usize {
     let (dt, a) = elcentro();
     let record = Record { dt, samples: &a };
-    let config = flat.to_config();
+    let config = eft_fmu::params::config(flat).unwrap();
     let command = GroundMotion::new(record, [flat.command_mass]).unwrap();
     let mut sim = Simulation::new(&config, command).unwrap();
     let at_start = allocations();
@@ -132,7 +132,7 @@ fn coupled_equals_the_simulation(flat: &Flat, steps: usize, tag: &str) -> usize 
     assert!(allocations() > at_start);
     let mut window = [0.0; 2];
     get(ctrl, &[C_WINDOW_S1, C_WINDOW_S2], &mut window);
-    let h = 1.0 / flat.clock.rate;
+    let h = 1.0 / flat.controller.clock.rate_hz;
     let outs = [
         P_SENSOR_FORCE,
         P_SENSOR_DISPLACEMENT,
@@ -194,31 +194,35 @@ fn coupled_equals_the_simulation(flat: &Flat, steps: usize, tag: &str) -> usize 
 #[test]
 fn the_coupled_default_is_the_simulation_and_stepping_allocates_nothing() {
     assert_eq!(
-        coupled_equals_the_simulation(&Flat::paper(), 5 * 4096, "default"),
+        coupled_equals_the_simulation(&Flat::default(), 5 * 4096, "default"),
         0
     );
 }
 
 #[test]
 fn the_coupled_best_compensation_with_two_periods_of_delay_is_the_simulation() {
-    let mut flat = Flat::paper();
-    flat.controller.prediction = eft_core::Prediction::Model;
-    flat.controller.model = eft_core::MassModel::of(&flat.to_config().plant.structure, 0);
-    flat.controller.feedforward = true;
-    flat.clock.delay = 2;
+    let mut flat = Flat::default();
+    flat.controller.prediction = eft::EFT_PREDICTION_MODEL;
+    let config = eft_fmu::params::config(&flat).unwrap();
+    let model = eft_core::MassModel::of(&config.plant.structure, 0);
+    flat.controller.model_mass = model.mass;
+    flat.controller.model_stiffness = model.stiffness;
+    flat.controller.model_damping = model.damping;
+    flat.controller.feedforward = 1;
+    flat.controller.clock.delay_periods = 2;
     assert_eq!(coupled_equals_the_simulation(&flat, 5 * 4096, "best"), 0);
 }
 
 #[test]
 fn no_computation_delay_puts_this_instants_volts_on_the_output() {
-    let mut flat = Flat::paper();
-    flat.clock.delay = 0;
+    let mut flat = Flat::default();
+    flat.controller.clock.delay_periods = 0;
     assert_eq!(coupled_equals_the_simulation(&flat, 2 * 4096, "nodelay"), 0);
 }
 
 #[test]
 fn the_resources_text_reads_back_and_the_guid_follows_it() {
-    let mut flat = Flat::paper();
+    let mut flat = Flat::default();
     flat.limits.force = f64::INFINITY;
     flat.seed = 77;
     let text = resources_text(Kind::Controller, &flat);
@@ -240,7 +244,7 @@ fn the_resources_text_reads_back_and_the_guid_follows_it() {
 
 #[test]
 fn instantiate_refuses_a_wrong_guid_model_exchange_and_a_missing_file() {
-    let flat = Flat::paper();
+    let flat = Flat::default();
     let dir = std::env::temp_dir().join(format!("eft-fmu-test-{}-refuse", std::process::id()));
     std::fs::create_dir_all(&dir).unwrap();
     let text = resources_text(Kind::Plant, &flat);
