@@ -165,29 +165,102 @@ unsafe fn with_controller(
     status
 }
 
-/// The core input of `i`, or the index of its first non-finite value (a NaN measurement
-/// would come back as NaN volts on the valve).
-fn input(i: &EftControllerInput) -> Result<ControllerInput, usize> {
-    let values = [
-        i.force_cmd,
-        i.force_cmd_rate,
-        i.expected_velocity,
-        i.expected_acceleration,
-        i.force,
-        i.displacement,
-        i.velocity,
-        i.acceleration,
-        i.window_force_cmd[0],
-        i.window_force_cmd[1],
-        i.window_expected_velocity,
-    ];
-    if let Some(bad) = values.iter().position(|v| !v.is_finite()) {
+// `EftControllerInput` and the core's `ControllerInput` (`repr(C)`) have one layout, so
+// `core_input` can hand the caller's struct to the core as it is.
+const _: () = {
+    use core::mem::{align_of, offset_of, size_of};
+    assert!(size_of::<EftControllerInput>() == size_of::<ControllerInput>());
+    assert!(align_of::<EftControllerInput>() == align_of::<ControllerInput>());
+    macro_rules! same_offset {
+        ($($field:ident),+) => {
+            $(assert!(
+                offset_of!(EftControllerInput, $field) == offset_of!(ControllerInput, $field)
+            );)+
+        };
+    }
+    same_offset!(
+        force_cmd,
+        force_cmd_rate,
+        expected_velocity,
+        expected_acceleration,
+        force,
+        displacement,
+        velocity,
+        acceleration,
+        window_force_cmd,
+        window_expected_velocity
+    );
+};
+
+/// The caller's input as the core's, without a copy, or the index of its first non-finite
+/// value ([`EftControllerInput::first_non_finite`]).
+///
+/// Not copied, because a copy costs more than its instructions: a C caller writes the
+/// fields it changes one by one (8-byte stores) just before the call, and a struct copy
+/// reads them with 16-byte loads, each spanning two fields; a load that spans a store
+/// still in flight cannot take its value from the store and waits for it to reach the
+/// cache. The copy was most of the call's extra cost over the Rust call
+/// (`benches/README.md`, "The C ABI").
+///
+/// # Safety
+/// `input` is non-null, aligned and points to an `EftControllerInput` that nothing writes
+/// during the call.
+#[inline]
+unsafe fn core_input<'a>(input: *const EftControllerInput) -> Result<&'a ControllerInput, usize> {
+    // SAFETY: the caller's guarantee.
+    let i = unsafe { &*input };
+    if let Some(bad) = i.first_non_finite() {
         return Err(bad);
     }
-    Ok(ControllerInput::from(i))
+    // SAFETY: the same size, alignment and field offsets (asserted above), all fields
+    // `f64`, and `i` is a valid, unaliased-for-writes `EftControllerInput`.
+    Ok(unsafe { &*input.cast::<ControllerInput>() })
 }
 
-/// The C input as the core's, field for field (no check: [`input`] checks).
+impl EftControllerInput {
+    /// The index of the first value that is not finite (the order of
+    /// `EFT_FIELD_CONTROLLER_INPUT`), or `None`: the check `eft_controller_update` makes
+    /// before computing anything, since a NaN measurement would come back as NaN volts on
+    /// the valve and stay in the predictor's history.
+    ///
+    /// One test for all eleven: their sum is finite when they all are, and a value that is
+    /// not makes it infinite or NaN. A sum of finite values that overflows only sends the
+    /// call to the search, which then finds nothing. A test
+    /// per value cost about 40 of the call's 152 instructions (callgrind,
+    /// `benches/README.md`, "The C ABI").
+    #[inline]
+    pub fn first_non_finite(&self) -> Option<usize> {
+        // One load per field (volatile, so they are not paired into 16-byte loads, which
+        // wait for the caller's 8-byte stores to reach the cache; see `core_input`).
+        // SAFETY: a reference to a double is valid for reads.
+        let f = |x: &f64| unsafe { core::ptr::read_volatile(x) };
+        let v = [
+            f(&self.force_cmd),
+            f(&self.force_cmd_rate),
+            f(&self.expected_velocity),
+            f(&self.expected_acceleration),
+            f(&self.force),
+            f(&self.displacement),
+            f(&self.velocity),
+            f(&self.acceleration),
+            f(&self.window_force_cmd[0]),
+            f(&self.window_force_cmd[1]),
+            f(&self.window_expected_velocity),
+        ];
+        // A tree, not a chain: the test's latency is four additions, not ten (a chain
+        // measured 1.5 times the Rust call, the tree 1.2).
+        let sum = ((v[0] + v[1]) + (v[2] + v[3]))
+            + ((v[4] + v[5]) + (v[6] + v[7]))
+            + ((v[8] + v[9]) + v[10]);
+        if sum.is_finite() {
+            None
+        } else {
+            v.iter().position(|x| !x.is_finite())
+        }
+    }
+}
+
+/// The C input as the core's, field for field (no check: `eft_controller_update` checks).
 impl From<&EftControllerInput> for ControllerInput {
     fn from(i: &EftControllerInput) -> Self {
         ControllerInput {
@@ -224,10 +297,10 @@ pub unsafe extern "C" fn eft_controller_update(
     }
     let body = |c: &mut EftController| {
         // SAFETY: non-null, and the caller guarantees it points to an input.
-        let Ok(inp) = self::input(unsafe { &*input }) else {
+        let Ok(inp) = (unsafe { core_input(input) }) else {
             return EFT_ERR_BAD_INPUT;
         };
-        let o = c.inner.update(&inp);
+        let o = c.inner.update(inp);
         let o = EftControllerOutput {
             command_volts: o.command_volts,
             correction_volts: o.correction_volts,
@@ -261,10 +334,10 @@ pub unsafe extern "C" fn eft_controller_reference(
     }
     let body = |c: &mut EftController| {
         // SAFETY: non-null, and the caller guarantees it points to an input.
-        let Ok(inp) = self::input(unsafe { &*input }) else {
+        let Ok(inp) = (unsafe { core_input(input) }) else {
             return EFT_ERR_BAD_INPUT;
         };
-        let (vc, vvfc) = c.inner.reference(&inp);
+        let (vc, vvfc) = c.inner.reference(inp);
         // SAFETY: non-null, and the caller guarantees both are writable.
         unsafe {
             command_volts.write(vc);

@@ -153,6 +153,9 @@ impl ControllerParams {
 }
 
 /// What the controller reads in one evaluation, for one actuator (SI units).
+// `repr(C)`: the C ABI's `EftControllerInput` has this layout (eft-capi asserts it), so
+// `eft_controller_update` hands the caller's struct to `update` without copying it.
+#[repr(C)]
 #[derive(Clone, Copy, Debug, PartialEq, Default)]
 pub struct ControllerInput {
     /// Command force f_cmd = -m ag (N).
