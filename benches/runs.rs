@@ -1,5 +1,6 @@
 //! Whole runs through the std layer: El Centro at 1024 and 4096 Hz with and without MCAP
-//! writing, a batch of 64 runs on 1 and 2 threads, and record parsing throughput.
+//! writing, the MCAP file of the default comparison set in each layout and encoding, a
+//! batch of 64 runs on 1 and 2 threads, and record parsing throughput.
 
 use std::path::{Path, PathBuf};
 
@@ -7,7 +8,7 @@ use divan::counter::{BytesCount, ItemsCount};
 use divan::{Bencher, black_box};
 use eft_lab::batch::Sweep;
 use eft_lab::config::LabConfig;
-use eft_lab::mcap_out::{McapOptions, McapRun};
+use eft_lab::mcap_out::{Compression, Encoding, McapOptions, McapRun, Precision};
 use eft_lab::record::{ReadOptions, Record, read};
 use eft_lab::run::Variant;
 
@@ -100,6 +101,184 @@ fn elcentro_mcap_write_only(b: Bencher) {
                 .bytes,
         )
     });
+}
+
+/// The default comparison set (`eft run --record records/elcentro.csv`: 3 variants,
+/// 4096 Hz, 127,714 periods), run once.
+fn comparison_set() -> (Record, Vec<Variant>, Vec<eft_lab::run::RunOutput>) {
+    let rec = elcentro();
+    let variants = eft_lab::run::comparison_set(&LabConfig::default());
+    let outputs = eft_lab::run::run_all(&rec, &variants).unwrap();
+    (rec, variants, outputs)
+}
+
+/// The encoding named `label`: `{f32|f64}-{none|lz4|zstdL}[-tT]` (zstd level L, T worker
+/// threads).
+fn encoding(label: &str) -> Encoding {
+    let mut parts = label.split('-');
+    let precision = Precision::parse("precision", parts.next().unwrap()).unwrap();
+    let codec = parts.next().unwrap();
+    let (compression, level) = match codec.strip_prefix("zstd") {
+        Some(level) => (Compression::Zstd, level.parse().unwrap()),
+        None => (Compression::parse("compression", codec).unwrap(), 0),
+    };
+    let threads = parts
+        .next()
+        .map_or(0, |t| t.strip_prefix('t').unwrap().parse().unwrap());
+    Encoding {
+        precision,
+        compression,
+        level,
+        threads,
+    }
+}
+
+/// The MCAP writing alone of the default comparison set, in the layout of `eft run` (one
+/// `eft/msg/Period` message per variant and period) at each encoding. The file size and
+/// message count are printed once before the timing.
+#[divan::bench(
+    args = [
+        "f64-none", "f64-zstd3-t0", "f32-none", "f32-lz4",
+        "f32-zstd1-t0", "f32-zstd1-t1", "f32-zstd1-t2",
+        "f32-zstd3-t0", "f32-zstd3-t1", "f32-zstd3-t2",
+    ],
+    sample_count = 5
+)]
+fn comparison_mcap_write(b: Bencher, label: &str) {
+    let (rec, variants, outputs) = comparison_set();
+    let runs: Vec<McapRun<'_>> = variants
+        .iter()
+        .zip(&outputs)
+        .map(|(v, output)| McapRun {
+            config: &v.config,
+            output,
+        })
+        .collect();
+    let dir = tempfile::tempdir().unwrap();
+    let out = dir.path().join("run.mcap");
+    let options = McapOptions {
+        overwrite: true,
+        encoding: encoding(label),
+        ..McapOptions::default()
+    };
+    let stats = eft_lab::mcap_out::write(&out, &rec, &runs, &options).unwrap();
+    let periods = outputs[0].signals.time.len();
+    eprintln!(
+        "{label}: {} bytes, {} messages, {:.3} bytes/sample",
+        stats.bytes,
+        stats.total_messages,
+        stats.bytes as f64 / (periods * 43) as f64
+    );
+    b.bench_local(|| {
+        black_box(
+            eft_lab::mcap_out::write(&out, &rec, &runs, &options)
+                .unwrap()
+                .bytes,
+        )
+    });
+}
+
+/// The layout `eft run` wrote before issue #14, as a reference: `/ground_motion` plus one
+/// narrow `float64` topic per actuator and per mass of each variant (43 signals in 7
+/// topics), uncompressed 1 MiB chunks. The same mcap writer and settings as the old
+/// `mcap_out`, without the metadata records (a few kB).
+#[divan::bench(sample_count = 5)]
+fn comparison_mcap_write_old_narrow_f64(b: Bencher) {
+    let (_, _, outputs) = comparison_set();
+    let dir = tempfile::tempdir().unwrap();
+    let out = dir.path().join("old.mcap");
+    let write = || {
+        let file = std::fs::File::create(&out).unwrap();
+        let sink = mcap::write::NoSeek::new(std::io::BufWriter::with_capacity(1 << 16, file));
+        let mut w = mcap::WriteOptions::new()
+            .compression(None)
+            .chunk_size(Some(1 << 20))
+            .disable_seeking(true)
+            .create(sink)
+            .unwrap();
+        let mut schema = |name: &str, fields: &[&str]| {
+            let text: String = fields.iter().map(|f| format!("float64 {f}\n")).collect();
+            w.add_schema(name, "ros2msg", text.as_bytes()).unwrap()
+        };
+        let ground = schema("eft/msg/GroundMotion", &["accel"]);
+        let act = schema(
+            "eft/msg/Actuator",
+            &[
+                "force_cmd",
+                "command_volts",
+                "correction_volts",
+                "feedback_volts",
+                "drive_volts",
+                "spool",
+                "flow",
+                "pressure",
+                "force",
+            ],
+        );
+        let mass = schema("eft/msg/Mass", &["x", "v", "a", "x_expected", "v_expected"]);
+        let none = Default::default();
+        let g = w.add_channel(ground, "/ground_motion", "cdr", &none).unwrap();
+        let mut channels = Vec::new();
+        for o in &outputs {
+            let v = &o.summary.variant;
+            let a = w
+                .add_channel(act, &format!("/{v}/actuator0"), "cdr", &none)
+                .unwrap();
+            let m = w
+                .add_channel(mass, &format!("/{v}/mass0"), "cdr", &none)
+                .unwrap();
+            channels.push((a, m));
+        }
+        let mut buf = Vec::with_capacity(4 + 8 * 9);
+        type Old = mcap::Writer<mcap::write::NoSeek<std::io::BufWriter<std::fs::File>>>;
+        let mut put = |w: &mut Old, channel: u16, k: usize, t: u64, values: &[f64]| {
+            buf.clear();
+            buf.extend_from_slice(&[0, 1, 0, 0]);
+            for v in values {
+                buf.extend_from_slice(&v.to_le_bytes());
+            }
+            let header = mcap::records::MessageHeader {
+                channel_id: channel,
+                sequence: k as u32,
+                log_time: t,
+                publish_time: t,
+            };
+            w.write_to_known_channel(&header, &buf).unwrap();
+        };
+        let s0 = &outputs[0].signals;
+        for k in 0..s0.time.len() {
+            let t = (s0.time[k] * 1e9).round() as u64;
+            put(&mut w, g, k, t, &[s0.ground_accel[k]]);
+            for (o, &(a, m)) in outputs.iter().zip(&channels) {
+                let (ac, ms) = (&o.signals.actuators[0], &o.signals.masses[0]);
+                let av = [
+                    ac.force_cmd[k],
+                    ac.command_volts[k],
+                    ac.correction_volts[k],
+                    ac.feedback_volts[k],
+                    ac.drive_volts[k],
+                    ac.spool[k],
+                    ac.flow[k],
+                    ac.pressure[k],
+                    ac.force[k],
+                ];
+                put(&mut w, a, k, t, &av);
+                let mv = [ms.x[k], ms.v[k], ms.a[k], ms.x_expected[k], ms.v_expected[k]];
+                put(&mut w, m, k, t, &mv);
+            }
+        }
+        let summary = w.finish().unwrap();
+        drop(w);
+        summary.stats.map_or(0, |s| s.message_count)
+    };
+    let messages = write();
+    let bytes = std::fs::metadata(&out).unwrap().len();
+    let periods = outputs[0].signals.time.len();
+    eprintln!(
+        "old narrow f64 none: {bytes} bytes, {messages} messages, {:.3} bytes/sample",
+        bytes as f64 / (periods * 43) as f64
+    );
+    b.bench_local(|| black_box(write()));
 }
 
 /// A sweep of 64 whole El Centro runs at 1024 Hz (64 correction gains) on 1 and 2

@@ -170,11 +170,11 @@ def main() -> int:
 
         def generic() -> None:
             with open(path, "rb") as f:
-                for _, _, m in make_reader(f).iter_messages(topics=["/run/actuator0"]):
-                    struct.unpack_from("<9d", m.data, 4)
+                for _, _, m in make_reader(f).iter_messages(topics=["/run"]):
+                    struct.unpack_from("<15f", m.data, 4)
 
-        describe("eft.read_mcap, 10 s run, every topic", sample(lambda: eft.read_mcap(path), args.repeat), "ms", 1e3)
-        describe("mcap reader + struct, 10 s run, one topic", sample(generic, max(3, args.repeat // 4)), "ms", 1e3)
+        describe("eft.read_mcap, 10 s run", sample(lambda: eft.read_mcap(path), args.repeat), "ms", 1e3)
+        describe("mcap reader + struct, 10 s run", sample(generic, max(3, args.repeat // 4)), "ms", 1e3)
     return 0
 
 

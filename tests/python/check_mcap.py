@@ -4,13 +4,15 @@
 Usage: check_mcap.py FILE.mcap [--expect TOPIC=COUNT ...]
 
 Opens FILE with `mcap.reader.make_reader`, iterates every message, decodes each CDR
-payload with `struct.unpack_from('<' + 'd' * n, data, 4)` using the field list parsed
-from the channel's ros2msg schema text, and checks:
+payload with `struct.unpack_from` using the field list this script flattens from the
+channel's ros2msg schema text (the top-level definition, then each nested one after a
+`====` line and `MSG: name`; fixed arrays `Type[N] name` without a length prefix), and
+checks:
 
-* schema encoding `ros2msg`, message encoding `cdr`, CDR_LE header `00 01 00 00`, payload
-  length 4 + 8 n, every field `float64`;
-* the topics are `/ground_motion` plus `/{variant}/actuator{i}` and `/{variant}/mass{i}`,
-  with the same number of messages on every topic of one variant;
+* schema `eft/msg/Period`, encoding `ros2msg`, message encoding `cdr`, CDR_LE header
+  `00 01 00 00`, payload length 4 + size n, every field `float32` or `float64` (one type
+  per file, the `precision` of `eft.output`);
+* the topics are `/{variant}`, one per `eft.config`;
 * `log_time` strictly increases on each topic, `publish_time == log_time`, and (when the
   `eft.output` metadata gives the decimation K) the sequence of the k-th message is k K;
 * every value is finite;
@@ -32,28 +34,62 @@ from collections import defaultdict
 
 from mcap.reader import make_reader
 
-TOPIC_RE = re.compile(r"^/(?P<variant>[^/\s]+)/(?P<kind>actuator|mass)(?P<index>\d+)$")
-EXPECTED_SCHEMAS = {
-    "/ground_motion": "eft/msg/GroundMotion",
-    "actuator": "eft/msg/Actuator",
-    "mass": "eft/msg/Mass",
-}
+TOPIC_RE = re.compile(r"^/(?P<variant>[^/\s]+)$")
+SCHEMA = "eft/msg/Period"
+FLOATS = {"float32": ("f", 4, "f32"), "float64": ("d", 8, "f64")}
+ARRAY_RE = re.compile(r"^(?P<type>[\w/]+)\[(?P<n>\d+)\]$")
 
 
-def parse_fields(text):
-    """Field names of a ros2msg schema made only of float64 fields."""
-    fields = []
+def definitions(text):
+    """The definitions of a ros2msg schema: {name or None for the top level: [(type, field)]}."""
+    defs = {}
+    current = None
+    defs[current] = []
     for raw in text.splitlines():
         line = raw.split("#", 1)[0].strip()
         if not line:
             continue
+        if re.fullmatch(r"=+", line):
+            current = "pending"
+            continue
+        if current == "pending":
+            if not line.startswith("MSG: "):
+                raise ValueError(f"a separator not followed by 'MSG: name' but {raw!r}")
+            current = line[5:].strip()
+            defs[current] = []
+            continue
         parts = line.split()
-        if len(parts) != 2 or parts[0] != "float64":
-            raise ValueError(f"unsupported schema line {raw!r} (expected 'float64 name')")
-        fields.append(parts[1])
-    if not fields:
-        raise ValueError("schema has no fields")
-    return fields
+        if len(parts) != 2:
+            raise ValueError(f"unsupported schema line {raw!r} (expected 'type name')")
+        defs[current].append((parts[0], parts[1]))
+    return defs
+
+
+def flatten(defs, name=None, prefix=""):
+    """[(path, float type)] of definition `name`, arrays expanded in order."""
+    out = []
+    for typ, field in defs[name]:
+        if typ in FLOATS:
+            out.append((prefix + field, typ))
+            continue
+        m = ARRAY_RE.match(typ)
+        if not m or m.group("type") not in defs:
+            raise ValueError(f"field {field!r} has type {typ!r}: not a float nor a fixed array of a nested definition")
+        for i in range(int(m.group("n"))):
+            out.extend(flatten(defs, m.group("type"), f"{prefix}{field}[{i}]."))
+    if not out:
+        raise ValueError(f"definition {name or 'top'!r} has no fields")
+    return out
+
+
+def parse_fields(text):
+    """(field paths, struct code, value size, precision name) of an eft period schema."""
+    fields = flatten(definitions(text))
+    types = {t for _, t in fields}
+    if len(types) != 1:
+        raise ValueError(f"mixed float types {sorted(types)}")
+    code, size, name = FLOATS[types.pop()]
+    return [p for p, _ in fields], code, size, name
 
 
 class Checker:
@@ -79,9 +115,8 @@ class Checker:
         for m in reader.iter_metadata():
             self.meta[m.name].append(dict(m.metadata))
         output = self.meta.get("eft.output", [{}])[0]
-        decimate = int(output["decimate"]) if "decimate" in output else None
         for schema, channel, message in reader.iter_messages(log_time_order=False):
-            self.message(schema, channel, message, decimate)
+            self.message(schema, channel, message, output)
 
     def schema_fields(self, schema, topic):
         if schema.id in self.fields_of:
@@ -93,35 +128,36 @@ class Checker:
         except (ValueError, UnicodeDecodeError) as e:
             self.fail(f"{topic}: schema {schema.name!r}: {e}")
             fields = None
-        m = TOPIC_RE.match(topic)
-        want = EXPECTED_SCHEMAS.get(topic) or (m and EXPECTED_SCHEMAS[m.group("kind")])
-        if want is None:
+        if not TOPIC_RE.match(topic):
             self.fail(f"unexpected topic {topic!r}")
-        elif schema.name != want:
-            self.fail(f"{topic}: schema {schema.name!r}, want {want!r}")
+        if schema.name != SCHEMA:
+            self.fail(f"{topic}: schema {schema.name!r}, want {SCHEMA!r}")
         self.fields_of[schema.id] = fields
         return fields
 
-    def message(self, schema, channel, message, decimate):
+    def message(self, schema, channel, message, output):
         topic = channel.topic
         k = self.counts[topic]
         self.counts[topic] += 1
         if schema is None:
             self.fail(f"{topic}: no schema")
             return
-        fields = self.schema_fields(schema, topic)
-        if fields is None:
+        parsed = self.schema_fields(schema, topic)
+        if parsed is None:
             return
+        fields, code, size, precision = parsed
+        if output.get("precision", precision) != precision:
+            self.fail(f"{topic}: schema is {precision}, eft.output says {output['precision']}")
         if channel.message_encoding != "cdr":
             self.fail(f"{topic}: message encoding {channel.message_encoding!r}, want 'cdr'")
         data = message.data
         n = len(fields)
         if data[:4] != b"\x00\x01\x00\x00":
             self.fail(f"{topic}[{k}]: CDR header {bytes(data[:4]).hex()}, want 00010000")
-        if len(data) != 4 + 8 * n:
-            self.fail(f"{topic}[{k}]: payload {len(data)} bytes, want {4 + 8 * n}")
+        if len(data) != 4 + size * n:
+            self.fail(f"{topic}[{k}]: payload {len(data)} bytes, want {4 + size * n}")
             return
-        values = struct.unpack_from("<" + "d" * n, data, 4)
+        values = struct.unpack_from("<" + code * n, data, 4)
         for name, v in zip(fields, values):
             if not math.isfinite(v):
                 self.fail(f"{topic}[{k}].{name} = {v}")
@@ -131,23 +167,15 @@ class Checker:
         self.last_time[topic] = t
         if message.publish_time != t:
             self.fail(f"{topic}[{k}]: publish_time {message.publish_time} != log_time {t}")
+        decimate = int(output["decimate"]) if "decimate" in output else None
         if decimate is not None and message.sequence != (k * decimate) % 2**32:
             self.fail(f"{topic}[{k}]: sequence {message.sequence}, want {k * decimate}")
 
     def finish(self, expect):
         counts = self.counts
-        if "/ground_motion" not in counts:
-            self.fail("no /ground_motion messages")
-        per_variant = defaultdict(dict)
-        for topic, c in counts.items():
-            m = TOPIC_RE.match(topic)
-            if m:
-                per_variant[m.group("variant")][topic] = c
+        per_variant = {m.group("variant") for m in map(TOPIC_RE.match, counts) if m}
         if not per_variant:
-            self.fail("no actuator or mass topics")
-        for variant, topics in per_variant.items():
-            if len(set(topics.values())) != 1:
-                self.fail(f"variant {variant!r}: unequal counts {topics}")
+            self.fail("no variant topics")
         if self.summary is not None and self.summary.statistics is not None:
             for cid, c in self.summary.statistics.channel_message_counts.items():
                 topic = self.summary.channels[cid].topic

@@ -1,5 +1,7 @@
-"""The MCAP files the `eft` binary writes, read with the `mcap` Python package and decoded
-with mcap-ros2-support (the same ros2msg/CDR rules Foxglove applies)."""
+"""The MCAP files the `eft` binary and the eft package write, read with the `mcap` Python
+package and decoded with mcap-ros2-support (the same ros2msg/CDR rules Foxglove applies):
+one `/{variant}` topic of `eft/msg/Period` messages (float32 by default, nested
+`actuator[i]` and `mass[i]` arrays), zstd chunks."""
 
 import json
 import math
@@ -9,6 +11,8 @@ import subprocess
 import sys
 import tomllib
 
+import eft
+import numpy as np
 import pytest
 from mcap.reader import make_reader
 from mcap_ros2.decoder import DecoderFactory
@@ -36,16 +40,16 @@ def default_run(tmp_path_factory):
 def test_the_checker_accepts_the_default_run(default_run):
     path, summary = default_run
     steps = summary["runs"][0]["steps"]
-    expect = [f"/{v}/{k}0={steps}" for v in ("no-correction", "linear", "best") for k in ("actuator", "mass")]
+    expect = [f"/{v}={steps}" for v in ("no-correction", "linear", "best")]
     r = subprocess.run(
-        [sys.executable, str(CHECK), str(path), "--expect", f"/ground_motion={steps}", *sum((["--expect", e] for e in expect), [])],
+        [sys.executable, str(CHECK), str(path), *sum((["--expect", e] for e in expect), [])],
         capture_output=True,
         text=True,
         check=False,
     )
     assert r.returncode == 0, r.stderr
     counts = json.loads(r.stdout)
-    assert len(counts) == 7 and all(c == steps for c in counts.values())
+    assert len(counts) == 3 and all(c == steps for c in counts.values())
 
 
 def decoded(path):
@@ -64,17 +68,19 @@ def test_ros2_decoding_gives_the_summary_numbers(default_run):
     seen = 0
     for schema, channel, message, msg in decoded(path):
         assert schema.encoding == "ros2msg" and channel.message_encoding == "cdr"
-        if channel.topic == "/best/actuator0":
+        if channel.topic == "/best":
+            assert schema.name == "eft/msg/Period"
             # log_time is the simulation time in ns, sample k at k / rate, rounded half
             # away from zero (Python's round() would round half to even).
             assert message.log_time == math.floor(message.sequence / RATE * 1e9 + 0.5)
-            peak_force = max(peak_force, abs(msg.force))
+            assert len(msg.actuator) == 1 and len(msg.mass) == 1
+            peak_force = max(peak_force, abs(msg.actuator[0].force))
+            peak_x_expected = max(peak_x_expected, abs(msg.mass[0].x_expected))
             seen += 1
-        elif channel.topic == "/best/mass0":
-            peak_x_expected = max(peak_x_expected, abs(msg.x_expected))
     assert seen == best["steps"]
-    # float64 through CDR is exact: the same peak as the summary, to the bit.
-    assert peak_force == best["actuators"][0]["peak_force_n"]
+    # float32 rounding is monotonic, so the peak of the stored values is the summary's
+    # peak rounded to float32, to the bit.
+    assert peak_force == float(np.float32(best["actuators"][0]["peak_force_n"]))
     # The exact base-excited peak of records/README.md: 6.86076 mm.
     assert abs(peak_x_expected * 1e3 - 6.86076) / 6.86076 < 5e-4
 
@@ -103,7 +109,7 @@ def test_decimate_keeps_every_kth_sample(tmp_path):
     for _, channel, message, _ in decoded(tmp_path / "d.mcap"):
         counts[channel.topic] = counts.get(channel.topic, 0) + 1
         assert message.sequence % 10 == 0
-    assert counts == {"/ground_motion": math.ceil(n / 10), "/run/actuator0": math.ceil(n / 10), "/run/mass0": math.ceil(n / 10)}
+    assert counts == {"/run": math.ceil(n / 10)}
 
 
 def test_batch_writes_one_readable_mcap_per_run(tmp_path):
@@ -116,4 +122,56 @@ def test_batch_writes_one_readable_mcap_per_run(tmp_path):
     assert [f.name for f in files] == ["run0.mcap", "run1.mcap"]
     for f in files:
         topics = {channel.topic for _, channel, _, _ in decoded(f)}
-        assert topics == {"/ground_motion", f"/{f.stem}/actuator0", f"/{f.stem}/mass0"}
+        assert topics == {f"/{f.stem}"}
+
+
+ACTUATOR = ["force_cmd", "command_volts", "correction_volts", "feedback_volts", "drive_volts", "spool", "flow", "pressure", "force"]
+MASS = ["x", "v", "a", "x_expected", "v_expected"]
+
+
+@pytest.mark.parametrize("precision,compression", [("f32", "zstd"), ("f64", "lz4"), ("f32", "none")])
+def test_every_signal_of_eft_run_decodes_with_mcap_ros2(tmp_path, precision, compression):
+    """A two-story run from the Python package: every field of every message, decoded by
+    mcap_ros2, equals the run's value rounded to the file's precision (numpy's float32
+    cast for f32, the value itself for f64)."""
+    cfg = eft.Config()
+    cfg.update(
+        {
+            "specimen.preset": "custom",
+            "specimen.masses_kg": [7940.0, 7940.0],
+            "specimen.story_stiffness_n_per_m": [11.8e6, 11.8e6],
+            "specimen.story_damping_n_s_per_m": [12.2e3, 12.2e3],
+            "controller.rate_hz": 1024.0,
+        }
+    )
+    res = eft.run(eft.Record.read(ELCENTRO, to_s=2.0), cfg, variant="two")
+    path = tmp_path / "two.mcap"
+    stats = res.to_mcap(path, precision=precision, compression=compression)
+    n = len(res.time)
+    assert stats["messages"] == {"/two": n}
+    cast = (lambda a: np.asarray(a, dtype=np.float32).astype(np.float64)) if precision == "f32" else np.asarray
+    got = {"ground_accel": []}
+    k = 0
+    for schema, channel, message, msg in decoded(path):
+        assert channel.topic == "/two" and message.sequence == k
+        assert len(msg.actuator) == 2 and len(msg.mass) == 2
+        got["ground_accel"].append(msg.ground_accel)
+        for i in range(2):
+            for f in ACTUATOR:
+                got.setdefault(("a", i, f), []).append(getattr(msg.actuator[i], f))
+            for f in MASS:
+                got.setdefault(("m", i, f), []).append(getattr(msg.mass[i], f))
+        k += 1
+    assert k == n
+    assert np.array_equal(np.array(got["ground_accel"]), cast(res.ground_accel))
+    for i in range(2):
+        for f in ACTUATOR:
+            assert np.array_equal(np.array(got[("a", i, f)]), cast(res.actuators[i][f])), (i, f)
+        for f in MASS:
+            assert np.array_equal(np.array(got[("m", i, f)]), cast(res.masses[i][f])), (i, f)
+    with open(path, "rb") as f:
+        reader = make_reader(f)
+        output = next(m.metadata for m in reader.iter_metadata() if m.name == "eft.output")
+        chunks = {c.compression for c in reader.get_summary().chunk_indexes}
+    assert output["precision"] == precision and output["compression"] == compression
+    assert chunks == {"" if compression == "none" else compression}

@@ -98,32 +98,29 @@ def test_mcap_from_python_reads_back_with_the_mcap_reader(tmp_path):
     res = eft.run(rec, eft.Config(), variant="py")
     stats = res.to_mcap(tmp_path / "py.mcap", decimate=4)
     n = len(res.time[::4])
-    assert stats["messages"] == {"/ground_motion": n, "/py/actuator0": n, "/py/mass0": n}
+    assert stats["messages"] == {"/py": n}
     force, x_exp, meta = [], [], {}
     with open(tmp_path / "py.mcap", "rb") as f:
         reader = make_reader(f)
         for schema, channel, message in reader.iter_messages():
-            assert message.data[:4] == b"\x00\x01\x00\x00"
-            values = struct.unpack(f"<{(len(message.data) - 4) // 8}d", message.data[4:])
-            # The field order is the schema's ros2msg text: "float64 <name>" per line.
-            names = [line.split()[1] for line in schema.data.decode().splitlines() if line.strip()]
-            if channel.topic == "/py/actuator0":
-                force.append(values[names.index("force")])
-            elif channel.topic == "/py/mass0":
-                x_exp.append(values[names.index("x_expected")])
+            assert message.data[:4] == b"\x00\x01\x00\x00" and channel.topic == "/py"
+            # One mass, f32: ground_accel, the 9 actuator fields, the 5 mass fields.
+            assert schema.data.decode().startswith("float32 ground_accel\n")
+            values = struct.unpack("<15f", message.data[4:])
+            force.append(values[1 + 8])
+            x_exp.append(values[1 + 9 + 3])
         for m in reader.iter_metadata():
             meta.setdefault(m.name, []).append(m.metadata)
-    assert force == res["force"][::4].tolist()  # bit for bit
-    assert x_exp == res["x_expected"][::4].tolist()
+    # Bit for bit, the run's values rounded to float32.
+    assert force == res["force"][::4].astype(np.float32).astype(np.float64).tolist()
+    assert x_exp == res["x_expected"][::4].astype(np.float32).astype(np.float64).tolist()
     assert eft.Config.from_toml(meta["eft.config"][0]["toml"]) == res.config
     assert meta["eft.record"][0]["npts"] == str(rec.npts)
     with pytest.raises(eft.OutputExistsError):
         res.to_mcap(tmp_path / "py.mcap")
     results = eft.compare(rec)
     stats = eft.write_mcap(tmp_path / "all.mcap", results, decimate=8)
-    assert sorted(stats["messages"]) == sorted(
-        ["/ground_motion"] + [f"/{v}/{k}0" for v in ("no-correction", "linear", "best") for k in ("actuator", "mass")]
-    )
+    assert sorted(stats["messages"]) == sorted(f"/{v}" for v in ("no-correction", "linear", "best"))
 
 
 def test_tracking_metrics_stop_at_the_trip_and_post_trip_peaks_are_apart():

@@ -100,7 +100,8 @@ def test_feedback_volts_are_the_load_cell_force_times_cf_and_drive_is_the_analog
 
 def test_read_mcap_gives_back_every_signal_config_and_summary(res, rec, tmp_path):
     path = tmp_path / "one.mcap"
-    res.to_mcap(path)
+    # f64: the values bit for bit (the default f32 is checked below).
+    res.to_mcap(path, precision="f64")
     (back,) = eft.read_mcap(path)
     assert back.variant == res.variant and back.config == res.config
     assert back.summary == res.summary and back.metrics == res.metrics
@@ -116,22 +117,23 @@ def test_read_mcap_gives_back_every_signal_config_and_summary(res, rec, tmp_path
             assert np.array_equal(back.masses[i][n], m[n]), n
     assert np.array_equal(back.record.accel, res.ground_accel)
 
-    # Decimated: every 4th sample, and the values an independent CDR decoder reads.
+    # Decimated, default f32: every 4th sample rounded to float32, and the values an
+    # independent CDR decoder reads.
     path4 = tmp_path / "four.mcap"
     res.to_mcap(path4, decimate=4)
     (d,) = eft.read_mcap(path4)
     np.testing.assert_allclose(d.time, res.time[::4], rtol=0, atol=0.50001e-9)
-    assert np.array_equal(d["force"], res["force"][::4])
+    assert np.array_equal(d["force"], res["force"][::4].astype(np.float32))
     import struct
 
     from mcap.reader import make_reader
 
     with open(path4, "rb") as f:
         forces = []
-        for schema, channel, message in make_reader(f).iter_messages(topics=["/run/actuator0"]):
-            fields = [ln.split()[1] for ln in schema.data.decode().splitlines() if ln.strip()]
-            values = struct.unpack_from("<" + "d" * len(fields), message.data, 4)
-            forces.append(values[fields.index("force")])
+        for schema, channel, message in make_reader(f).iter_messages(topics=["/run"]):
+            # One mass: ground_accel, then the actuator's 9 fields (force last).
+            assert schema.data.decode().split("\n")[:2] == ["float32 ground_accel", "eft/Actuator[1] actuator"]
+            forces.append(struct.unpack_from("<f", message.data, 4 + 4 * 9)[0])
     assert np.array_equal(np.array(forces), d["force"])
 
 

@@ -5,7 +5,7 @@ use std::path::PathBuf;
 use clap::Args;
 use eft_lab::config::LabConfig;
 use eft_lab::error::LabError;
-use eft_lab::mcap_out::{McapOptions, McapRun};
+use eft_lab::mcap_out::{Compression, Encoding, McapOptions, McapRun, Precision};
 use eft_lab::output::Outputs;
 use eft_lab::record::Record;
 use eft_lab::report::Summary;
@@ -36,8 +36,20 @@ pub(crate) struct RunArgs {
     /// Keep every K-th sample in the MCAP file.
     #[arg(long, value_name = "K", default_value_t = 1)]
     decimate: usize,
-    /// Compress the MCAP file with zstd.
-    #[arg(long)]
+    /// MCAP value type: f32 (default, half the size) or f64 (the run's values bit for bit).
+    #[arg(long, value_name = "f32|f64", default_value = "f32")]
+    mcap_precision: String,
+    /// MCAP chunk compression.
+    #[arg(long, value_name = "zstd|lz4|none", default_value = "zstd")]
+    mcap_compression: String,
+    /// MCAP codec level (zstd 1..=22, lz4 0..=16; 0 is the codec's default).
+    #[arg(long, value_name = "N", default_value_t = eft_lab::mcap_float::DEFAULT_LEVEL)]
+    mcap_level: u32,
+    /// zstd worker threads (0 compresses on the writing thread).
+    #[arg(long, value_name = "N", default_value_t = eft_lab::mcap_float::DEFAULT_THREADS)]
+    mcap_threads: u32,
+    /// Same as `--mcap-compression zstd` (the default; kept for scripts that pass it).
+    #[arg(long, hide = true, conflicts_with = "mcap_compression")]
     zstd: bool,
     /// Overwrite existing output files.
     #[arg(long)]
@@ -90,18 +102,19 @@ pub(crate) fn run(args: &RunArgs) -> Result<(), LabError> {
                 output: o,
             })
             .collect();
-        let options = McapOptions {
-            decimate: args.decimate,
-            compression: args.zstd,
-            overwrite: args.force,
-        };
+        let options = mcap_options(args)?;
+        let t0 = std::time::Instant::now();
         let stats = eft_lab::mcap_out::write_into(files.file(&args.out)?, &rec, &runs, &options)?;
+        let took = t0.elapsed().as_secs_f64();
         written.push(format!(
-            "mcap    {} ({} bytes, {} messages, {:.1} bytes/message)",
+            "mcap    {} ({} bytes, {} messages, {:.1} bytes/message, {} {}, written in {:.3} s)",
             args.out.display(),
             stats.bytes,
             stats.total_messages,
-            stats.bytes_per_message
+            stats.bytes_per_message,
+            options.encoding.precision.name(),
+            options.encoding.compression.name(),
+            took
         ));
     }
     files.commit()?;
@@ -111,6 +124,25 @@ pub(crate) fn run(args: &RunArgs) -> Result<(), LabError> {
     Ok(())
 }
 
+/// The MCAP options of the flags.
+fn mcap_options(args: &RunArgs) -> Result<McapOptions, LabError> {
+    let compression = if args.zstd {
+        Compression::Zstd
+    } else {
+        Compression::parse("--mcap-compression", &args.mcap_compression)?
+    };
+    Ok(McapOptions {
+        decimate: args.decimate,
+        encoding: Encoding {
+            precision: Precision::parse("--mcap-precision", &args.mcap_precision)?,
+            compression,
+            level: args.mcap_level,
+            threads: args.mcap_threads,
+        },
+        overwrite: args.force,
+    })
+}
+
 /// `--stream`: simulate and write the MCAP file sample by sample.
 fn stream(
     args: &RunArgs,
@@ -118,11 +150,7 @@ fn stream(
     cfg: &LabConfig,
     mut files: Outputs,
 ) -> Result<(), LabError> {
-    let options = McapOptions {
-        decimate: args.decimate,
-        compression: args.zstd,
-        overwrite: args.force,
-    };
+    let options = mcap_options(args)?;
     let (summary, bytes) = eft_lab::stream::run_into(rec, cfg, files.file(&args.out)?, &options)?;
     println!(
         "streamed {} steps ({:.1} s at {} Hz): peak force {:.1} N, peak |F - f_cmd| {:.1} N, interlock {}",

@@ -135,7 +135,6 @@ fn hint(e: &LabError) -> &'static str {
         {
             "; see `eft presets`"
         }
-        LabError::Field { key, .. } if key == "mcap.compression" => "; use --decimate",
         LabError::Field { message, .. } if message.contains("stream it to MCAP") => {
             " (`eft run --single --stream`)"
         }

@@ -313,8 +313,8 @@ impl Sweep {
             if let (Some(dir), Some(decimate)) = (mcap_dir, self.mcap_decimate) {
                 let options = crate::mcap_out::McapOptions {
                     decimate,
-                    compression: false,
                     overwrite: true,
+                    ..Default::default()
                 };
                 crate::mcap_out::write_run(
                     dir.join(format!("{name}.mcap")),

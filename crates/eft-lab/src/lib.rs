@@ -29,6 +29,7 @@ mod dispatch;
 pub mod envelope;
 pub mod error;
 pub mod inputs;
+pub mod mcap_float;
 pub mod mcap_in;
 pub mod mcap_out;
 pub mod metrics;

@@ -1,6 +1,7 @@
 //! Reading back an MCAP file written by [`mcap_out`](crate::mcap_out): the metadata
 //! records (record provenance, each variant's configuration and summary) and every
-//! signal, decoded from the flat CDR `float64` messages.
+//! signal, decoded from the `eft/msg/Period` CDR messages at the precision their schema
+//! names (`float32` values widen exactly to f64).
 
 use std::collections::BTreeMap;
 use std::path::Path;
@@ -9,7 +10,8 @@ use mcap::records::{Record as McapRecord, op};
 
 use crate::config::LabConfig;
 use crate::error::LabError;
-use crate::mcap_out::{ACTUATOR, CDR_LE_HEADER, GROUND_MOTION, MASS, MessageType};
+use crate::mcap_float::{Precision, decode};
+use crate::mcap_out::{ACTUATOR, MASS, PERIOD};
 use crate::run::{ActuatorSignals, MassSignals, RunSummary, Signals};
 
 /// One variant (run) read back from an MCAP file.
@@ -26,6 +28,8 @@ pub struct StoredRun {
     /// Its signals at the kept samples; `tripped` is not stored: it reads true from the
     /// summary's trip time on.
     pub signals: Signals,
+    /// The precision its values were stored at.
+    pub precision: Precision,
 }
 
 /// Everything eft writes into an MCAP file.
@@ -55,16 +59,18 @@ pub fn read(path: &Path) -> Result<StoredFile, LabError> {
 /// [`read`] on the bytes of a file; `path` names it in errors.
 pub fn parse(bytes: &[u8], path: &Path) -> Result<StoredFile, LabError> {
     let mcap_err = |e: mcap::McapError| bad(path, format!("not a readable MCAP file: {e}"));
-    let mut schemas: BTreeMap<u16, String> = BTreeMap::new();
-    // channel id -> (schema name, variant, index)
-    let mut channels: BTreeMap<u16, (String, String, usize)> = BTreeMap::new();
+    // schema id -> (name, precision named by its first field, if a period schema)
+    let mut schemas: BTreeMap<u16, (String, Option<Precision>)> = BTreeMap::new();
+    // channel id -> (variant, masses, precision) of a period channel
+    let mut channels: BTreeMap<u16, (String, usize, Precision)> = BTreeMap::new();
+    let mut narrow = false;
     let mut record = None;
     let mut output = BTreeMap::new();
     let mut configs: Vec<(String, String)> = Vec::new();
     let mut summaries: BTreeMap<String, String> = BTreeMap::new();
-    // (variant, kind, index) -> (log times, columns)
+    // variant -> (log times, columns in PERIOD order)
     type Columns = (Vec<u64>, Vec<Vec<f64>>);
-    let mut data: BTreeMap<(String, &'static str, usize), Columns> = BTreeMap::new();
+    let mut data: BTreeMap<String, Columns> = BTreeMap::new();
     // Every CRC the writer stores is checked: each chunk's before any of its messages, the
     // data section's and the summary section's. mcap's `ChunkFlattener` offers only the
     // chunk check, so its sans-io reader is driven here with all three.
@@ -73,7 +79,7 @@ pub fn parse(bytes: &[u8], path: &Path) -> Result<StoredFile, LabError> {
             .with_prevalidate_chunk_crcs(true)
             .with_validate_data_section_crc(true)
             .with_validate_summary_section_crc(true)
-            .with_record_length_limit(bytes.len()),
+            .with_record_length_limit(bytes.len().max(MAX_CHUNK)),
     );
     let mut rest: &[u8] = bytes;
     while let Some(event) = reader.next_event() {
@@ -101,18 +107,44 @@ pub fn parse(bytes: &[u8], path: &Path) -> Result<StoredFile, LabError> {
             ));
         }
         match mcap::parse_record(opcode, body).map_err(mcap_err)? {
-            McapRecord::Schema { header, .. } => {
-                schemas.insert(header.id, header.name);
+            McapRecord::Schema { header, data: text } => {
+                let precision = (header.name == PERIOD.name)
+                    .then(|| match text.split(|&b| b == b' ').next() {
+                        Some(b"float32") => Some(Precision::F32),
+                        Some(b"float64") => Some(Precision::F64),
+                        _ => None,
+                    })
+                    .flatten();
+                if header.name == PERIOD.name && precision.is_none() {
+                    return Err(bad(
+                        path,
+                        format!(
+                            "schema {} does not start with a float32 or float64 field",
+                            PERIOD.name
+                        ),
+                    ));
+                }
+                if header.name == ACTUATOR.name || header.name == MASS.name {
+                    narrow = true;
+                }
+                schemas.insert(header.id, (header.name, precision));
             }
             McapRecord::Channel(c) => {
-                let schema = schemas.get(&c.schema_id).cloned().unwrap_or_default();
+                let Some((_, Some(precision))) = schemas.get(&c.schema_id) else {
+                    continue;
+                };
                 let variant = c.metadata.get("variant").cloned().unwrap_or_default();
-                let index = c
+                let masses = c
                     .metadata
-                    .get("index")
+                    .get("masses")
                     .and_then(|i| i.parse().ok())
-                    .unwrap_or(0);
-                channels.insert(c.id, (schema, variant, index));
+                    .ok_or_else(|| {
+                        bad(
+                            path,
+                            format!("channel {} has no masses count in its metadata", c.topic),
+                        )
+                    })?;
+                channels.insert(c.id, (variant, masses, *precision));
             }
             McapRecord::Metadata(m) => match m.name.as_str() {
                 "eft.record" => record = Some(m.metadata),
@@ -130,42 +162,45 @@ pub fn parse(bytes: &[u8], path: &Path) -> Result<StoredFile, LabError> {
                 _ => {}
             },
             McapRecord::Message { header, data: body } => {
-                let Some((schema, variant, index)) = channels.get(&header.channel_id) else {
+                let Some((variant, n, precision)) = channels.get(&header.channel_id) else {
                     continue;
                 };
-                let kind: &MessageType = match schema.as_str() {
-                    s if s == ACTUATOR.name => &ACTUATOR,
-                    s if s == MASS.name => &MASS,
-                    s if s == GROUND_MOTION.name => &GROUND_MOTION,
-                    _ => continue,
-                };
-                if body.len() != kind.payload_len() || body[..4] != CDR_LE_HEADER {
-                    return Err(bad(
+                let count = PERIOD.values(*n);
+                let values = decode(&body, *precision, count).ok_or_else(|| {
+                    bad(
                         path,
                         format!(
-                            "a {} message (sequence {}) has {} bytes, expected {} starting 00 01 00 00",
-                            kind.name,
+                            "a {} message of /{variant} (sequence {}) has {} bytes, expected \
+                             {} starting 00 01 00 00",
+                            PERIOD.name,
                             header.sequence,
                             body.len(),
-                            kind.payload_len()
+                            PERIOD.payload_len(*n, *precision)
                         ),
-                    ));
-                }
+                    )
+                })?;
                 let entry = data
-                    .entry((variant.clone(), kind.name, *index))
-                    .or_insert_with(|| (Vec::new(), vec![Vec::new(); kind.fields.len()]));
+                    .entry(variant.clone())
+                    .or_insert_with(|| (Vec::new(), vec![Vec::new(); count]));
                 entry.0.push(header.log_time);
-                for (f, col) in entry.1.iter_mut().enumerate() {
-                    let o = 4 + 8 * f;
-                    let mut b = [0u8; 8];
-                    b.copy_from_slice(&body[o..o + 8]);
-                    col.push(f64::from_le_bytes(b));
+                for (col, v) in entry.1.iter_mut().zip(values) {
+                    col.push(v);
                 }
             }
             _ => {}
         }
     }
     let record = record.ok_or_else(|| bad(path, "has no eft.record metadata".into()))?;
+    if channels.is_empty() && narrow {
+        return Err(bad(
+            path,
+            format!(
+                "has one topic per actuator and mass, the layout of an older eft; this eft \
+                 reads {} messages (write the file again with this eft)",
+                PERIOD.name
+            ),
+        ));
+    }
     if configs.is_empty() {
         return Err(bad(
             path,
@@ -176,11 +211,6 @@ pub fn parse(bytes: &[u8], path: &Path) -> Result<StoredFile, LabError> {
         .get("decimate")
         .and_then(|d| d.parse().ok())
         .unwrap_or(1.0);
-    let ground = data
-        .iter()
-        .find(|((_, kind, _), _)| *kind == GROUND_MOTION.name)
-        .map(|(_, (_, cols))| cols[0].clone())
-        .unwrap_or_default();
     let mut runs = Vec::new();
     for (name, config_toml) in configs {
         let json = summaries
@@ -203,32 +233,38 @@ pub fn parse(bytes: &[u8], path: &Path) -> Result<StoredFile, LabError> {
             Stored::Run(s) => (s.actuators.len(), s.rate_hz),
             Stored::Stream(s) => (config.masses(), s.rate_hz),
         };
-        let mut take = |kind: &str, i: usize| data.remove(&(name.clone(), kind_name(kind), i));
-        let mut time = Vec::new();
-        let mut tripped = Vec::new();
         let trip_ns = match &stored {
             Stored::Run(s) => s.interlock.as_ref(),
             Stored::Stream(s) => s.interlock.as_ref(),
         }
         // The writer's own rounding of a sample time to nanoseconds.
         .map(|t| (t.time_s * 1e9).round() as u64);
-        let mut actuators = Vec::with_capacity(n);
-        let mut masses = Vec::with_capacity(n);
-        for i in 0..n {
-            let (t, a) = take(ACTUATOR.name, i)
-                .ok_or_else(|| bad(path, format!("no messages on /{name}/actuator{i}")))?;
-            let (_, m) = take(MASS.name, i)
-                .ok_or_else(|| bad(path, format!("no messages on /{name}/mass{i}")))?;
-            if i == 0 {
-                time = t.iter().map(|ns| *ns as f64 * 1e-9).collect();
-                tripped = t
-                    .iter()
-                    .map(|ns| trip_ns.is_some_and(|k| *ns >= k))
-                    .collect();
-            }
-            let mut a = a.into_iter();
-            let mut col = || a.next().unwrap_or_default();
-            actuators.push(ActuatorSignals {
+        let precision = channels
+            .values()
+            .find(|(v, _, _)| *v == name)
+            .map(|(_, masses, p)| (*masses, *p));
+        let Some((masses, precision)) = precision else {
+            return Err(bad(path, format!("no {} channel for /{name}", PERIOD.name)));
+        };
+        if masses != n {
+            return Err(bad(
+                path,
+                format!("/{name} has {masses} masses, its summary {n}"),
+            ));
+        }
+        let (t, columns) = data
+            .remove(&name)
+            .ok_or_else(|| bad(path, format!("no messages on /{name}")))?;
+        let time: Vec<f64> = t.iter().map(|ns| *ns as f64 * 1e-9).collect();
+        let tripped = t
+            .iter()
+            .map(|ns| trip_ns.is_some_and(|k| *ns >= k))
+            .collect();
+        let mut columns = columns.into_iter();
+        let ground_accel = columns.next().unwrap_or_default();
+        let mut col = || columns.next().unwrap_or_default();
+        let actuators: Vec<ActuatorSignals> = (0..n)
+            .map(|_| ActuatorSignals {
                 force_cmd: col(),
                 command_volts: col(),
                 correction_volts: col(),
@@ -238,38 +274,20 @@ pub fn parse(bytes: &[u8], path: &Path) -> Result<StoredFile, LabError> {
                 flow: col(),
                 pressure: col(),
                 force: col(),
-            });
-            let mut m = m.into_iter();
-            let mut col = || m.next().unwrap_or_default();
-            masses.push(MassSignals {
+            })
+            .collect();
+        let masses: Vec<MassSignals> = (0..n)
+            .map(|_| MassSignals {
                 x: col(),
                 v: col(),
                 a: col(),
                 x_expected: col(),
                 v_expected: col(),
-            });
-        }
-        let len = time.len();
-        // Every channel of a run holds one message per kept sample.
-        for (i, (a, m)) in actuators.iter().zip(&masses).enumerate() {
-            let mut lengths = a.columns().into_iter().chain(m.columns()).map(<[f64]>::len);
-            if let Some(other) = lengths.find(|&l| l != len) {
-                return Err(bad(
-                    path,
-                    format!(
-                        "variant {name:?}: /{name}/actuator{i} or /{name}/mass{i} has {other} \
-                         messages where /{name}/actuator0 has {len}"
-                    ),
-                ));
-            }
-        }
+            })
+            .collect();
         let signals = Signals {
             dt: decimate / rate_hz,
-            ground_accel: if ground.len() == len {
-                ground.clone()
-            } else {
-                Vec::new()
-            },
+            ground_accel,
             tripped,
             time,
             actuators,
@@ -283,6 +301,7 @@ pub fn parse(bytes: &[u8], path: &Path) -> Result<StoredFile, LabError> {
         };
         runs.push(StoredRun {
             signals,
+            precision,
             name,
             config_toml,
             config,
@@ -295,6 +314,13 @@ pub fn parse(bytes: &[u8], path: &Path) -> Result<StoredFile, LabError> {
         runs,
     })
 }
+
+/// The largest record (or decompressed chunk) [`parse`] accepts beyond the file's own
+/// size. A compressed chunk decompresses to more than its bytes in the file, so the file
+/// size alone would refuse small compressed files; 64 MiB (64 times the writer's
+/// [`CHUNK_SIZE`](crate::mcap_float::CHUNK_SIZE)) still bounds what one corrupt length can
+/// make the reader allocate.
+const MAX_CHUNK: usize = 64 << 20;
 
 /// The records [`parse`] reads; every other one (header, indexes, statistics, ...) is
 /// skipped unparsed.
@@ -371,12 +397,4 @@ enum Stored {
     Run(RunSummary),
     /// A streamed run's summary (peaks and trip only).
     Stream(crate::stream::StreamSummary),
-}
-
-/// The `'static` schema name matching `kind`.
-fn kind_name(kind: &str) -> &'static str {
-    [ACTUATOR.name, MASS.name, GROUND_MOTION.name]
-        .into_iter()
-        .find(|k| *k == kind)
-        .unwrap_or("")
 }

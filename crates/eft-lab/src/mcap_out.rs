@@ -1,31 +1,50 @@
 //! The full record of one run, or of a comparison set, as one MCAP file.
 //!
-//! The file opens in Foxglove (plot panel) and reads with the `mcap` Python package. Every
-//! message is ROS 2 style, so Foxglove decodes it without plugins: schema encoding
-//! `ros2msg`, message encoding `cdr`.
+//! The file opens in Foxglove (plot panel) and reads with the `mcap` and `mcap-ros2-support`
+//! Python packages. Every message is ROS 2 style, so Foxglove decodes it without plugins:
+//! schema encoding `ros2msg`, message encoding `cdr` (the encoding is
+//! [`crate::mcap_float`]'s; this module maps a run's signals onto it).
 //!
 //! # Topics
 //!
-//! | topic | schema | one message per |
-//! |---|---|---|
-//! | `/ground_motion` | [`GROUND_MOTION`] (`eft/msg/GroundMotion`) | kept sample of the first run |
-//! | `/{variant}/actuator{i}` | [`ACTUATOR`] (`eft/msg/Actuator`) | kept sample, actuator `i` (0-based) |
-//! | `/{variant}/mass{i}` | [`MASS`] (`eft/msg/Mass`) | kept sample, mass `i` (0-based) |
+//! One topic per run, `/{variant}` ([`RunSummary::variant`](crate::run::RunSummary::variant)),
+//! schema [`PERIOD`] (`eft/msg/Period`), one message per kept controller period:
 //!
-//! `{variant}` is [`RunSummary::variant`](crate::run::RunSummary::variant). The ground
-//! motion is written once per file, from the first run's signals. Each channel's metadata
-//! holds `units` (e.g. `"force_cmd N, command_volts V, ..."`), and for the per-run topics
-//! `variant` and `index`.
+//! ```text
+//! float32 ground_accel
+//! eft/Actuator[N] actuator
+//! eft/Mass[N] mass
+//! ================================================================================
+//! MSG: eft/Actuator
+//! float32 force_cmd
+//! ... (the fields of ACTUATOR)
+//! ================================================================================
+//! MSG: eft/Mass
+//! float32 x
+//! ... (the fields of MASS)
+//! ```
+//!
+//! `N` is the run's mass (and actuator) count; `float64` in place of `float32` with
+//! [`Precision::F64`]. Foxglove plot paths are `/{variant}.ground_accel`,
+//! `/{variant}.actuator[0].force`, `/{variant}.mass[0].x`. Each channel's metadata holds
+//! `units` (`"ground_accel m/s^2, actuator[].force_cmd N, ..."`), `variant`, `masses`
+//! (`N`) and `precision` (`f32` or `f64`).
+//!
+//! Why this layout (measured in benches/README.md, "MCAP size and write time"): the
+//! default comparison set as 43 narrow `float64` topics was 89.6 MB, ~100 bytes per
+//! message, most of it the 31-byte message record and the 16-byte message index entry
+//! each message costs. One wide message per run and period holds the same signals in a
+//! third of the messages; `float32` halves the payload (a single rounds to nearest, 24-bit
+//! significand: relative error below 6e-8, far below any sensor's) and zstd chunks
+//! compress the rest. [`Precision::F64`] keeps the run's values bit for bit.
 //!
 //! # Messages
 //!
-//! Every schema is a flat list of `float64` fields, so a CDR payload is the 4-byte
-//! encapsulation header [`CDR_LE_HEADER`] (`00 01 00 00`: plain CDR, little-endian, no
-//! options) followed by the fields as little-endian IEEE 754 doubles. CDR aligns a
-//! primitive to its size relative to the first byte after the header, and the first field
-//! sits there, so there is no padding. `log_time` = `publish_time` = the sample's
-//! simulation time in integer nanoseconds, `round(t * 1e9)`; `sequence` is the sample
-//! index in the run (before decimation, wrapping past `u32::MAX`).
+//! The CDR payload is the header [`CDR_LE_HEADER`] then the values: `ground_accel`, the
+//! actuators' fields (actuator 0's [`ACTUATOR`] fields, then actuator 1's, ...), the
+//! masses' fields. `log_time` = `publish_time` = the period's simulation time in integer
+//! nanoseconds, `round(t * 1e9)`; `sequence` is the period index in the run (before
+//! decimation, wrapping past `u32::MAX`).
 //!
 //! # Metadata records
 //!
@@ -34,7 +53,9 @@
 //!   `pga_time_s`, `processing` (steps joined by `"; "`).
 //! * `eft.config`, one per variant: `variant` and `toml`, the full configuration.
 //! * `eft.summary`, one per variant: `variant` and `json`, the [`RunSummary`] as JSON.
-//! * `eft.output`: `decimate`, `compression`, `ground_motion_variant`, `writer`.
+//! * `eft.output`: `decimate`, `precision` (`f32`/`f64`), `compression`
+//!   (`zstd`/`lz4`/`none`), `compression_level`, `layout` (`period`), `writer`, and
+//!   `streamed` for a [`crate::stream`] file.
 //!
 //! Numbers are written with Rust's shortest round-trip formatting, so they parse back to
 //! the same bits.
@@ -52,65 +73,17 @@
 //! [`RunSummary`]: crate::run::RunSummary
 
 use std::collections::BTreeMap;
-use std::fs::File;
-use std::io::{BufWriter, Seek};
 use std::path::{Path, PathBuf};
-
-use mcap::records::{MessageHeader, Metadata};
-use mcap::write::NoSeek;
 
 use crate::config::LabConfig;
 use crate::error::LabError;
+pub use crate::mcap_float::{
+    CDR_LE_HEADER, CHUNK_SIZE, Compression, Encoding, MESSAGE_ENCODING, MessageType, Precision,
+    SCHEMA_ENCODING, WideType,
+};
+use crate::mcap_float::{FloatWriter, nanos};
 use crate::record::{Provenance, Record};
 use crate::run::RunOutput;
-
-/// Schema encoding of every schema in the file.
-pub const SCHEMA_ENCODING: &str = "ros2msg";
-
-/// Message encoding of every channel in the file.
-pub const MESSAGE_ENCODING: &str = "cdr";
-
-/// CDR encapsulation header: representation identifier `CDR_LE` (`00 01`), options `00 00`.
-pub const CDR_LE_HEADER: [u8; 4] = [0x00, 0x01, 0x00, 0x00];
-
-/// Target uncompressed size of one chunk (1 MiB).
-pub const CHUNK_SIZE: u64 = 1 << 20;
-
-/// Topic of the ground motion.
-pub const GROUND_MOTION_TOPIC: &str = "/ground_motion";
-
-/// A message type: a ROS 2 `.msg` of `float64` fields, each with its unit.
-#[derive(Clone, Copy, Debug, PartialEq, Eq)]
-pub struct MessageType {
-    /// Schema name, `package/msg/Type`.
-    pub name: &'static str,
-    /// Field names and units, in message order.
-    pub fields: &'static [(&'static str, &'static str)],
-}
-
-impl MessageType {
-    /// The schema text: one `float64 {field}` line per field.
-    pub fn schema_text(&self) -> String {
-        self.fields
-            .iter()
-            .map(|(f, _)| format!("float64 {f}\n"))
-            .collect()
-    }
-
-    /// The `units` channel metadata: `"{field} {unit}"` joined by `", "`.
-    pub fn units(&self) -> String {
-        self.fields
-            .iter()
-            .map(|(f, u)| format!("{f} {u}"))
-            .collect::<Vec<_>>()
-            .join(", ")
-    }
-
-    /// Size of one CDR payload in bytes (header included).
-    pub fn payload_len(&self) -> usize {
-        CDR_LE_HEADER.len() + 8 * self.fields.len()
-    }
-}
 
 /// `eft/msg/Actuator`: the signals of one actuator.
 pub const ACTUATOR: MessageType = MessageType {
@@ -140,20 +113,20 @@ pub const MASS: MessageType = MessageType {
     ],
 };
 
-/// `eft/msg/GroundMotion`: the ground acceleration.
-pub const GROUND_MOTION: MessageType = MessageType {
-    name: "eft/msg/GroundMotion",
-    fields: &[("accel", "m/s^2")],
+/// `eft/msg/Period`: one controller period of a run, the ground acceleration and every
+/// actuator's and mass's signals.
+pub const PERIOD: WideType = WideType {
+    name: "eft/msg/Period",
+    scalars: &[("ground_accel", "m/s^2")],
+    arrays: &[("actuator", ACTUATOR), ("mass", MASS)],
 };
 
-/// Topic of actuator `index` of `variant`.
-pub fn actuator_topic(variant: &str, index: usize) -> String {
-    format!("/{variant}/actuator{index}")
-}
+/// The `layout` value of `eft.output`: one [`PERIOD`] message per run and kept period.
+pub const LAYOUT: &str = "period";
 
-/// Topic of mass `index` of `variant`.
-pub fn mass_topic(variant: &str, index: usize) -> String {
-    format!("/{variant}/mass{index}")
+/// Topic of the run `variant`.
+pub fn topic(variant: &str) -> String {
+    format!("/{variant}")
 }
 
 /// How to write an MCAP file.
@@ -161,8 +134,8 @@ pub fn mass_topic(variant: &str, index: usize) -> String {
 pub struct McapOptions {
     /// Keep every K-th sample (samples 0, K, 2K, ...); K >= 1, 1 keeps all.
     pub decimate: usize,
-    /// zstd-compress the chunks (needs the `zstd` cargo feature of eft-lab).
-    pub compression: bool,
+    /// Value precision and chunk compression.
+    pub encoding: Encoding,
     /// Replace an existing file instead of failing with [`LabError::OutputExists`].
     pub overwrite: bool,
 }
@@ -171,7 +144,7 @@ impl Default for McapOptions {
     fn default() -> Self {
         McapOptions {
             decimate: 1,
-            compression: false,
+            encoding: Encoding::default(),
             overwrite: false,
         }
     }
@@ -182,7 +155,7 @@ impl Default for McapOptions {
 pub struct McapRun<'a> {
     /// The configuration the run was made with.
     pub config: &'a LabConfig,
-    /// The run; its summary's variant name is the topic prefix.
+    /// The run; its summary's variant name is the topic.
     pub output: &'a RunOutput,
 }
 
@@ -214,7 +187,7 @@ pub fn write_run(
     write(path, record, &[McapRun { config, output }], options)
 }
 
-/// Check that `name` can be a variant's topic prefix: not empty, no '/' or whitespace.
+/// Check that `name` can be a variant's topic: not empty, no '/' or whitespace.
 pub fn check_variant(name: &str) -> Result<(), LabError> {
     if name.is_empty() || name.contains('/') || name.chars().any(char::is_whitespace) {
         return Err(LabError::field(
@@ -225,7 +198,7 @@ pub fn check_variant(name: &str) -> Result<(), LabError> {
     Ok(())
 }
 
-/// Writes several runs of `record` (a comparison set) to `path`, one topic prefix per run.
+/// Writes several runs of `record` (a comparison set) to `path`, one topic per run.
 pub fn write(
     path: impl AsRef<Path>,
     record: &Record,
@@ -250,7 +223,54 @@ pub fn write_into(
 ) -> Result<McapStats, LabError> {
     let path = out.path();
     check_inputs(runs, options)?;
-    let (bytes, messages, chunks) = write_file(out.file(), path, record, runs, options)?;
+    let heads: Vec<RunHead<'_>> = runs
+        .iter()
+        .map(|r| RunHead {
+            variant: &r.output.summary.variant,
+            config: r.config,
+            masses: r.output.signals.masses.len(),
+        })
+        .collect();
+    let summaries = runs
+        .iter()
+        .map(|r| serde_json::to_string(&r.output.summary).map_err(LabError::internal))
+        .collect::<Result<Vec<_>, _>>()?;
+    let mut file = RunFile::open(out, record, &heads, &summaries, options, &[])?;
+    // Messages in log-time order across the runs, so each chunk spans a short time.
+    let mut next = vec![0usize; runs.len()];
+    let mut counts = vec![0u64; runs.len()];
+    loop {
+        let mut best: Option<(usize, u64)> = None;
+        for (i, run) in runs.iter().enumerate() {
+            if let Some(&t) = run.output.signals.time.get(next[i]) {
+                // Checked by `check_inputs`.
+                let t = nanos(t).unwrap_or(u64::MAX);
+                if best.is_none_or(|(_, b)| t < b) {
+                    best = Some((i, t));
+                }
+            }
+        }
+        let Some((i, log_time)) = best else { break };
+        let k = next[i];
+        let s = &runs[i].output.signals;
+        let (a, m) = (&s.actuators, &s.masses);
+        file.period(
+            i,
+            k,
+            log_time,
+            s.ground_accel[k],
+            |f, j| actuator_columns(&a[j])[f][k],
+            |f, j| mass_columns(&m[j])[f][k],
+        )?;
+        counts[i] += 1;
+        next[i] = k.saturating_add(options.decimate);
+    }
+    let (bytes, chunks) = file.finish()?;
+    let messages = runs
+        .iter()
+        .zip(counts)
+        .map(|(r, c)| (topic(&r.output.summary.variant), c))
+        .collect();
     Ok(stats(path, bytes, messages, chunks))
 }
 
@@ -266,20 +286,20 @@ fn stats(path: &Path, bytes: u64, messages: BTreeMap<String, u64>, chunks: u32) 
     }
 }
 
-/// Checks the options and that every run's signals are complete, before touching any file.
-fn check_inputs(runs: &[McapRun<'_>], options: &McapOptions) -> Result<(), LabError> {
+/// Check the options of any eft MCAP file (whole or streamed).
+pub(crate) fn check_options(options: &McapOptions) -> Result<(), LabError> {
     if options.decimate == 0 {
         return Err(LabError::field(
             "mcap.decimate",
             "0; keeping every K-th sample needs K >= 1".into(),
         ));
     }
-    if options.compression && !cfg!(feature = "zstd") {
-        return Err(LabError::field(
-            "mcap.compression",
-            "zstd compression needs eft-lab built with its `zstd` cargo feature".into(),
-        ));
-    }
+    options.encoding.check()
+}
+
+/// Checks the options and that every run's signals are complete, before touching any file.
+fn check_inputs(runs: &[McapRun<'_>], options: &McapOptions) -> Result<(), LabError> {
+    check_options(options)?;
     if runs.is_empty() {
         return Err(LabError::field(
             "mcap.runs",
@@ -293,7 +313,7 @@ fn check_inputs(runs: &[McapRun<'_>], options: &McapOptions) -> Result<(), LabEr
         if !names.insert(name.as_str()) {
             return Err(LabError::field(
                 "variant",
-                format!("{name:?} appears twice; topic prefixes must be unique"),
+                format!("{name:?} appears twice; topics must be unique"),
             ));
         }
         let s = &run.output.signals;
@@ -305,6 +325,13 @@ fn check_inputs(runs: &[McapRun<'_>], options: &McapOptions) -> Result<(), LabEr
         };
         if n == 0 {
             return Err(LabError::internal(format!("run {name:?} has no samples")));
+        }
+        if s.actuators.len() != s.masses.len() {
+            return Err(LabError::internal(format!(
+                "run {name:?} has {} actuators and {} masses; a period message needs one per mass",
+                s.actuators.len(),
+                s.masses.len()
+            )));
         }
         if s.ground_accel.len() != n {
             return Err(bad("ground_accel", s.ground_accel.len()));
@@ -327,7 +354,7 @@ fn check_inputs(runs: &[McapRun<'_>], options: &McapOptions) -> Result<(), LabEr
             }
         }
         for (k, &t) in s.time.iter().enumerate() {
-            if !(t.is_finite() && t >= 0.0 && t * 1e9 < u64::MAX as f64) {
+            if nanos(t).is_none() {
                 return Err(LabError::internal(format!(
                     "run {name:?}: time {t} s at sample {k} is not a valid MCAP time"
                 )));
@@ -355,250 +382,141 @@ fn mass_columns(m: &crate::run::MassSignals) -> [&[f64]; 5] {
     [&m.x, &m.v, &m.a, &m.x_expected, &m.v_expected]
 }
 
-/// Simulation time in integer nanoseconds (checked finite and in range by `check_inputs`).
-fn nanos(t: f64) -> u64 {
-    (t * 1e9).round() as u64
+/// What [`RunFile::open`] needs of one run before its signals.
+pub(crate) struct RunHead<'a> {
+    /// Variant name, the topic.
+    pub(crate) variant: &'a str,
+    /// Its configuration, written as `eft.config`.
+    pub(crate) config: &'a LabConfig,
+    /// Its mass (and actuator) count, the arrays' length.
+    pub(crate) masses: usize,
 }
 
-fn mcap_error(path: &Path, e: mcap::McapError) -> LabError {
-    match e {
-        mcap::McapError::Io(source) => LabError::io(path, source),
-        other => LabError::internal(format!("{}: MCAP writer: {other}", path.display())),
-    }
+/// An eft MCAP file being written, whole ([`write`]) or period by period
+/// ([`crate::stream`]): one implementation, so both files have the same layout.
+pub(crate) struct RunFile<'a> {
+    w: FloatWriter<'a>,
+    /// (channel, masses, variant) per run.
+    channels: Vec<(u16, usize, String)>,
+    row: Vec<f64>,
 }
 
-/// One topic's messages of one run: channel, columns, its counter.
-struct Topic<'a> {
-    channel: u16,
-    columns: Vec<&'a [f64]>,
-    count: u64,
-}
-
-/// The topics written at each kept sample of one time base.
-struct Stream<'a> {
-    time: &'a [f64],
-    next: usize,
-    topics: Vec<Topic<'a>>,
-}
-
-type Written = (u64, BTreeMap<String, u64>, u32);
-
-/// The schemas of an eft file and its ground-motion channel, as every writer adds them.
-pub(crate) struct Layout {
-    /// Schema id of the per-actuator messages.
-    pub(crate) actuator_schema: u16,
-    /// Schema id of the per-mass messages.
-    pub(crate) mass_schema: u16,
-    /// Channel id of the ground motion.
-    pub(crate) ground_channel: u16,
-}
-
-/// Add the three schemas and the ground-motion channel to `w`.
-pub(crate) fn add_layout<W: std::io::Write + std::io::Seek>(
-    w: &mut mcap::Writer<W>,
-) -> Result<Layout, mcap::McapError> {
-    let mut schema =
-        |t: &MessageType| w.add_schema(t.name, SCHEMA_ENCODING, t.schema_text().as_bytes());
-    let ground_schema = schema(&GROUND_MOTION)?;
-    let actuator_schema = schema(&ACTUATOR)?;
-    let mass_schema = schema(&MASS)?;
-    let ground_channel = w.add_channel(
-        ground_schema,
-        GROUND_MOTION_TOPIC,
-        MESSAGE_ENCODING,
-        &BTreeMap::from([("units".to_string(), GROUND_MOTION.units())]),
-    )?;
-    Ok(Layout {
-        actuator_schema,
-        mass_schema,
-        ground_channel,
-    })
-}
-
-fn write_file(
-    file: &File,
-    path: &Path,
-    record: &Record,
-    runs: &[McapRun<'_>],
-    options: &McapOptions,
-) -> Result<Written, LabError> {
-    let err = |e| mcap_error(path, e);
-    let out = NoSeek::new(BufWriter::with_capacity(1 << 16, file));
-    let mut w = mcap::WriteOptions::new()
-        .compression(compression(options))
-        .chunk_size(Some(CHUNK_SIZE))
-        .disable_seeking(true)
-        .library(format!("eft-lab {}", env!("CARGO_PKG_VERSION")))
-        .create(out)
-        .map_err(err)?;
-
-    // Metadata first: each metadata record closes the open chunk, so none splits the data.
-    w.write_metadata(&record_metadata(record.provenance()))
-        .map_err(err)?;
-    for run in runs {
-        let variant = run.output.summary.variant.clone();
-        let toml = toml::to_string(run.config).map_err(LabError::internal)?;
-        let meta = |name: &str, key: &str, value: String| Metadata {
-            name: name.into(),
-            metadata: BTreeMap::from([
-                ("variant".to_string(), variant.clone()),
-                (key.to_string(), value),
-            ]),
-        };
-        w.write_metadata(&meta("eft.config", "toml", toml))
-            .map_err(err)?;
-        let json = serde_json::to_string(&run.output.summary).map_err(LabError::internal)?;
-        w.write_metadata(&meta("eft.summary", "json", json))
-            .map_err(err)?;
-    }
-    let first = runs[0].output;
-    w.write_metadata(&Metadata {
-        name: "eft.output".into(),
-        metadata: BTreeMap::from([
-            ("decimate".to_string(), options.decimate.to_string()),
-            (
-                "compression".to_string(),
-                if options.compression { "zstd" } else { "none" }.to_string(),
-            ),
-            (
-                "ground_motion_variant".to_string(),
-                first.summary.variant.clone(),
-            ),
-            (
-                "writer".to_string(),
-                format!("eft-lab {}", env!("CARGO_PKG_VERSION")),
-            ),
-        ]),
-    })
-    .map_err(err)?;
-
-    let Layout {
-        actuator_schema,
-        mass_schema,
-        ground_channel,
-    } = add_layout(&mut w).map_err(err)?;
-
-    let mut names = Vec::new();
-    names.push(GROUND_MOTION_TOPIC.to_string());
-    let mut streams = vec![Stream {
-        time: &first.signals.time,
-        next: 0,
-        topics: vec![Topic {
-            channel: ground_channel,
-            columns: vec![&first.signals.ground_accel],
-            count: 0,
-        }],
-    }];
-    for run in runs {
-        let variant = &run.output.summary.variant;
-        let s = &run.output.signals;
-        let mut topics = Vec::new();
-        let n = s.actuators.len().max(s.masses.len());
-        for i in 0..n {
-            let channel_meta = |t: &MessageType| {
-                BTreeMap::from([
-                    ("units".to_string(), t.units()),
-                    ("variant".to_string(), variant.clone()),
-                    ("index".to_string(), i.to_string()),
-                ])
-            };
-            if let Some(a) = s.actuators.get(i) {
-                let topic = actuator_topic(variant, i);
-                let channel = w
-                    .add_channel(
-                        actuator_schema,
-                        &topic,
-                        MESSAGE_ENCODING,
-                        &channel_meta(&ACTUATOR),
-                    )
-                    .map_err(err)?;
-                names.push(topic);
-                topics.push(Topic {
-                    channel,
-                    columns: actuator_columns(a).to_vec(),
-                    count: 0,
-                });
-            }
-            if let Some(m) = s.masses.get(i) {
-                let topic = mass_topic(variant, i);
-                let channel = w
-                    .add_channel(mass_schema, &topic, MESSAGE_ENCODING, &channel_meta(&MASS))
-                    .map_err(err)?;
-                names.push(topic);
-                topics.push(Topic {
-                    channel,
-                    columns: mass_columns(m).to_vec(),
-                    count: 0,
-                });
-            }
+impl<'a> RunFile<'a> {
+    /// Start the file: `eft.record`, one `eft.config` per run, the `summaries` JSON given
+    /// (one per run, or none to write them later), `eft.output` (with `extra` pairs), the
+    /// schemas and one channel per run.
+    pub(crate) fn open(
+        out: &'a crate::output::AtomicFile,
+        record: &Record,
+        heads: &[RunHead<'_>],
+        summaries: &[String],
+        options: &McapOptions,
+        extra: &[(&str, String)],
+    ) -> Result<Self, LabError> {
+        check_options(options)?;
+        let writer = format!("eft-lab {}", env!("CARGO_PKG_VERSION"));
+        let encoding = &options.encoding;
+        let mut w = FloatWriter::create(out.file(), out.path(), encoding, &writer)?;
+        // Metadata first: each metadata record closes the open chunk, so none splits the data
+        // or leaves a chunk of schemas and channels without messages (and without the message
+        // indexes Foxglove's indexed reader requires of every chunk).
+        w.metadata("eft.record", &record_metadata(record.provenance()))?;
+        for head in heads {
+            let toml = toml::to_string(head.config).map_err(LabError::internal)?;
+            w.metadata(
+                "eft.config",
+                &[("variant", head.variant.to_string()), ("toml", toml)],
+            )?;
         }
-        streams.push(Stream {
-            time: &s.time,
-            next: 0,
-            topics,
-        });
-    }
-
-    // Messages in log-time order across all streams, so each chunk spans a short time.
-    let mut buf = Vec::with_capacity(ACTUATOR.payload_len().max(MASS.payload_len()));
-    loop {
-        let mut best: Option<(usize, u64)> = None;
-        for (i, s) in streams.iter().enumerate() {
-            if let Some(&t) = s.time.get(s.next) {
-                let t = nanos(t);
-                if best.is_none_or(|(_, b)| t < b) {
-                    best = Some((i, t));
+        for (head, json) in heads.iter().zip(summaries) {
+            w.metadata(
+                "eft.summary",
+                &[("variant", head.variant.to_string()), ("json", json.clone())],
+            )?;
+        }
+        let mut output = vec![
+            ("decimate", options.decimate.to_string()),
+            ("precision", encoding.precision.name().to_string()),
+            ("compression", encoding.compression.name().to_string()),
+            ("compression_level", encoding.level.to_string()),
+            ("layout", LAYOUT.to_string()),
+            ("writer", writer),
+        ];
+        output.extend(extra.iter().cloned());
+        w.metadata("eft.output", &output)?;
+        let mut schemas: BTreeMap<usize, u16> = BTreeMap::new();
+        let mut channels = Vec::with_capacity(heads.len());
+        for head in heads {
+            let schema = match schemas.get(&head.masses) {
+                Some(&id) => id,
+                None => {
+                    let id = w.add_schema(&PERIOD, head.masses)?;
+                    schemas.insert(head.masses, id);
+                    id
                 }
-            }
-        }
-        let Some((i, log_time)) = best else { break };
-        let s = &mut streams[i];
-        let k = s.next;
-        for topic in &mut s.topics {
-            buf.clear();
-            buf.extend_from_slice(&CDR_LE_HEADER);
-            for c in &topic.columns {
-                buf.extend_from_slice(&c[k].to_le_bytes());
-            }
-            let header = MessageHeader {
-                channel_id: topic.channel,
-                sequence: k as u32,
-                log_time,
-                publish_time: log_time,
             };
-            w.write_to_known_channel(&header, &buf).map_err(err)?;
-            topic.count += 1;
+            let meta = BTreeMap::from([
+                ("units".to_string(), PERIOD.units()),
+                ("variant".to_string(), head.variant.to_string()),
+                ("masses".to_string(), head.masses.to_string()),
+                ("precision".to_string(), encoding.precision.name().to_string()),
+            ]);
+            let channel = w.add_channel(schema, &topic(head.variant), &meta)?;
+            channels.push((channel, head.masses, head.variant.to_string()));
         }
-        s.next = k.saturating_add(options.decimate);
+        Ok(RunFile {
+            w,
+            channels,
+            row: Vec::new(),
+        })
     }
 
-    let summary = w.finish().map_err(err)?;
-    let chunks = summary.stats.as_ref().map_or(0, |s| s.chunk_count);
-    let mut out = w.into_inner();
-    let bytes = out.stream_position().map_err(|e| LabError::io(path, e))?;
-    out.into_inner()
-        .into_inner()
-        .map_err(|e| LabError::io(path, e.into_error()))?;
-    let counts = streams
-        .iter()
-        .flat_map(|s| s.topics.iter().map(|t| t.count));
-    let messages = names.into_iter().zip(counts).collect();
-    Ok((bytes, messages, chunks))
+    /// The `eft.summary` of run `run`, its summary as `json`, written after its messages.
+    pub(crate) fn summary(&mut self, run: usize, json: String) -> Result<(), LabError> {
+        let variant = self.channels[run].2.clone();
+        self.w
+            .metadata("eft.summary", &[("variant", variant), ("json", json)])
+    }
+
+    /// Period `k` of run `run` at `log_time` (ns): `ground`, then `actuator(field, i)` for
+    /// every actuator `i` and [`ACTUATOR`] field, then `mass(field, i)` likewise.
+    pub(crate) fn period(
+        &mut self,
+        run: usize,
+        k: usize,
+        log_time: u64,
+        ground: f64,
+        actuator: impl Fn(usize, usize) -> f64,
+        mass: impl Fn(usize, usize) -> f64,
+    ) -> Result<(), LabError> {
+        let (channel, n, _) = self.channels[run];
+        let row = &mut self.row;
+        row.clear();
+        row.push(ground);
+        for i in 0..n {
+            row.extend((0..ACTUATOR.fields.len()).map(|f| actuator(f, i)));
+        }
+        for i in 0..n {
+            row.extend((0..MASS.fields.len()).map(|f| mass(f, i)));
+        }
+        self.w
+            .message(channel, k as u32, log_time, self.row.iter().copied())
+    }
+
+    /// Messages written so far.
+    pub(crate) fn messages(&self) -> u64 {
+        self.w.messages()
+    }
+
+    /// Write the summary section and flush; returns the file size and the chunk count.
+    pub(crate) fn finish(self) -> Result<(u64, u32), LabError> {
+        self.w.finish()
+    }
 }
 
-#[cfg(feature = "zstd")]
-fn compression(options: &McapOptions) -> Option<mcap::Compression> {
-    options.compression.then_some(mcap::Compression::Zstd)
-}
-
-#[cfg(not(feature = "zstd"))]
-fn compression(_options: &McapOptions) -> Option<mcap::Compression> {
-    None
-}
-
-/// The `eft.record` metadata record.
-pub(crate) fn record_metadata(p: &Provenance) -> Metadata {
-    let fields = [
+/// The `eft.record` metadata record's pairs.
+pub(crate) fn record_metadata(p: &Provenance) -> [(&'static str, String); 11] {
+    [
         ("path", p.path.clone()),
         ("format", p.format.to_string()),
         ("description", p.description.clone().unwrap_or_default()),
@@ -610,12 +528,5 @@ pub(crate) fn record_metadata(p: &Provenance) -> Metadata {
         ("pga_index", p.pga_index.to_string()),
         ("pga_time_s", p.pga_time.to_string()),
         ("processing", p.processing.join("; ")),
-    ];
-    Metadata {
-        name: "eft.record".into(),
-        metadata: fields
-            .into_iter()
-            .map(|(k, v)| (k.to_string(), v))
-            .collect(),
-    }
+    ]
 }

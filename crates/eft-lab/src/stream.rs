@@ -5,26 +5,22 @@
 //! mass) and computes the tracking metrics over the whole run, so an hour at 4096 Hz would
 //! need gigabytes. Here each controller period is written as soon as it is computed, the
 //! expected response is integrated alongside ([`eft_core::offline::ExpectedStepper`]), and
-//! the summary keeps only running peaks and the trip. The file has the same topics,
-//! schemas, messages and metadata as [`crate::mcap_out`] writes for one run named `run`
-//! (the messages are byte-identical; a test checks it), except that its `eft.summary` is
-//! a [`StreamSummary`]. The precorrected velocity source needs the whole expected response
-//! before the run and is refused.
+//! the summary keeps only running peaks and the trip. The file is written by the same
+//! code as [`crate::mcap_out`]'s (`RunFile`), so it has the same topic, schema, messages
+//! and metadata as a whole run named `run` (the messages are byte-identical; a test checks
+//! it), except that its `eft.summary` is a [`StreamSummary`] written at the end and
+//! `eft.output` has `streamed = true`. Chunks are compressed as they fill, so memory stays
+//! one chunk. The precorrected velocity source needs the whole expected response before
+//! the run and is refused.
 
-use std::collections::BTreeMap;
-use std::io::{BufWriter, Seek};
 use std::path::Path;
 
-use mcap::records::{MessageHeader, Metadata};
-use mcap::write::NoSeek;
 use serde::{Deserialize, Serialize};
 
 use crate::config::LabConfig;
 use crate::error::LabError;
-use crate::mcap_out::{
-    ACTUATOR, CDR_LE_HEADER, CHUNK_SIZE, MASS, MESSAGE_ENCODING, McapOptions, MessageType,
-    actuator_topic, mass_topic,
-};
+use crate::mcap_float::nanos;
+use crate::mcap_out::{McapOptions, RunFile, RunHead};
 use crate::record::Record;
 use crate::run::TripSummary;
 use crate::sample_loop::sample_fields;
@@ -90,23 +86,13 @@ pub fn run_into(
     crate::dispatch::with_masses!(config.masses(), store run_n(record, config, out, options))
 }
 
-/// The MCAP writer over the temporary output file.
-type Writer<'a> = mcap::Writer<NoSeek<BufWriter<&'a std::fs::File>>>;
-
-fn mcap_error(path: &Path, e: mcap::McapError) -> LabError {
-    match e {
-        mcap::McapError::Io(source) => LabError::io(path, source),
-        other => LabError::internal(format!("{}: MCAP writer: {other}", path.display())),
-    }
-}
-
 fn run_n<const N: usize, S: eft_core::PropagatorStore<N>>(
     record: &Record,
     config: &LabConfig,
     out: &crate::output::AtomicFile,
     options: &McapOptions,
 ) -> Result<(StreamSummary, u64), LabError> {
-    check_options(options)?;
+    crate::mcap_out::check_options(options)?;
     // Streamed: the metrics' expected response is stepped alongside, not stored, so the
     // command carries none (a precorrected velocity source is refused by the core).
     let setup = crate::setup::Setup::<N>::new(config, record)?;
@@ -148,22 +134,6 @@ fn run_n<const N: usize, S: eft_core::PropagatorStore<N>>(
     stream.finish(trip)
 }
 
-fn check_options(options: &McapOptions) -> Result<(), LabError> {
-    if options.decimate == 0 {
-        return Err(LabError::field(
-            "mcap.decimate",
-            "0; keeping every K-th sample needs K >= 1".into(),
-        ));
-    }
-    if options.compression {
-        return Err(LabError::field(
-            "mcap.compression",
-            "a streamed run is written uncompressed; decimate it to shrink it".into(),
-        ));
-    }
-    Ok(())
-}
-
 /// One controller sample as the stream writes it: per actuator the fields of
 /// [`ACTUATOR`], per mass those of [`MASS`], each a slice over the masses.
 struct Row<'s> {
@@ -174,23 +144,19 @@ struct Row<'s> {
     mass: [&'s [f64]; 5],
 }
 
-/// The streamed file being written: the MCAP writer, its channels and the summary's
-/// running peaks. Not generic over the mass count, so that only the stepping loop of
-/// [`run_n`] is compiled once per supported count.
+/// The streamed file being written: the MCAP file and the summary's running peaks. Not
+/// generic over the mass count, so that only the stepping loop of [`run_n`] is compiled
+/// once per supported count.
 struct Stream<'a> {
-    w: Writer<'a>,
-    path: &'a Path,
-    ground: u16,
-    /// (actuator, mass) channel of each mass.
-    channels: Vec<(u16, u16)>,
+    file: RunFile<'a>,
+    masses: usize,
     summary: StreamSummary,
-    buf: Vec<u8>,
     decimate: usize,
 }
 
 impl<'a> Stream<'a> {
-    /// Start the file: metadata, schemas and one actuator and one mass channel per mass
-    /// (`n` masses, `steps` periods at `rate` Hz of `dt` s).
+    /// Start the file: metadata, the schema and the run's channel (`n` masses, `steps`
+    /// periods at `rate` Hz of `dt` s).
     fn open(
         record: &Record,
         config: &LabConfig,
@@ -200,71 +166,22 @@ impl<'a> Stream<'a> {
         steps: usize,
         (rate, dt): (f64, f64),
     ) -> Result<Self, LabError> {
-        let path = out.path();
-        let err = |e| mcap_error(path, e);
-        let mut w = mcap::WriteOptions::new()
-            .compression(None)
-            .chunk_size(Some(CHUNK_SIZE))
-            .disable_seeking(true)
-            .library(format!("eft-lab {}", env!("CARGO_PKG_VERSION")))
-            .create(NoSeek::new(BufWriter::with_capacity(1 << 16, out.file())))
-            .map_err(err)?;
-        w.write_metadata(&crate::mcap_out::record_metadata(record.provenance()))
-            .map_err(err)?;
-        let toml = toml::to_string(config).map_err(LabError::internal)?;
-        w.write_metadata(&meta(
-            "eft.config",
-            &[("variant", VARIANT.into()), ("toml", toml)],
-        ))
-        .map_err(err)?;
-        w.write_metadata(&meta(
-            "eft.output",
-            &[
-                ("decimate", options.decimate.to_string()),
-                ("compression", "none".into()),
-                ("ground_motion_variant", VARIANT.into()),
-                ("writer", format!("eft-lab {}", env!("CARGO_PKG_VERSION"))),
-                ("streamed", "true".into()),
-            ],
-        ))
-        .map_err(err)?;
-        let crate::mcap_out::Layout {
-            actuator_schema,
-            mass_schema,
-            ground_channel: ground,
-        } = crate::mcap_out::add_layout(&mut w).map_err(err)?;
-        let mut channels = Vec::with_capacity(n);
-        for i in 0..n {
-            let channel_meta = |t: &MessageType| {
-                BTreeMap::from([
-                    ("units".to_string(), t.units()),
-                    ("variant".to_string(), VARIANT.to_string()),
-                    ("index".to_string(), i.to_string()),
-                ])
-            };
-            let act = w
-                .add_channel(
-                    actuator_schema,
-                    &actuator_topic(VARIANT, i),
-                    MESSAGE_ENCODING,
-                    &channel_meta(&ACTUATOR),
-                )
-                .map_err(err)?;
-            let mass = w
-                .add_channel(
-                    mass_schema,
-                    &mass_topic(VARIANT, i),
-                    MESSAGE_ENCODING,
-                    &channel_meta(&MASS),
-                )
-                .map_err(err)?;
-            channels.push((act, mass));
-        }
+        let head = RunHead {
+            variant: VARIANT,
+            config,
+            masses: n,
+        };
+        let file = RunFile::open(
+            out,
+            record,
+            &[head],
+            &[],
+            options,
+            &[("streamed", "true".into())],
+        )?;
         Ok(Stream {
-            w,
-            path,
-            ground,
-            channels,
+            file,
+            masses: n,
             summary: StreamSummary {
                 variant: VARIANT.into(),
                 steps,
@@ -280,7 +197,6 @@ impl<'a> Stream<'a> {
                 interlock: None,
                 messages: 0,
             },
-            buf: Vec::with_capacity(ACTUATOR.payload_len().max(MASS.payload_len())),
             decimate: options.decimate,
         })
     }
@@ -291,7 +207,7 @@ impl<'a> Stream<'a> {
         let [force_cmd, _, _, _, _, spool, _, _, force] = row.actuator;
         let [x, _, _, x_exp, _] = row.mass;
         let s = &mut self.summary;
-        for i in 0..self.channels.len() {
+        for i in 0..self.masses {
             if row.tripped {
                 keep(&mut s.post_trip_peak_force_n[i], force[i]);
                 keep(&mut s.post_trip_peak_displacement_m[i], x[i]);
@@ -306,77 +222,30 @@ impl<'a> Stream<'a> {
         if k % self.decimate != 0 {
             return Ok(());
         }
-        if !(row.time.is_finite() && row.time >= 0.0 && row.time * 1e9 < u64::MAX as f64) {
-            return Err(LabError::internal(format!(
+        let t = nanos(row.time).ok_or_else(|| {
+            LabError::internal(format!(
                 "time {} s at sample {k} is not a valid MCAP time",
                 row.time
-            )));
-        }
-        let t = (row.time * 1e9).round() as u64;
-        self.write(self.ground, k, t, &mut [row.ground_accel].into_iter())?;
-        for i in 0..self.channels.len() {
-            let (act, mass) = self.channels[i];
-            self.write(act, k, t, &mut row.actuator.iter().map(|f| f[i]))?;
-            self.write(mass, k, t, &mut row.mass.iter().map(|f| f[i]))?;
-        }
-        self.summary.messages += 1 + 2 * self.channels.len() as u64;
+            ))
+        })?;
+        self.file.period(
+            0,
+            k,
+            t,
+            row.ground_accel,
+            |f, i| row.actuator[f][i],
+            |f, i| row.mass[f][i],
+        )?;
+        self.summary.messages = self.file.messages();
         Ok(())
-    }
-
-    /// One message of `fields` on `channel` at log time `t` (ns).
-    fn write(
-        &mut self,
-        channel: u16,
-        k: usize,
-        t: u64,
-        fields: &mut dyn Iterator<Item = f64>,
-    ) -> Result<(), LabError> {
-        self.buf.clear();
-        self.buf.extend_from_slice(&CDR_LE_HEADER);
-        for f in fields {
-            self.buf.extend_from_slice(&f.to_le_bytes());
-        }
-        let header = MessageHeader {
-            channel_id: channel,
-            sequence: k as u32,
-            log_time: t,
-            publish_time: t,
-        };
-        self.w
-            .write_to_known_channel(&header, &self.buf)
-            .map_err(|e| mcap_error(self.path, e))
     }
 
     /// Write the summary with `trip`, close the file; returns the summary and its size.
     fn finish(mut self, trip: Option<TripSummary>) -> Result<(StreamSummary, u64), LabError> {
-        let path = self.path;
-        let err = |e| mcap_error(path, e);
         self.summary.interlock = trip;
         let json = serde_json::to_string(&self.summary).map_err(LabError::internal)?;
-        self.w
-            .write_metadata(&meta(
-                "eft.summary",
-                &[("variant", VARIANT.into()), ("json", json)],
-            ))
-            .map_err(err)?;
-        self.w.finish().map_err(err)?;
-        let mut inner = self.w.into_inner();
-        let bytes = inner.stream_position().map_err(|e| LabError::io(path, e))?;
-        inner
-            .into_inner()
-            .into_inner()
-            .map_err(|e| LabError::io(path, e.into_error()))?;
+        self.file.summary(0, json)?;
+        let (bytes, _) = self.file.finish()?;
         Ok((self.summary, bytes))
-    }
-}
-
-/// A metadata record `name` holding `pairs`.
-fn meta(name: &str, pairs: &[(&str, String)]) -> Metadata {
-    Metadata {
-        name: name.into(),
-        metadata: pairs
-            .iter()
-            .map(|(k, v)| (k.to_string(), v.clone()))
-            .collect(),
     }
 }

@@ -230,23 +230,22 @@ impl PyRunResult {
     }
 
     /// Write this run to an MCAP file (the same topics, schemas and metadata as `eft run
-    /// --single --out`); keep every `decimate`-th sample. Returns the writer's statistics.
-    /// Raises `OutputExistsError` if `path` exists and not `overwrite`.
-    #[pyo3(signature = (path, *, decimate=1, overwrite=false))]
+    /// --single --out`); keep every `decimate`-th sample, values as `precision` ("f32" or
+    /// "f64"), chunks compressed with `compression` ("zstd", "lz4" or "none"). Returns the
+    /// writer's statistics. Raises `OutputExistsError` if `path` exists and not `overwrite`.
+    #[pyo3(signature = (path, *, decimate=1, overwrite=false, precision="f32", compression="zstd"))]
     fn to_mcap<'py>(
         &self,
         py: Python<'py>,
         path: PathBuf,
         decimate: usize,
         overwrite: bool,
+        precision: &str,
+        compression: &str,
     ) -> PyResult<Bound<'py, PyDict>> {
         guard(|| {
             let out = self.output(py)?;
-            let options = McapOptions {
-                decimate,
-                compression: false,
-                overwrite,
-            };
+            let options = mcap_options(decimate, overwrite, precision, compression)?;
             let stats = py
                 .detach(|| {
                     eft_lab::mcap_out::write_run(&path, &self.record, &self.config, &out, &options)
@@ -647,15 +646,18 @@ fn table(record: PyRef<'_, PyRecord>, results: Vec<PyRef<'_, PyRunResult>>) -> P
 }
 
 /// Write several runs of one record (e.g. a comparison set) to one MCAP file, one topic
-/// prefix per variant, as `eft run --out` does. Returns the writer's statistics.
+/// per variant, as `eft run --out` does (`precision` and `compression` as `to_mcap`).
+/// Returns the writer's statistics.
 #[pyfunction]
-#[pyo3(signature = (path, results, *, decimate=1, overwrite=false))]
+#[pyo3(signature = (path, results, *, decimate=1, overwrite=false, precision="f32", compression="zstd"))]
 fn write_mcap<'py>(
     py: Python<'py>,
     path: PathBuf,
     results: Vec<PyRef<'py, PyRunResult>>,
     decimate: usize,
     overwrite: bool,
+    precision: &str,
+    compression: &str,
 ) -> PyResult<Bound<'py, PyDict>> {
     guard(|| {
         let first = results.first().ok_or_else(|| {
@@ -667,11 +669,7 @@ fn write_mcap<'py>(
             .map(|r| r.output(py))
             .collect::<PyResult<Vec<_>>>()?;
         let configs: Vec<LabConfig> = results.iter().map(|r| r.config.clone()).collect();
-        let options = McapOptions {
-            decimate,
-            compression: false,
-            overwrite,
-        };
+        let options = mcap_options(decimate, overwrite, precision, compression)?;
         let stats = py
             .detach(|| {
                 let runs: Vec<McapRun<'_>> = configs
@@ -683,6 +681,26 @@ fn write_mcap<'py>(
             })
             .map_err(lab_err)?;
         stats_dict(py, &stats)
+    })
+}
+
+/// The MCAP options of `to_mcap` and `write_mcap`; a bad name raises `ValueError`.
+fn mcap_options(
+    decimate: usize,
+    overwrite: bool,
+    precision: &str,
+    compression: &str,
+) -> PyResult<McapOptions> {
+    let encoding = eft_lab::mcap_out::Encoding {
+        precision: eft_lab::mcap_out::Precision::parse("precision", precision).map_err(lab_err)?,
+        compression: eft_lab::mcap_out::Compression::parse("compression", compression)
+            .map_err(lab_err)?,
+        ..Default::default()
+    };
+    Ok(McapOptions {
+        decimate,
+        encoding,
+        overwrite,
     })
 }
 

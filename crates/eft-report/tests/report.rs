@@ -3,7 +3,7 @@
 //! the provenance, the configuration and every variant's numbers.
 
 use eft_lab::config::LabConfig;
-use eft_lab::mcap_out::{McapOptions, McapRun, write};
+use eft_lab::mcap_out::{Encoding, McapOptions, McapRun, Precision, write};
 use eft_lab::record::{ReadOptions, read};
 use eft_lab::run::{comparison_set, run_all};
 use eft_report::html::{report, run_report, sweep_report};
@@ -27,12 +27,43 @@ fn an_mcap_file_reads_back_to_its_runs_and_reports_as_one_self_contained_page() 
             output: o,
         })
         .collect();
+    // f64: the signals read back bit for bit.
     let options = McapOptions {
-        decimate: 1,
-        compression: false,
-        overwrite: false,
+        encoding: Encoding {
+            precision: Precision::F64,
+            ..Default::default()
+        },
+        ..Default::default()
     };
     write(&file, &rec, &runs, &options).unwrap();
+
+    // The default f32 file reads back as each value rounded to f32 (`as f32`), widened.
+    let file32 = dir.path().join("run32.mcap");
+    write(&file32, &rec, &runs, &McapOptions::default()).unwrap();
+    let stored32 = eft_lab::mcap_in::read(&file32).unwrap();
+    for (s, o) in stored32.runs.iter().zip(&outs) {
+        assert_eq!(s.precision, Precision::F32);
+        let pairs = s.signals.actuators.iter().zip(&o.signals.actuators);
+        let mut n = 0;
+        for (a, b) in pairs {
+            for (x, y) in a.columns().into_iter().zip(b.columns()) {
+                assert_eq!(x.len(), y.len());
+                for (p, q) in x.iter().zip(y) {
+                    assert_eq!(p.to_bits(), f64::from(*q as f32).to_bits());
+                    n += 1;
+                }
+            }
+        }
+        for (a, b) in s.signals.masses.iter().zip(&o.signals.masses) {
+            for (x, y) in a.columns().into_iter().zip(b.columns()) {
+                for (p, q) in x.iter().zip(y) {
+                    assert_eq!(p.to_bits(), f64::from(*q as f32).to_bits());
+                    n += 1;
+                }
+            }
+        }
+        assert_eq!(n, 14 * o.signals.time.len(), "every signal of {}", s.name);
+    }
 
     let stored = eft_lab::mcap_in::read(&file).unwrap();
     assert_eq!(stored.runs.len(), 3);

@@ -53,7 +53,15 @@ fn every_bit_flip_of_a_streamed_file_is_refused_and_the_clean_one_reads() {
     let rec = elcentro(0.5);
     let cfg = LabConfig::default();
     let path = dir.path().join("stream.mcap");
-    eft_lab::stream::run_to_mcap(&rec, &cfg, &path, &McapOptions::default()).unwrap();
+    // f64, so that the metrics from the stored samples equal the in-memory run's to 1e-9.
+    let options = McapOptions {
+        encoding: eft_lab::mcap_out::Encoding {
+            precision: eft_lab::mcap_out::Precision::F64,
+            ..Default::default()
+        },
+        ..Default::default()
+    };
+    eft_lab::stream::run_to_mcap(&rec, &cfg, &path, &options).unwrap();
     let bytes = std::fs::read(&path).unwrap();
     // The streamed file reads with the same reader as every other eft file (issue #12,
     // item 5: `missing field description`), its metrics computed from its samples and

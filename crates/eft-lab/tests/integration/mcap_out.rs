@@ -1,6 +1,8 @@
 //! MCAP output read back with the `mcap` crate's reader and checked against the run's own
-//! signals, configuration and summary; field lists and time rules come from the spec
-//! (ROS 2 `.msg` text, CDR little-endian layout, `round(t * 1e9)` ns), not from the writer.
+//! signals (rounded to f32 with `as f32` for the default precision), configuration and
+//! summary; field lists and time rules come from the spec (ROS 2 `.msg` text with nested
+//! definitions, CDR little-endian layout, fixed arrays without a length, `round(t * 1e9)`
+//! ns), not from the writer.
 
 use std::collections::BTreeMap;
 use std::path::{Path, PathBuf};
@@ -9,14 +11,40 @@ use std::time::Instant;
 
 use eft_lab::config::LabConfig;
 use eft_lab::error::LabError;
-use eft_lab::mcap_out::{McapOptions, McapRun, McapStats, write, write_run};
+use eft_lab::mcap_out::{
+    Compression, Encoding, McapOptions, McapRun, McapStats, Precision, write, write_run,
+};
 use eft_lab::record::Record;
 use eft_lab::run::{RunOutput, RunSummary, Variant, comparison_set, run};
 
-const ACTUATOR_TEXT: &str = "float64 force_cmd\nfloat64 command_volts\nfloat64 correction_volts\n\
-float64 feedback_volts\nfloat64 drive_volts\nfloat64 spool\nfloat64 flow\nfloat64 pressure\nfloat64 force\n";
-const MASS_TEXT: &str = "float64 x\nfloat64 v\nfloat64 a\nfloat64 x_expected\nfloat64 v_expected\n";
-const GROUND_TEXT: &str = "float64 accel\n";
+/// `eft/msg/Period` for one mass at float32, as ROS 2 bags write nested definitions.
+const PERIOD_TEXT_F32: &str = "float32 ground_accel
+eft/Actuator[1] actuator
+eft/Mass[1] mass
+================================================================================
+MSG: eft/Actuator
+float32 force_cmd
+float32 command_volts
+float32 correction_volts
+float32 feedback_volts
+float32 drive_volts
+float32 spool
+float32 flow
+float32 pressure
+float32 force
+================================================================================
+MSG: eft/Mass
+float32 x
+float32 v
+float32 a
+float32 x_expected
+float32 v_expected
+";
+
+const UNITS: &str = "ground_accel m/s^2, actuator[].force_cmd N, actuator[].command_volts V, \
+actuator[].correction_volts V, actuator[].feedback_volts V, actuator[].drive_volts V, \
+actuator[].spool 1, actuator[].flow m^3/s, actuator[].pressure Pa, actuator[].force N, \
+mass[].x m, mass[].v m/s, mass[].a m/s^2, mass[].x_expected m, mass[].v_expected m/s";
 
 /// The El Centro record and the default comparison set run on it, computed once.
 struct Fixture {
@@ -54,41 +82,49 @@ fn runs(f: &Fixture) -> Vec<McapRun<'_>> {
         .collect()
 }
 
-/// The columns a topic of `out` must carry, in the spec's field order.
-fn columns<'a>(out: &'a RunOutput, kind: &str, i: usize) -> Vec<&'a [f64]> {
+/// The columns a period message of `out` carries, in the spec's order: the ground
+/// acceleration, each actuator's fields, each mass's fields.
+fn columns(out: &RunOutput) -> Vec<&[f64]> {
     let s = &out.signals;
-    match kind {
-        "actuator" => {
-            let a = &s.actuators[i];
-            vec![
-                &a.force_cmd,
-                &a.command_volts,
-                &a.correction_volts,
-                &a.feedback_volts,
-                &a.drive_volts,
-                &a.spool,
-                &a.flow,
-                &a.pressure,
-                &a.force,
-            ]
-        }
-        "mass" => {
-            let m = &s.masses[i];
-            vec![&m.x, &m.v, &m.a, &m.x_expected, &m.v_expected]
-        }
-        "ground" => vec![&s.ground_accel],
-        _ => unreachable!(),
+    let mut v: Vec<&[f64]> = vec![&s.ground_accel];
+    for a in &s.actuators {
+        v.extend([
+            &a.force_cmd[..],
+            &a.command_volts,
+            &a.correction_volts,
+            &a.feedback_volts,
+            &a.drive_volts,
+            &a.spool,
+            &a.flow,
+            &a.pressure,
+            &a.force,
+        ]);
     }
+    for m in &s.masses {
+        v.extend([&m.x[..], &m.v, &m.a, &m.x_expected, &m.v_expected]);
+    }
+    v
 }
 
-/// Decodes a CDR little-endian payload of `n` float64 fields.
-fn decode(data: &[u8], n: usize) -> Vec<f64> {
+/// Decodes a CDR little-endian payload of `n` floats of `bytes` each, widened to f64.
+fn decode(data: &[u8], n: usize, bytes: usize) -> Vec<f64> {
     assert_eq!(&data[..4], &[0x00, 0x01, 0x00, 0x00], "CDR_LE header");
-    assert_eq!(data.len(), 4 + 8 * n, "payload length");
+    assert_eq!(data.len(), 4 + bytes * n, "payload length");
     data[4..]
-        .chunks_exact(8)
-        .map(|b| f64::from_le_bytes(b.try_into().unwrap()))
+        .chunks_exact(bytes)
+        .map(|b| match bytes {
+            4 => f64::from(f32::from_le_bytes(b.try_into().unwrap())),
+            _ => f64::from_le_bytes(b.try_into().unwrap()),
+        })
         .collect()
+}
+
+/// `v` as the file stores it at `precision`: `v as f32` widened back, or `v`.
+fn stored(v: f64, precision: Precision) -> f64 {
+    match precision {
+        Precision::F32 => f64::from(v as f32),
+        Precision::F64 => v,
+    }
 }
 
 fn ns(t: f64) -> u64 {
@@ -110,82 +146,53 @@ fn metadata(bytes: &[u8]) -> Vec<(String, BTreeMap<String, String>)> {
         .collect()
 }
 
-/// Checks a file holding `outs` (with their configs) written with `decimate`, message by
-/// message; returns the per-topic counts it read.
+/// Checks a file holding `outs` (with their configs) written with `decimate` at
+/// `precision`, message by message; returns the per-topic counts it read.
 fn check_file(
     bytes: &[u8],
     f: &Fixture,
     outs: &[(&LabConfig, &RunOutput)],
     decimate: usize,
+    precision: Precision,
 ) -> BTreeMap<String, u64> {
     // Topics, schemas, encodings, channel metadata.
     let summary = mcap::Summary::read(bytes).unwrap().unwrap();
     let mut channels: Vec<_> = summary.channels.values().cloned().collect();
     channels.sort_by_key(|c| c.id);
-    let mut expected_topics = vec!["/ground_motion".to_string()];
-    for (_, o) in outs {
-        let v = &o.summary.variant;
-        for i in 0..o.signals.actuators.len() {
-            expected_topics.push(format!("/{v}/actuator{i}"));
-            expected_topics.push(format!("/{v}/mass{i}"));
-        }
-    }
+    let expected_topics: Vec<String> = outs
+        .iter()
+        .map(|(_, o)| format!("/{}", o.summary.variant))
+        .collect();
     let topics: Vec<String> = channels.iter().map(|c| c.topic.clone()).collect();
     assert_eq!(topics, expected_topics);
+    let (text, size, name) = match precision {
+        Precision::F32 => (PERIOD_TEXT_F32.to_string(), 4, "f32"),
+        Precision::F64 => (PERIOD_TEXT_F32.replace("float32", "float64"), 8, "f64"),
+    };
     for c in &channels {
         assert_eq!(c.message_encoding, "cdr", "{}", c.topic);
         let schema = c.schema.as_ref().expect("schema");
         assert_eq!(schema.encoding, "ros2msg", "{}", c.topic);
-        let (name, text, units) = if c.topic == "/ground_motion" {
-            ("eft/msg/GroundMotion", GROUND_TEXT, "accel m/s^2")
-        } else if c.topic.contains("/actuator") {
-            (
-                "eft/msg/Actuator",
-                ACTUATOR_TEXT,
-                "force_cmd N, command_volts V, correction_volts V, feedback_volts V, drive_volts V, spool 1, \
-                 flow m^3/s, pressure Pa, force N",
-            )
-        } else {
-            (
-                "eft/msg/Mass",
-                MASS_TEXT,
-                "x m, v m/s, a m/s^2, x_expected m, v_expected m/s",
-            )
-        };
-        assert_eq!(schema.name, name, "{}", c.topic);
+        assert_eq!(schema.name, "eft/msg/Period", "{}", c.topic);
         assert_eq!(std::str::from_utf8(&schema.data).unwrap(), text);
-        assert_eq!(c.metadata.get("units").map(String::as_str), Some(units));
+        assert_eq!(c.metadata.get("units").map(String::as_str), Some(UNITS));
+        assert_eq!(c.metadata["variant"], c.topic[1..]);
+        assert_eq!(c.metadata["masses"], "1");
+        assert_eq!(c.metadata["precision"], name);
     }
-    assert_eq!(summary.schemas.len(), 3, "one schema per message type");
+    assert_eq!(summary.schemas.len(), 1, "one schema per mass count");
 
     // Messages: counts, times, sequence, values bit for bit, time order in the file.
-    let by_topic: BTreeMap<String, (&RunOutput, &str, usize)> = expected_topics
-        .iter()
-        .map(|t| {
-            if t == "/ground_motion" {
-                return (t.clone(), (outs[0].1, "ground", 0));
-            }
-            let (_, rest) = t.split_at(1);
-            let (variant, leaf) = rest.split_once('/').unwrap();
-            let out = outs
-                .iter()
-                .find(|(_, o)| o.summary.variant == variant)
-                .unwrap()
-                .1;
-            let (kind, i) = if let Some(i) = leaf.strip_prefix("actuator") {
-                ("actuator", i)
-            } else {
-                ("mass", leaf.strip_prefix("mass").unwrap())
-            };
-            (t.clone(), (out, kind, i.parse().unwrap()))
-        })
-        .collect();
     let mut counts: BTreeMap<String, u64> = BTreeMap::new();
     let mut last_time = 0u64;
     for m in mcap::MessageStream::new(bytes).expect("stream") {
         let m = m.expect("message");
         let topic = &m.channel.topic;
-        let (out, kind, i) = by_topic[topic.as_str()];
+        let out = outs
+            .iter()
+            .find(|(_, o)| o.summary.variant == topic[1..])
+            .expect("a run's topic")
+            .1;
         let k_msg = counts.entry(topic.clone()).or_default();
         let k = *k_msg as usize * decimate;
         *k_msg += 1;
@@ -199,16 +206,22 @@ fn check_file(
             "file not in time order at {topic} {k}"
         );
         last_time = m.log_time;
-        let cols = columns(out, kind, i);
-        let got = decode(&m.data, cols.len());
+        let cols = columns(out);
+        assert_eq!(cols.len(), 15, "1 + 9 + 5 values for one mass");
+        let got = decode(&m.data, cols.len(), size);
         for (j, c) in cols.iter().enumerate() {
-            assert_eq!(got[j].to_bits(), c[k].to_bits(), "{topic} field {j} at {k}");
+            assert_eq!(
+                got[j].to_bits(),
+                stored(c[k], precision).to_bits(),
+                "{topic} field {j} at {k}"
+            );
         }
     }
-    for (t, (out, _, _)) in &by_topic {
+    for (_, out) in outs {
+        let t = format!("/{}", out.summary.variant);
         let n = out.signals.time.len();
         assert_eq!(
-            counts.get(t).copied(),
+            counts.get(&t).copied(),
             Some(n.div_ceil(decimate) as u64),
             "{t}"
         );
@@ -268,6 +281,8 @@ fn check_file(
     let output = named("eft.output");
     assert_eq!(output.len(), 1);
     assert_eq!(output[0]["decimate"], decimate.to_string());
+    assert_eq!(output[0]["precision"], name);
+    assert_eq!(output[0]["layout"], "period");
     counts
 }
 
@@ -322,8 +337,10 @@ fn kept_path(name: &str) -> PathBuf {
     dir.join(name)
 }
 
+/// The default file: every signal of the comparison set, f32, zstd chunks, one message
+/// per variant and period, each chunk with its message indexes.
 #[test]
-fn comparison_set_round_trips_bit_for_bit() {
+fn comparison_set_default_file_holds_every_signal_as_f32() {
     let f = fixture();
     let path = kept_path("elcentro-comparison.mcap");
     let options = McapOptions {
@@ -340,17 +357,18 @@ fn comparison_set_round_trips_bit_for_bit() {
         .map(|v| &v.config)
         .zip(&f.outputs)
         .collect();
-    let counts = check_file(&bytes, f, &outs, 1);
+    let counts = check_file(&bytes, f, &outs, 1, Precision::F32);
     check_stats(&stats, &bytes, &counts);
-    assert_eq!(counts.len(), 7, "ground + 3 variants x (actuator + mass)");
+    assert_eq!(counts.len(), 3, "one topic per variant");
+    let periods = f.outputs[0].signals.time.len() as u64;
+    assert_eq!(stats.total_messages, 3 * periods, "variants x kept periods");
     let summary = mcap::Summary::read(&bytes).unwrap().unwrap();
     assert!(summary.chunk_indexes.len() > 1);
-    assert!(
-        summary
-            .chunk_indexes
-            .iter()
-            .all(|c| c.compression.is_empty())
-    );
+    for c in &summary.chunk_indexes {
+        assert_eq!(c.compression, "zstd");
+        // Foxglove's indexed reader needs a message index per channel of each chunk.
+        assert!(!c.message_index_offsets.is_empty(), "chunk without indexes");
+    }
     eprintln!(
         "wrote {} in {:.3} s: {} bytes, {} messages, {:.1} bytes/message, {} chunks",
         path.display(),
@@ -374,11 +392,10 @@ fn decimate_10_gives_a_tenth_of_the_messages() {
     };
     let stats = write_run(&path, &f.record, cfg, out, &options).expect("write");
     let bytes = std::fs::read(&path).unwrap();
-    let counts = check_file(&bytes, f, &[(cfg, out)], 10);
+    let counts = check_file(&bytes, f, &[(cfg, out)], 10, Precision::F32);
     check_stats(&stats, &bytes, &counts);
     let n = out.signals.time.len() as u64;
-    assert_eq!(counts["/best/actuator0"], n.div_ceil(10));
-    assert_eq!(counts["/ground_motion"], n.div_ceil(10));
+    assert_eq!(counts["/best"], n.div_ceil(10));
     assert_eq!(entries(dir.path()), ["best.mcap"]);
     std::fs::copy(&path, kept_path("elcentro-best-decimate10.mcap")).unwrap();
 }
@@ -418,7 +435,7 @@ fn decimate_beyond_the_run_keeps_only_sample_zero() {
         .map(|v| &v.config)
         .zip(&f.outputs)
         .collect();
-    let counts = check_file(&bytes, f, &outs, usize::MAX);
+    let counts = check_file(&bytes, f, &outs, usize::MAX, Precision::F32);
     check_stats(&stats, &bytes, &counts);
     assert!(counts.values().all(|&c| c == 1), "{counts:?}");
 }
@@ -449,7 +466,7 @@ fn existing_output_is_refused_without_overwrite_and_replaced_with_it() {
     let stats = write_run(&path, &f.record, cfg, out, &replace).expect("overwrite");
     let bytes = std::fs::read(&path).unwrap();
     assert_eq!(&bytes[..8], b"\x89MCAP0\r\n");
-    let counts = check_file(&bytes, f, &[(cfg, out)], 64);
+    let counts = check_file(&bytes, f, &[(cfg, out)], 64, Precision::F32);
     check_stats(&stats, &bytes, &counts);
     assert_eq!(entries(dir.path()), ["out.mcap"], "no temp file left");
 }
@@ -529,11 +546,7 @@ fn compression_without_the_zstd_feature_is_an_error_saying_so() {
     let f = fixture();
     let dir = tempfile::tempdir().unwrap();
     let path = dir.path().join("z.mcap");
-    let options = McapOptions {
-        compression: true,
-        ..Default::default()
-    };
-    let e = write(&path, &f.record, &runs(f), &options).unwrap_err();
+    let e = write(&path, &f.record, &runs(f), &McapOptions::default()).unwrap_err();
     assert!(
         matches!(&e, LabError::Field { key, .. } if key.contains("compression")),
         "{e:?}"
@@ -542,41 +555,52 @@ fn compression_without_the_zstd_feature_is_an_error_saying_so() {
     assert!(entries(dir.path()).is_empty());
 }
 
-#[cfg(feature = "zstd")]
+/// f64, every codec: the values bit for bit, the chunks as asked.
 #[test]
-fn zstd_compressed_file_round_trips() {
+fn f64_files_round_trip_bit_for_bit_with_each_codec() {
     let f = fixture();
     let dir = tempfile::tempdir().unwrap();
-    let path = dir.path().join("z.mcap");
-    let options = McapOptions {
-        compression: true,
-        decimate: 4,
-        ..Default::default()
-    };
-    let t0 = Instant::now();
-    let stats = write(&path, &f.record, &runs(f), &options).expect("write");
-    let elapsed = t0.elapsed();
-    let bytes = std::fs::read(&path).unwrap();
     let outs: Vec<_> = f
         .variants
         .iter()
         .map(|v| &v.config)
         .zip(&f.outputs)
         .collect();
-    let counts = check_file(&bytes, f, &outs, 4);
-    check_stats(&stats, &bytes, &counts);
-    let summary = mcap::Summary::read(&bytes).unwrap().unwrap();
-    assert!(
-        summary
-            .chunk_indexes
-            .iter()
-            .all(|c| c.compression == "zstd")
-    );
-    std::fs::copy(&path, kept_path("elcentro-comparison-zstd-decimate4.mcap")).unwrap();
-    eprintln!(
-        "zstd, decimate 4: {:.3} s, {} bytes, {:.1} bytes/message",
-        elapsed.as_secs_f64(),
-        stats.bytes,
-        stats.bytes_per_message
-    );
+    for compression in [Compression::Zstd, Compression::Lz4, Compression::None] {
+        if !compression.available() {
+            eprintln!("{} not built in; skipped", compression.name());
+            continue;
+        }
+        let path = dir.path().join(format!("{}.mcap", compression.name()));
+        let options = McapOptions {
+            decimate: 4,
+            encoding: Encoding {
+                precision: Precision::F64,
+                compression,
+                ..Default::default()
+            },
+            ..Default::default()
+        };
+        let stats = write(&path, &f.record, &runs(f), &options).expect("write");
+        let bytes = std::fs::read(&path).unwrap();
+        let counts = check_file(&bytes, f, &outs, 4, Precision::F64);
+        check_stats(&stats, &bytes, &counts);
+        let summary = mcap::Summary::read(&bytes).unwrap().unwrap();
+        let chunk_name = match compression {
+            Compression::None => "",
+            c => c.name(),
+        };
+        assert!(
+            summary
+                .chunk_indexes
+                .iter()
+                .all(|c| c.compression == chunk_name)
+        );
+        let meta = metadata(&bytes);
+        let output = &meta.iter().find(|(n, _)| n == "eft.output").unwrap().1;
+        assert_eq!(output["compression"], compression.name());
+        if compression == Compression::Zstd {
+            std::fs::copy(&path, kept_path("elcentro-comparison-f64-decimate4.mcap")).unwrap();
+        }
+    }
 }

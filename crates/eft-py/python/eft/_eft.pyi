@@ -230,9 +230,15 @@ class RunResult:
     def masses(self) -> list[dict[str, _F64]]:
         """Per mass, a dict of its signals."""
     def to_mcap(
-        self, path: _Path, *, decimate: int = 1, overwrite: bool = False
+        self,
+        path: _Path,
+        *,
+        decimate: int = 1,
+        overwrite: bool = False,
+        precision: str = "f32",
+        compression: str = "zstd",
     ) -> dict[str, Any]:
-        """Write this run to an MCAP file."""
+        """Write this run to an MCAP file (precision "f32"/"f64", compression "zstd"/"lz4"/"none")."""
     def columns(self) -> dict[str, npt.NDArray[Any]]:
         """Every signal as a table column: ground_accel, tripped, force_0, ..., x_0, ..."""
     def to_pandas(self) -> Any:
@@ -475,6 +481,8 @@ def write_mcap(
     *,
     decimate: int = 1,
     overwrite: bool = False,
+    precision: str = "f32",
+    compression: str = "zstd",
 ) -> dict[str, Any]:
     """Write several runs of one record to one MCAP file."""
 
