@@ -217,7 +217,9 @@ fn comparison_mcap_write_old_narrow_f64(b: Bencher) {
         );
         let mass = schema("eft/msg/Mass", &["x", "v", "a", "x_expected", "v_expected"]);
         let none = Default::default();
-        let g = w.add_channel(ground, "/ground_motion", "cdr", &none).unwrap();
+        let g = w
+            .add_channel(ground, "/ground_motion", "cdr", &none)
+            .unwrap();
         let mut channels = Vec::new();
         for o in &outputs {
             let v = &o.summary.variant;
@@ -263,7 +265,13 @@ fn comparison_mcap_write_old_narrow_f64(b: Bencher) {
                     ac.force[k],
                 ];
                 put(&mut w, a, k, t, &av);
-                let mv = [ms.x[k], ms.v[k], ms.a[k], ms.x_expected[k], ms.v_expected[k]];
+                let mv = [
+                    ms.x[k],
+                    ms.v[k],
+                    ms.a[k],
+                    ms.x_expected[k],
+                    ms.v_expected[k],
+                ];
                 put(&mut w, m, k, t, &mv);
             }
         }

@@ -103,9 +103,7 @@ impl Precision {
     pub fn read(self, b: &[u8]) -> f64 {
         match self {
             Precision::F32 => f64::from(f32::from_le_bytes([b[0], b[1], b[2], b[3]])),
-            Precision::F64 => {
-                f64::from_le_bytes([b[0], b[1], b[2], b[3], b[4], b[5], b[6], b[7]])
-            }
+            Precision::F64 => f64::from_le_bytes([b[0], b[1], b[2], b[3], b[4], b[5], b[6], b[7]]),
         }
     }
 }
@@ -239,17 +237,21 @@ impl WideType {
     /// element's path as `{array}[].{field}`.
     pub fn units(&self) -> String {
         let scalars = self.scalars.iter().map(|(f, u)| format!("{f} {u}"));
-        let nested = self.arrays.iter().flat_map(|(a, t)| {
-            t.fields
-                .iter()
-                .map(move |(f, u)| format!("{a}[].{f} {u}"))
-        });
+        let nested = self
+            .arrays
+            .iter()
+            .flat_map(|(a, t)| t.fields.iter().map(move |(f, u)| format!("{a}[].{f} {u}")));
         scalars.chain(nested).collect::<Vec<_>>().join(", ")
     }
 
     /// Values in one message with arrays of `n`.
     pub fn values(&self, n: usize) -> usize {
-        self.scalars.len() + n * self.arrays.iter().map(|(_, t)| t.fields.len()).sum::<usize>()
+        self.scalars.len()
+            + n * self
+                .arrays
+                .iter()
+                .map(|(_, t)| t.fields.len())
+                .sum::<usize>()
     }
 
     /// Size of one CDR payload in bytes (header included).
@@ -271,11 +273,14 @@ pub struct Encoding {
     pub threads: u32,
 }
 
-/// The zstd level written by default (benches/README.md, "MCAP size and write time").
+/// The zstd level written by default: level 3 made the default file 0.4 % smaller for
+/// about twice the compression time (benches/README.md, "MCAP size and write time").
 pub const DEFAULT_LEVEL: u32 = 1;
 
-/// The zstd worker threads by default (see [`DEFAULT_LEVEL`]).
-pub const DEFAULT_THREADS: u32 = 1;
+/// The zstd worker threads by default: none. One or two workers cost more CPU time than
+/// compressing on the writing thread and were not faster on a 2-core machine (see
+/// [`DEFAULT_LEVEL`]).
+pub const DEFAULT_THREADS: u32 = 0;
 
 impl Default for Encoding {
     fn default() -> Self {

@@ -31,12 +31,16 @@
 //! (`N`) and `precision` (`f32` or `f64`).
 //!
 //! Why this layout (measured in benches/README.md, "MCAP size and write time"): the
-//! default comparison set as 43 narrow `float64` topics was 89.6 MB, ~100 bytes per
-//! message, most of it the 31-byte message record and the 16-byte message index entry
-//! each message costs. One wide message per run and period holds the same signals in a
-//! third of the messages; `float32` halves the payload (a single rounds to nearest, 24-bit
-//! significand: relative error below 6e-8, far below any sensor's) and zstd chunks
-//! compress the rest. [`Precision::F64`] keeps the run's values bit for bit.
+//! default comparison set's 43 `float64` signals in 7 narrow topics (one message per
+//! topic and period, 894 k messages) were ~100 bytes per message, most of it the 31-byte
+//! message record and the 16-byte message index entry each message costs outside the
+//! chunks. One wide message per run and period holds the same signals in 383 k messages;
+//! `float32` halves the payload (round to nearest, 24-bit significand: relative error
+//! below 6e-8, far below any sensor's) and zstd chunks compress the rest, to 25.7 MB.
+//! The float mantissas hardly compress (zstd level 19 saved 3 %), and the 6.1 MB of
+//! message indexes are required (Foxglove's indexed reader refuses a chunk without them),
+//! so the message count bounds the size. [`Precision::F64`] keeps the run's values bit
+//! for bit.
 //!
 //! # Messages
 //!
@@ -431,7 +435,10 @@ impl<'a> RunFile<'a> {
         for (head, json) in heads.iter().zip(summaries) {
             w.metadata(
                 "eft.summary",
-                &[("variant", head.variant.to_string()), ("json", json.clone())],
+                &[
+                    ("variant", head.variant.to_string()),
+                    ("json", json.clone()),
+                ],
             )?;
         }
         let mut output = vec![
@@ -459,7 +466,10 @@ impl<'a> RunFile<'a> {
                 ("units".to_string(), PERIOD.units()),
                 ("variant".to_string(), head.variant.to_string()),
                 ("masses".to_string(), head.masses.to_string()),
-                ("precision".to_string(), encoding.precision.name().to_string()),
+                (
+                    "precision".to_string(),
+                    encoding.precision.name().to_string(),
+                ),
             ]);
             let channel = w.add_channel(schema, &topic(head.variant), &meta)?;
             channels.push((channel, head.masses, head.variant.to_string()));
