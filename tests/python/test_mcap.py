@@ -11,7 +11,7 @@ import subprocess
 import sys
 import tomllib
 
-import eft
+import eft as eftpkg
 import numpy as np
 import pytest
 from mcap.reader import make_reader
@@ -134,7 +134,7 @@ def test_every_signal_of_eft_run_decodes_with_mcap_ros2(tmp_path, precision, com
     """A two-story run from the Python package: every field of every message, decoded by
     mcap_ros2, equals the run's value rounded to the file's precision (numpy's float32
     cast for f32, the value itself for f64)."""
-    cfg = eft.Config()
+    cfg = eftpkg.Config()
     cfg.update(
         {
             "specimen.preset": "custom",
@@ -144,7 +144,7 @@ def test_every_signal_of_eft_run_decodes_with_mcap_ros2(tmp_path, precision, com
             "controller.rate_hz": 1024.0,
         }
     )
-    res = eft.run(eft.Record.read(ELCENTRO, to_s=2.0), cfg, variant="two")
+    res = eftpkg.run(eftpkg.Record.read(ELCENTRO, to_s=2.0), cfg, variant="two")
     path = tmp_path / "two.mcap"
     stats = res.to_mcap(path, precision=precision, compression=compression)
     n = len(res.time)

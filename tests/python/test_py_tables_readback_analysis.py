@@ -142,7 +142,7 @@ def test_read_mcap_reads_a_comparison_set_in_order_and_refuses_other_files(rec, 
     cfg["controller.rate_hz"] = 1024.0
     runs = eft.compare(rec.segment(0.0, 3.0), cfg)
     path = tmp_path / "set.mcap"
-    eft.write_mcap(path, runs)
+    eft.write_mcap(path, runs, precision="f64")
     back = eft.read_mcap(path)
     assert [b.variant for b in back] == [r.variant for r in runs]
     for b, r in zip(back, runs):
