@@ -316,8 +316,8 @@ impl Sweep {
             let out = run(&rec, &cfg, &name)?;
             let options = crate::mcap_out::McapOptions {
                 decimate,
-                compression: false,
                 overwrite: true,
+                ..Default::default()
             };
             crate::mcap_out::write_run(
                 dir.join(format!("{name}.mcap")),

@@ -34,6 +34,7 @@ mod dispatch;
 pub mod envelope;
 pub mod error;
 pub mod inputs;
+pub mod mcap_float;
 pub mod mcap_in;
 pub mod mcap_out;
 pub mod metrics;
@@ -45,10 +46,9 @@ pub mod stack;
 pub mod stream;
 pub mod studies;
 
-/// The record readers and atomic outputs, now in `eft-io`, re-exported so that
-/// `eft_lab::record::...` and `eft_lab::output::...` (and `crate::record`, `crate::output`
-/// inside this crate, such as in the MCAP writer being rewritten elsewhere) keep working;
-/// new callers import from `eft_io`.
+/// The record readers and atomic outputs, now in `eft-io`, re-exported so that code
+/// written against `eft_lab::record::...` and `eft_lab::output::...` keeps compiling; the
+/// workspace's own callers import from `eft_io`.
 pub use eft_io::{output, record};
 
 /// The core, for the paths in [`with_masses!`]' expansion.

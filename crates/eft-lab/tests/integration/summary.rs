@@ -4,8 +4,8 @@
 //! bit, with and without an interlock trip, model mismatch or the controller's expected
 //! response.
 
-use eft_lab::config::LabConfig;
 use eft_io::record::{ReadOptions, Record, read};
+use eft_lab::config::LabConfig;
 use eft_lab::run::{run, run_summary};
 
 fn elcentro(to: f64) -> Record {
