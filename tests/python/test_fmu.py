@@ -55,7 +55,9 @@ def variant(request, tmp_path_factory):
     d = tmp_path_factory.mktemp(name)
     plant = write_fmu("plant", d / "plant.fmu", flags, d)
     ctrl = write_fmu("controller", d / "controller.fmu", flags, d)
-    r = eft_cmd("run", "--record", ELCENTRO, "--single", *flags, "--out", "run.mcap", cwd=d)
+    # f64 in the file: the comparison below is with the run's own values, not their f32
+    # rounding (the MCAP default).
+    r = eft_cmd("run", "--record", ELCENTRO, "--single", *flags, "--mcap-precision", "f64", "--out", "run.mcap", cwd=d)
     assert r.returncode == 0, r.stderr
     (run,) = eft.read_mcap(d / "run.mcap")
     return name, d, plant, ctrl, run
