@@ -80,14 +80,20 @@ fn streamed_messages_equal_the_in_memory_run() {
 
 #[test]
 fn streamed_messages_equal_the_in_memory_run_decimated_mdof_tripped() {
+    check_same_as_in_memory(&two_mass_nonlinear(30e3), 7);
+}
+
+/// A two-mass specimen with nonlinear flow and correction, its force interlock at
+/// `force_n` (also `summary.rs`'s tripped run).
+pub(crate) fn two_mass_nonlinear(force_n: f64) -> LabConfig {
     let mut cfg = LabConfig::default();
     cfg.specimen.masses_kg = vec![4000.0, 3000.0];
     cfg.specimen.story_stiffness_n_per_m = vec![8e6, 6e6];
     cfg.specimen.story_damping_n_s_per_m = vec![5e3, 4e3];
     cfg.valve.flow = eft_core::FlowLaw::Nonlinear;
     cfg.controller.correction = eft_core::Correction::Nonlinear;
-    cfg.interlocks.force_n = 30e3;
-    check_same_as_in_memory(&cfg, 7);
+    cfg.interlocks.force_n = force_n;
+    cfg
 }
 
 #[test]

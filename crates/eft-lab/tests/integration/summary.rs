@@ -36,14 +36,9 @@ fn the_default_run() {
 
 #[test]
 fn a_tripped_two_mass_nonlinear_run() {
-    let mut cfg = LabConfig::default();
-    cfg.specimen.masses_kg = vec![4000.0, 3000.0];
-    cfg.specimen.story_stiffness_n_per_m = vec![8e6, 6e6];
-    cfg.specimen.story_damping_n_s_per_m = vec![5e3, 4e3];
-    cfg.valve.flow = eft_core::FlowLaw::Nonlinear;
-    cfg.controller.correction = eft_core::Correction::Nonlinear;
-    // Low enough that the first seconds of El Centro trip it (the premise, asserted below).
-    cfg.interlocks.force_n = 10e3;
+    // A force limit low enough that the first seconds of El Centro trip it (the premise,
+    // asserted below).
+    let cfg = crate::stream::two_mass_nonlinear(10e3);
     let rec = elcentro(6.0);
     let whole = run(&rec, &cfg, "v").unwrap().summary;
     assert!(whole.interlock.is_some(), "the premise: this run trips");
