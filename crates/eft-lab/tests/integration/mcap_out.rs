@@ -402,19 +402,25 @@ fn decimate_10_gives_a_tenth_of_the_messages() {
 
 #[test]
 fn decimate_zero_is_an_error_naming_the_option() {
-    let f = fixture();
-    let dir = tempfile::tempdir().unwrap();
-    let path = dir.path().join("x.mcap");
     let options = McapOptions {
         decimate: 0,
         ..Default::default()
     };
-    let e = write(&path, &f.record, &runs(f), &options).unwrap_err();
+    refused_naming(&options, "decimate", "decimate");
+}
+
+/// Writing with `options` fails with a field error whose key holds `key` and whose message
+/// holds `text`, and leaves nothing in the directory.
+fn refused_naming(options: &McapOptions, key: &str, text: &str) {
+    let f = fixture();
+    let dir = tempfile::tempdir().unwrap();
+    let path = dir.path().join("x.mcap");
+    let e = write(&path, &f.record, &runs(f), options).unwrap_err();
     assert!(
-        matches!(&e, LabError::Field { key, .. } if key.contains("decimate")),
+        matches!(&e, LabError::Field { key: k, .. } if k.contains(key)),
         "{e:?}"
     );
-    assert!(e.to_string().contains("decimate"), "{e}");
+    assert!(e.to_string().contains(text), "{e}");
     assert!(entries(dir.path()).is_empty());
 }
 
@@ -543,16 +549,7 @@ fn duplicate_variant_names_are_refused() {
 #[cfg(not(feature = "zstd"))]
 #[test]
 fn compression_without_the_zstd_feature_is_an_error_saying_so() {
-    let f = fixture();
-    let dir = tempfile::tempdir().unwrap();
-    let path = dir.path().join("z.mcap");
-    let e = write(&path, &f.record, &runs(f), &McapOptions::default()).unwrap_err();
-    assert!(
-        matches!(&e, LabError::Field { key, .. } if key.contains("compression")),
-        "{e:?}"
-    );
-    assert!(e.to_string().contains("zstd"), "{e}");
-    assert!(entries(dir.path()).is_empty());
+    refused_naming(&McapOptions::default(), "compression", "zstd");
 }
 
 /// f64, every codec: the values bit for bit, the chunks as asked.
