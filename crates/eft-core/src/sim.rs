@@ -316,7 +316,16 @@ impl Mode {
 }
 
 /// `$recv.$f::<mode, LS, LF>($args)` for the mode and model flags chosen at run time: the
-/// one place the fourteen monomorphised derivatives are enumerated.
+/// one place the monomorphised derivatives are enumerated.
+///
+/// A single mass (the paper's specimen, and every step benchmark but the buildings') gets
+/// all fourteen. A building of N > 1 masses gets the four of digital timing (held volts)
+/// and one each for the tripped, mixed and analog modes, with the general structure and
+/// flow laws: those read each story's and valve's law, which gives the same bits for a
+/// linear law (`k u` and eq. 14), at the cost of a branch per story and valve. Each of
+/// the thirteen mass counts the std layer compiles costs its build seconds per instance
+/// (docs/testing.md, "Where the time goes"), and only digital timing is a building's
+/// production path.
 macro_rules! dispatch {
     ($mode:expr, $ls:expr, $lf:expr, $recv:ident.$f:ident($($arg:expr),*)) => {
         match ($mode, $ls, $lf) {
@@ -324,6 +333,12 @@ macro_rules! dispatch {
             (Mode::Held, true, false) => $recv.$f::<Held, true, false>($($arg),*),
             (Mode::Held, false, true) => $recv.$f::<Held, false, true>($($arg),*),
             (Mode::Held, false, false) => $recv.$f::<Held, false, false>($($arg),*),
+            // A constant operand: the branch not taken is not compiled for this N.
+            (mode, _, _) if Masses::<N>::BUILDING => match mode {
+                Mode::Tripped => $recv.$f::<Tripped, false, false>($($arg),*),
+                Mode::Mixed => $recv.$f::<Mixed, false, false>($($arg),*),
+                _ => $recv.$f::<Analog, false, false>($($arg),*),
+            },
             // The tripped pressure rate reads each valve's law itself: one instance per LS.
             (Mode::Tripped, true, _) => $recv.$f::<Tripped, true, false>($($arg),*),
             (Mode::Tripped, false, _) => $recv.$f::<Tripped, false, false>($($arg),*),
@@ -337,6 +352,15 @@ macro_rules! dispatch {
             (Mode::Analog, false, false) => $recv.$f::<Analog, false, false>($($arg),*),
         }
     };
+}
+
+/// Compile-time facts about a mass count, as constants the compiler folds before it
+/// collects what to compile (a computed `N > 1` would not be).
+struct Masses<const N: usize>;
+
+impl<const N: usize> Masses<N> {
+    /// More than one mass: [`dispatch!`]'s reduced set of instances.
+    const BUILDING: bool = N > 1;
 }
 
 /// Constants of the derivative derived once from the plant.
