@@ -162,7 +162,7 @@ fn best_lag(scan: impl Iterator<Item = (i64, f64)>) -> i64 {
 fn fft_correlation(m: &[f64], t: &[f64], max_lag: usize) -> Vec<(i64, f64)> {
     use rustfft::num_complex::Complex64;
     let len = (m.len() + max_lag).next_power_of_two();
-    let fft = plan(Planner::Simd, len);
+    let fft = plan(len);
     with_buffers(len, fft.get_inplace_scratch_len(), |z, scratch| {
         for (i, zi) in z.iter_mut().enumerate() {
             *zi = Complex64::new(
@@ -203,43 +203,32 @@ fn fft_correlation(m: &[f64], t: &[f64], max_lag: usize) -> Vec<(i64, f64)> {
     })
 }
 
-/// Which rustfft planner a cached plan comes from.
-#[derive(Clone, Copy, Debug, PartialEq, Eq)]
-enum Planner {
-    /// `FftPlanner` (AVX where the machine has it): only where the result is re-summed
-    /// exactly afterwards ([`delay_samples`]).
-    Simd,
-    /// `FftPlannerScalar`: the same sums on every x86-64 machine.
-    Scalar,
-}
-
 /// Plans kept across runs: the runs of a batch, the variants of `eft run` and a
 /// benchmark's repeats share a few lengths, and planning one (its twiddle factors, a
 /// `sin_cos` each) cost as much as the transform itself. The same plan gives the same
 /// bits as a fresh one. At most [`PLAN_CACHE`] are kept, the oldest dropped first.
-type Plans = Vec<(Planner, usize, std::sync::Arc<dyn rustfft::Fft<f64>>)>;
+type Plans = Vec<(usize, std::sync::Arc<dyn rustfft::Fft<f64>>)>;
 
 /// Most plans [`plan`] keeps (a plan of 2^17 points holds about 4 MB of twiddles).
 const PLAN_CACHE: usize = 8;
 
-/// The forward FFT of `len` points from `planner`, planned once per process.
-fn plan(planner: Planner, len: usize) -> std::sync::Arc<dyn rustfft::Fft<f64>> {
+/// The forward FFT of `len` points, planned once per process. rustfft's scalar planner:
+/// the same sums on every x86-64 machine (its AVX and SSE planners are not even compiled,
+/// `default-features = false`: they were 29 % of eft-lab's code, docs/testing.md).
+fn plan(len: usize) -> std::sync::Arc<dyn rustfft::Fft<f64>> {
     use std::sync::{Mutex, PoisonError};
     static PLANS: Mutex<Plans> = Mutex::new(Vec::new());
     let find = |plans: &Plans| {
         plans
             .iter()
-            .find(|(p, n, _)| *p == planner && *n == len)
-            .map(|(_, _, f)| f.clone())
+            .find(|(n, _)| *n == len)
+            .map(|(_, f)| f.clone())
     };
     if let Some(f) = find(&PLANS.lock().unwrap_or_else(PoisonError::into_inner)) {
         return f;
     }
     // Planned outside the lock, so a long plan does not hold up the other workers.
-    let fft = match planner {
-        Planner::Simd => rustfft::FftPlanner::new().plan_fft_forward(len),
-        Planner::Scalar => rustfft::FftPlannerScalar::new().plan_fft_forward(len),
-    };
+    let fft = rustfft::FftPlannerScalar::new().plan_fft_forward(len);
     let mut plans = PLANS.lock().unwrap_or_else(PoisonError::into_inner);
     if let Some(f) = find(&plans) {
         return f;
@@ -247,7 +236,7 @@ fn plan(planner: Planner, len: usize) -> std::sync::Arc<dyn rustfft::Fft<f64>> {
     if plans.len() >= PLAN_CACHE {
         plans.remove(0);
     }
-    plans.push((planner, len, fft.clone()));
+    plans.push((len, fft.clone()));
     fft
 }
 
@@ -283,8 +272,7 @@ fn with_buffers<T>(
 ///
 /// Both spectra come from one complex FFT of `measured + i target` (O(n log n), whatever
 /// the band's width: the band holds `0.2 fn n dt` bins, so bin by bin the cost grew with
-/// the square of the record's length). rustfft's scalar planner, not its SIMD one, so the
-/// sums are the same on every x86-64 machine.
+/// the square of the record's length), from [`plan`]'s scalar planner.
 pub fn band_amplitude_ratio(
     measured: &[f64],
     target: &[f64],
@@ -302,7 +290,7 @@ pub fn band_amplitude_ratio(
     let lo = k0.max(1);
     // Bins above n/2 mirror those below; the band never reaches them in practice.
     let hi = k1.max(lo).min(n / 2);
-    let fft = plan(Planner::Scalar, n);
+    let fft = plan(n);
     with_buffers(n, fft.get_inplace_scratch_len(), |z, scratch| {
         for ((zi, &m), &t) in z.iter_mut().zip(&measured[..n]).zip(&target[..n]) {
             *zi = Complex64::new(m, t);
