@@ -1,7 +1,7 @@
 """The MCAP files the `eft` binary and the eft package write, read with the `mcap` Python
 package and decoded with mcap-ros2-support (the same ros2msg/CDR rules Foxglove applies):
 one `/{variant}` topic of `eft/msg/Period` messages (float32 by default, nested
-`actuator[i]` and `mass[i]` arrays), zstd chunks."""
+`actuator[i]` and `mass[i]` arrays), lz4 chunks."""
 
 import json
 import math
@@ -129,7 +129,22 @@ ACTUATOR = ["force_cmd", "command_volts", "correction_volts", "feedback_volts", 
 MASS = ["x", "v", "a", "x_expected", "v_expected"]
 
 
-@pytest.mark.parametrize("precision,compression", [("f32", "zstd"), ("f64", "lz4"), ("f32", "none")])
+def test_zstd_is_refused_before_the_run_by_a_build_without_it(tmp_path):
+    """The release binary and wheel are built without the `zstd` cargo feature: asking
+    for zstd is an error naming the feature, from the CLI before the simulation (no table
+    printed, no file left) and from Python before anything is written."""
+    r = eft("run", "--record", str(ELCENTRO), "--mcap-compression", "zstd", cwd=tmp_path)
+    assert r.returncode != 0
+    assert "zstd" in r.stderr and "cargo feature" in r.stderr, r.stderr
+    assert "F/f_cmd" not in r.stdout, "the run was simulated before the refusal"
+    assert list(tmp_path.iterdir()) == []
+    res = eftpkg.run(eftpkg.Record.read(ELCENTRO, to_s=0.5), eftpkg.Config())
+    with pytest.raises(ValueError, match="zstd.*cargo feature"):
+        res.to_mcap(tmp_path / "z.mcap", compression="zstd")
+    assert list(tmp_path.iterdir()) == []
+
+
+@pytest.mark.parametrize("precision,compression", [("f32", "lz4"), ("f64", "lz4"), ("f32", "none")])
 def test_every_signal_of_eft_run_decodes_with_mcap_ros2(tmp_path, precision, compression):
     """A two-story run from the Python package: every field of every message, decoded by
     mcap_ros2, equals the run's value rounded to the file's precision (numpy's float32

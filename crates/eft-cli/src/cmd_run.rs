@@ -39,8 +39,8 @@ pub(crate) struct RunArgs {
     /// MCAP value type: f32 (default, half the size) or f64 (the run's values bit for bit).
     #[arg(long, value_name = "f32|f64", default_value = "f32")]
     mcap_precision: String,
-    /// MCAP chunk compression.
-    #[arg(long, value_name = "zstd|lz4|none", default_value = "zstd")]
+    /// MCAP chunk compression (zstd needs eft built with its `zstd` cargo feature).
+    #[arg(long, value_name = "lz4|zstd|none", default_value = "lz4")]
     mcap_compression: String,
     /// MCAP codec level (zstd 1..=22, lz4 0..=16; 0 is the codec's default).
     #[arg(long, value_name = "N", default_value_t = eft_lab::mcap_float::DEFAULT_LEVEL)]
@@ -48,7 +48,7 @@ pub(crate) struct RunArgs {
     /// zstd worker threads (0 compresses on the writing thread).
     #[arg(long, value_name = "N", default_value_t = eft_lab::mcap_float::DEFAULT_THREADS)]
     mcap_threads: u32,
-    /// Same as `--mcap-compression zstd` (the default; kept for scripts that pass it).
+    /// Same as `--mcap-compression zstd` (kept for scripts that pass it).
     #[arg(long, hide = true, conflicts_with = "mcap_compression")]
     zstd: bool,
     /// Overwrite existing output files.
@@ -77,6 +77,7 @@ pub(crate) fn run(args: &RunArgs) -> Result<(), LabError> {
     // the work, and commit them together after it.
     let mut files = Outputs::new(&input_paths(&args.record, &args.config), args.force);
     if !args.no_mcap {
+        eft_lab::mcap_out::check_options(&mcap_options(args)?)?;
         files.reserve(&args.out)?;
     }
     if let Some(path) = &args.summary {

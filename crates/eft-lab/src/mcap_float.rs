@@ -111,10 +111,10 @@ impl Precision {
 /// How the chunks are compressed.
 #[derive(Clone, Copy, Debug, Default, PartialEq, Eq)]
 pub enum Compression {
-    /// zstd (the smallest file; the `zstd` feature of eft-lab, on by default).
-    #[default]
+    /// zstd (the smallest file; the `zstd` feature of eft-lab, off by default).
     Zstd,
-    /// lz4 (faster to read, larger; the `lz4` feature, on by default).
+    /// lz4 (the default: fast to write and read; the `lz4` feature, on by default).
+    #[default]
     Lz4,
     /// Uncompressed.
     None,
@@ -273,8 +273,9 @@ pub struct Encoding {
     pub threads: u32,
 }
 
-/// The zstd level written by default: level 3 made the default file 0.4 % smaller for
-/// about twice the compression time (benches/README.md, "MCAP size and write time").
+/// The codec level written by default. lz4 (the default codec) is at its fastest level
+/// 1; zstd level 3 made the default file 0.4 % smaller than level 1 for about twice the
+/// compression time (benches/README.md, "MCAP size and write time").
 pub const DEFAULT_LEVEL: u32 = 1;
 
 /// The zstd worker threads by default: none. One or two workers cost more CPU time than
@@ -286,7 +287,7 @@ impl Default for Encoding {
     fn default() -> Self {
         Encoding {
             precision: Precision::F32,
-            compression: Compression::Zstd,
+            compression: Compression::Lz4,
             level: DEFAULT_LEVEL,
             threads: DEFAULT_THREADS,
         }

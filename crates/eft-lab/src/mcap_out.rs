@@ -36,8 +36,9 @@
 //! message record and the 16-byte message index entry each message costs outside the
 //! chunks. One wide message per run and period holds the same signals in 383 k messages;
 //! `float32` halves the payload (round to nearest, 24-bit significand: relative error
-//! below 6e-8, far below any sensor's) and zstd chunks compress the rest, to 25.7 MB.
-//! The float mantissas hardly compress (zstd level 19 saved 3 %), and the 6.1 MB of
+//! below 6e-8, far below any sensor's) and lz4 chunks (the default) compress the rest to
+//! 29.3 MB, zstd chunks (the `zstd` cargo feature) to 25.7 MB. The float mantissas hardly
+//! compress (zstd level 19 saved 3 % more than level 1), and the 6.1 MB of
 //! message indexes are required (Foxglove's indexed reader refuses a chunk without them),
 //! so the message count bounds the size. [`Precision::F64`] keeps the run's values bit
 //! for bit.
@@ -58,7 +59,7 @@
 //! * `eft.config`, one per variant: `variant` and `toml`, the full configuration.
 //! * `eft.summary`, one per variant: `variant` and `json`, the [`RunSummary`] as JSON.
 //! * `eft.output`: `decimate`, `precision` (`f32`/`f64`), `compression`
-//!   (`zstd`/`lz4`/`none`), `compression_level`, `layout` (`period`), `writer`, and
+//!   (`lz4`/`zstd`/`none`), `compression_level`, `layout` (`period`), `writer`, and
 //!   `streamed` for a [`crate::stream`] file.
 //!
 //! Numbers are written with Rust's shortest round-trip formatting, so they parse back to
@@ -290,8 +291,9 @@ fn stats(path: &Path, bytes: u64, messages: BTreeMap<String, u64>, chunks: u32) 
     }
 }
 
-/// Check the options of any eft MCAP file (whole or streamed).
-pub(crate) fn check_options(options: &McapOptions) -> Result<(), LabError> {
+/// Check the options of any eft MCAP file (whole or streamed): a front end calls it before
+/// the run, so a codec this build lacks is refused before any work.
+pub fn check_options(options: &McapOptions) -> Result<(), LabError> {
     if options.decimate == 0 {
         return Err(LabError::field(
             "mcap.decimate",

@@ -231,9 +231,9 @@ impl PyRunResult {
 
     /// Write this run to an MCAP file (the same topics, schemas and metadata as `eft run
     /// --single --out`); keep every `decimate`-th sample, values as `precision` ("f32" or
-    /// "f64"), chunks compressed with `compression` ("zstd", "lz4" or "none"). Returns the
+    /// "f64"), chunks compressed with `compression` ("lz4", "zstd" in a wheel built with the `zstd` feature, or "none"). Returns the
     /// writer's statistics. Raises `OutputExistsError` if `path` exists and not `overwrite`.
-    #[pyo3(signature = (path, *, decimate=1, overwrite=false, precision="f32", compression="zstd"))]
+    #[pyo3(signature = (path, *, decimate=1, overwrite=false, precision="f32", compression="lz4"))]
     fn to_mcap<'py>(
         &self,
         py: Python<'py>,
@@ -649,7 +649,7 @@ fn table(record: PyRef<'_, PyRecord>, results: Vec<PyRef<'_, PyRunResult>>) -> P
 /// per variant, as `eft run --out` does (`precision` and `compression` as `to_mcap`).
 /// Returns the writer's statistics.
 #[pyfunction]
-#[pyo3(signature = (path, results, *, decimate=1, overwrite=false, precision="f32", compression="zstd"))]
+#[pyo3(signature = (path, results, *, decimate=1, overwrite=false, precision="f32", compression="lz4"))]
 fn write_mcap<'py>(
     py: Python<'py>,
     path: PathBuf,

@@ -337,7 +337,7 @@ fn kept_path(name: &str) -> PathBuf {
     dir.join(name)
 }
 
-/// The default file: every signal of the comparison set, f32, zstd chunks, one message
+/// The default file: every signal of the comparison set, f32, lz4 chunks, one message
 /// per variant and period, each chunk with its message indexes.
 #[test]
 fn comparison_set_default_file_holds_every_signal_as_f32() {
@@ -365,7 +365,7 @@ fn comparison_set_default_file_holds_every_signal_as_f32() {
     let summary = mcap::Summary::read(&bytes).unwrap().unwrap();
     assert!(summary.chunk_indexes.len() > 1);
     for c in &summary.chunk_indexes {
-        assert_eq!(c.compression, "zstd");
+        assert_eq!(c.compression, "lz4");
         // Foxglove's indexed reader needs a message index per channel of each chunk.
         assert!(!c.message_index_offsets.is_empty(), "chunk without indexes");
     }
@@ -546,10 +546,14 @@ fn duplicate_variant_names_are_refused() {
     assert!(entries(dir.path()).is_empty());
 }
 
+/// A build without the `zstd` feature (the default build; scripts/test enables it, and
+/// tests/python/test_mcap.py checks the release binary and wheel refuse it).
 #[cfg(not(feature = "zstd"))]
 #[test]
 fn compression_without_the_zstd_feature_is_an_error_saying_so() {
-    refused_naming(&McapOptions::default(), "compression", "zstd");
+    let mut options = McapOptions::default();
+    options.encoding.compression = eft_lab::mcap_out::Compression::Zstd;
+    refused_naming(&options, "compression", "zstd");
 }
 
 /// f64, every codec: the values bit for bit, the chunks as asked.

@@ -236,9 +236,9 @@ class RunResult:
         decimate: int = 1,
         overwrite: bool = False,
         precision: str = "f32",
-        compression: str = "zstd",
+        compression: str = "lz4",
     ) -> dict[str, Any]:
-        """Write this run to an MCAP file (precision "f32"/"f64", compression "zstd"/"lz4"/"none")."""
+        """Write this run to an MCAP file (precision "f32"/"f64", compression "lz4"/"none", or "zstd" in a wheel built with the zstd feature)."""
     def columns(self) -> dict[str, npt.NDArray[Any]]:
         """Every signal as a table column: ground_accel, tripped, force_0, ..., x_0, ..."""
     def to_pandas(self) -> Any:
@@ -482,7 +482,7 @@ def write_mcap(
     decimate: int = 1,
     overwrite: bool = False,
     precision: str = "f32",
-    compression: str = "zstd",
+    compression: str = "lz4",
 ) -> dict[str, Any]:
     """Write several runs of one record to one MCAP file."""
 
