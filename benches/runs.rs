@@ -1,5 +1,5 @@
 //! Whole runs through the std layer: El Centro at 1024 and 4096 Hz with and without MCAP
-//! writing, the MCAP file of the default comparison set in each layout and encoding, a
+//! writing, records of 0.5 to 32 minutes, the MCAP file of the default comparison set in each layout and encoding, a
 //! batch of 64 runs on 1 and 2 threads, and record parsing throughput.
 
 use std::path::{Path, PathBuf};
@@ -68,6 +68,31 @@ fn elcentro_run_core_loop(b: Bencher, rate: f64) {
             }
             black_box(peak)
         });
+}
+
+/// El Centro repeated end to end (a seismic record has no quiet tail to lose) until it
+/// lasts at least `minutes`.
+fn long_record(minutes: f64) -> Record {
+    let rec = elcentro();
+    let copies = ((minutes * 60.0) / rec.duration()).ceil() as usize;
+    let accel: Vec<f64> = (0..copies)
+        .flat_map(|_| rec.accel().iter().copied())
+        .collect();
+    let label = format!("elcentro x{copies}");
+    Record::from_samples(rec.dt(), accel, &label, eft_io::record::Units::MPerS2).unwrap()
+}
+
+/// `elcentro_run` at 4096 Hz on records of 0.5, 2, 8 and 32 minutes: with controller
+/// periods as the counter, the throughput column is the run time per simulated second
+/// (issue #14: constant within 20 % across the lengths). Peak memory is measured with
+/// the CLI on the same records (benches/README.md, "Long records").
+#[divan::bench(args = [0.5, 2.0, 8.0, 32.0], sample_count = 3, sample_size = 1)]
+fn long_record_run(b: Bencher, minutes: f64) {
+    let rec = long_record(minutes);
+    let cfg = config(4096.0);
+    let steps = (rec.duration() * 4096.0).floor() as usize + 1;
+    b.counter(ItemsCount::new(steps))
+        .bench_local(|| black_box(eft_lab::run::run(&rec, &cfg, "run").unwrap().summary.steps));
 }
 
 /// The same run followed by the MCAP file of every signal (to a temporary directory).

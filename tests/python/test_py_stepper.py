@@ -200,13 +200,13 @@ def test_stepper_rejects_bad_shapes_and_modes():
     assert held.step_many(periods=7)["force"].shape == (7, 2) and held.steps == 7
 
 
-def test_fifty_masses_from_a_thread_with_a_small_stack():
-    """A 50-mass simulation needs megabytes of stack to set up (the core keeps its arrays
+def test_twenty_masses_from_a_thread_with_a_small_stack():
+    """A 20-mass simulation needs megabytes of stack to set up (the core keeps its arrays
     inline); eft moves that work to a thread of its own, so a Python thread of 512 KiB runs
     it and gets the main thread's numbers bit for bit, and a 2-worker batch runs it too."""
     import threading
 
-    cfg = building([7940.0] * 50, [11.8e6 * 2500] * 50, [12.2e3] * 50, rate_hz=1024.0, substeps=16)
+    cfg = building([7940.0] * 20, [11.8e6 * 400] * 20, [12.2e3] * 20, rate_hz=1024.0, substeps=16)
     rec = eft.Record.read(ELCENTRO, to_s=0.25)
     main = eft.run(rec, cfg)
     got = {}
@@ -227,6 +227,6 @@ def test_fifty_masses_from_a_thread_with_a_small_stack():
     finally:
         threading.stack_size(old)
     assert "error" not in got, got.get("error")
-    assert np.array_equal(got["run"].masses[49]["x"], main.masses[49]["x"])
-    assert np.array_equal(got["stepper"]["x"][:, 49], main.masses[49]["x"])
+    assert np.array_equal(got["run"].masses[19]["x"], main.masses[19]["x"])
+    assert np.array_equal(got["stepper"]["x"][:, 19], main.masses[19]["x"])
     assert len(got["batch"]["error"]) == 2 and all(e == "" for e in got["batch"]["error"])

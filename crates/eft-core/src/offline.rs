@@ -71,6 +71,31 @@ pub struct ExpectedStepper<'a, const N: usize> {
     k: usize,
     /// Every story linear: [`ExpectedStepper::next_sample`] skips the story laws.
     linear: bool,
+    /// A single linear story: its RK4 substep as the linear map it is.
+    sdof: Option<SubstepMap>,
+}
+
+/// RK4's substep of one linear story (mass) under a ground acceleration linear over the
+/// substep, `g0` at its start and `g1` at its end, is linear in the state and the two:
+/// `(x, v) -> phi (x, v) + p g0 + q g1`. Built by stepping the unit states and inputs
+/// through [`ExpectedStepper`]'s own RK4 substep, it is that substep to rounding, for 8
+/// multiply-adds instead of four derivatives and two record lookups.
+#[derive(Clone, Copy, Debug)]
+struct SubstepMap {
+    phi: [[f64; 2]; 2],
+    p: [f64; 2],
+    q: [f64; 2],
+}
+
+impl SubstepMap {
+    #[inline(always)]
+    fn apply(&self, y: [f64; 2], g0: f64, g1: f64) -> [f64; 2] {
+        let m = &self.phi;
+        [
+            m[0][0] * y[0] + m[0][1] * y[1] + self.p[0] * g0 + self.q[0] * g1,
+            m[1][0] * y[0] + m[1][1] * y[1] + self.p[1] * g0 + self.q[1] * g1,
+        ]
+    }
 }
 
 impl<'a, const N: usize> ExpectedStepper<'a, N> {
@@ -92,7 +117,7 @@ impl<'a, const N: usize> ExpectedStepper<'a, N> {
                 expected: "at least one substep",
             });
         }
-        Ok(ExpectedStepper {
+        let mut stepper = ExpectedStepper {
             structure,
             forces: crate::structure::StoryForces::new(structure),
             record,
@@ -103,7 +128,30 @@ impl<'a, const N: usize> ExpectedStepper<'a, N> {
             z: [0.0; N],
             k: 0,
             linear: structure.is_linear(),
-        })
+            sdof: None,
+        };
+        if N == 1 && stepper.linear {
+            stepper.sdof = Some(stepper.substep_map(dt / substeps as f64));
+        }
+        Ok(stepper)
+    }
+
+    /// [`SubstepMap`] of a single linear story for substep `h`: the substep's images of
+    /// the unit displacement, the unit velocity, and a unit `g0` and `g1` from rest.
+    fn substep_map(&self, h: f64) -> SubstepMap {
+        let step = |x: f64, v: f64, g0: f64, g1: f64| {
+            let (mut xs, mut vs, zero) = ([0.0; N], [0.0; N], [0.0; N]);
+            xs[0] = x;
+            vs[0] = v;
+            let (x1, v1, _) = self.substep::<true>((xs, vs, zero), h, g0, g1, None);
+            [x1[0], v1[0]]
+        };
+        let (ex, ev) = (step(1.0, 0.0, 0.0, 0.0), step(0.0, 1.0, 0.0, 0.0));
+        SubstepMap {
+            phi: [[ex[0], ev[0]], [ex[1], ev[1]]],
+            p: step(0.0, 0.0, 1.0, 0.0),
+            q: step(0.0, 0.0, 0.0, 1.0),
+        }
     }
 
     /// Relative accelerations and hysteretic rates at (x, v, z) under ground acceleration
@@ -139,7 +187,7 @@ impl<'a, const N: usize> ExpectedStepper<'a, N> {
     /// [`next_sample`](Self::next_sample) for linear (`LINEAR`) or hysteretic stories. The
     /// linear case is the same arithmetic on the same values: a linear story's force is
     /// `k u` either way, its state z stays 0 (its rate and projection are 0), so only the
-    /// work on z is left out.
+    /// work on z is left out. A single linear story steps by its [`SubstepMap`] instead.
     #[inline(always)]
     fn advance<const LINEAR: bool>(&mut self) -> ([f64; N], [f64; N], [f64; N]) {
         let (record, dt, substeps) = (self.record, self.dt, self.substeps);
@@ -150,50 +198,80 @@ impl<'a, const N: usize> ExpectedStepper<'a, N> {
         let mut ao = [0.0; N];
         let mut dzo = [0.0; N];
         self.deriv::<LINEAR>(&x, &v, &z, record.at(t), &mut ao, &mut dzo);
-        for j in 0..substeps {
-            let t0 = t + j as f64 * h;
-            let (g0, g1) = (record.at(t0), record.at(t0 + h));
-            let gm = 0.5 * (g0 + g1);
-            let (mut a1, mut a2, mut a3, mut a4) = ([0.0; N], [0.0; N], [0.0; N], [0.0; N]);
-            let (mut z1, mut z2, mut z3, mut z4) = ([0.0; N], [0.0; N], [0.0; N], [0.0; N]);
-            if j == 0 {
-                // The first stage of the first substep is the sample's own derivative (the
-                // same state at t0 = t + 0 = t).
-                (a1, z1) = (ao, dzo);
-            } else {
-                self.deriv::<LINEAR>(&x, &v, &z, g0, &mut a1, &mut z1);
+        if let (true, Some(map)) = (LINEAR, self.sdof) {
+            let mut y = [x[0], v[0]];
+            let mut g0 = record.at(t);
+            for j in 0..substeps {
+                let g1 = record.at(t + (j + 1) as f64 * h);
+                y = map.apply(y, g0, g1);
+                g0 = g1;
             }
-            let (x2, v2, zz2) = (
-                lin(&x, 0.5 * h, &v),
-                lin(&v, 0.5 * h, &a1),
-                lin(&z, 0.5 * h, &z1),
-            );
-            self.deriv::<LINEAR>(&x2, &v2, &zz2, gm, &mut a2, &mut z2);
-            let (x3, v3, zz3) = (
-                lin(&x, 0.5 * h, &v2),
-                lin(&v, 0.5 * h, &a2),
-                lin(&z, 0.5 * h, &z2),
-            );
-            self.deriv::<LINEAR>(&x3, &v3, &zz3, gm, &mut a3, &mut z3);
-            let (x4, v4, zz4) = (lin(&x, h, &v3), lin(&v, h, &a3), lin(&z, h, &z3));
-            self.deriv::<LINEAR>(&x4, &v4, &zz4, g1, &mut a4, &mut z4);
-            for i in 0..N {
-                x[i] += h / 6.0 * (v[i] + 2.0 * v2[i] + 2.0 * v3[i] + v4[i]);
-                v[i] += h / 6.0 * (a1[i] + 2.0 * a2[i] + 2.0 * a3[i] + a4[i]);
-                if !LINEAR {
-                    z[i] += h / 6.0 * (z1[i] + 2.0 * z2[i] + 2.0 * z3[i] + z4[i]);
-                    z[i] = self.structure.stories[i].law.project(z[i]);
-                }
+            (x[0], v[0]) = (y[0], y[1]);
+        } else {
+            for j in 0..substeps {
+                let t0 = t + j as f64 * h;
+                let (g0, g1) = (record.at(t0), record.at(t0 + h));
+                // The first stage of the first substep is the sample's own derivative
+                // (the same state at t0 = t + 0 = t).
+                let first = (j == 0).then_some((ao, dzo));
+                (x, v, z) = self.substep::<LINEAR>((x, v, z), h, g0, g1, first);
             }
         }
         (self.x, self.v, self.z) = (x, v, z);
         self.k += 1;
         (xo, vo, ao)
     }
+
+    /// One RK4 substep of `h` from `(x, v, z)` under a ground acceleration linear from `g0`
+    /// to `g1`; `first` is the derivative at the start when the caller has it.
+    #[inline(always)]
+    #[allow(clippy::type_complexity)]
+    fn substep<const LINEAR: bool>(
+        &self,
+        (x, v, z): ([f64; N], [f64; N], [f64; N]),
+        h: f64,
+        g0: f64,
+        g1: f64,
+        first: Option<([f64; N], [f64; N])>,
+    ) -> ([f64; N], [f64; N], [f64; N]) {
+        let (mut x, mut v, mut z) = (x, v, z);
+        let gm = 0.5 * (g0 + g1);
+        let (mut a2, mut a3, mut a4) = ([0.0; N], [0.0; N], [0.0; N]);
+        let (mut z2, mut z3, mut z4) = ([0.0; N], [0.0; N], [0.0; N]);
+        let (a1, z1) = match first {
+            Some(d) => d,
+            None => {
+                let (mut a1, mut z1) = ([0.0; N], [0.0; N]);
+                self.deriv::<LINEAR>(&x, &v, &z, g0, &mut a1, &mut z1);
+                (a1, z1)
+            }
+        };
+        let (x2, v2, zz2) = (
+            lin(&x, 0.5 * h, &v),
+            lin(&v, 0.5 * h, &a1),
+            lin(&z, 0.5 * h, &z1),
+        );
+        self.deriv::<LINEAR>(&x2, &v2, &zz2, gm, &mut a2, &mut z2);
+        let (x3, v3, zz3) = (
+            lin(&x, 0.5 * h, &v2),
+            lin(&v, 0.5 * h, &a2),
+            lin(&z, 0.5 * h, &z2),
+        );
+        self.deriv::<LINEAR>(&x3, &v3, &zz3, gm, &mut a3, &mut z3);
+        let (x4, v4, zz4) = (lin(&x, h, &v3), lin(&v, h, &a3), lin(&z, h, &z3));
+        self.deriv::<LINEAR>(&x4, &v4, &zz4, g1, &mut a4, &mut z4);
+        for i in 0..N {
+            x[i] += h / 6.0 * (v[i] + 2.0 * v2[i] + 2.0 * v3[i] + v4[i]);
+            v[i] += h / 6.0 * (a1[i] + 2.0 * a2[i] + 2.0 * a3[i] + a4[i]);
+            if !LINEAR {
+                z[i] += h / 6.0 * (z1[i] + 2.0 * z2[i] + 2.0 * z3[i] + z4[i]);
+                z[i] = self.structure.stories[i].law.project(z[i]);
+            }
+        }
+        (x, v, z)
+    }
 }
 
-/// `y + h d`, elementwise.
-#[inline]
 fn lin<const N: usize>(y: &[f64; N], h: f64, d: &[f64; N]) -> [f64; N] {
     let mut out = *y;
     crate::state::axpy(&mut out, h, d);

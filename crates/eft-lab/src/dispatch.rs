@@ -7,9 +7,10 @@
 /// `LabError` naming the supported counts. Public so that eft-py, eft-rt and eft-analysis
 /// dispatch with the same list.
 ///
-/// Up to [`eft_core::sim::PROPAGATOR_MAX_N`] masses a simulation keeps its propagator
-/// inline ([`eft_core::Dense`]); above, [`eft_core::Integrator::Auto`] never picks it and
-/// RK4 is faster, so the simulation carries none ([`eft_core::RungeKuttaOnly`]).
+/// Every count is at most [`eft_core::sim::PROPAGATOR_MAX_N`], so each simulation keeps its
+/// propagator inline ([`eft_core::Dense`]); a count above it would carry none
+/// ([`eft_core::RungeKuttaOnly`]: [`eft_core::Integrator::Auto`] never picks the propagator
+/// there, and RK4 is faster).
 #[macro_export]
 macro_rules! with_masses {
     ($n:expr, store $f:ident($($arg:expr),*)) => {
@@ -34,7 +35,6 @@ macro_rules! with_masses {
             10 => $crate::with_masses!(@call $form, $f, 10, $crate::__core::Dense<10>, $args),
             12 => $crate::with_masses!(@call $form, $f, 12, $crate::__core::Dense<12>, $args),
             20 => $crate::with_masses!(@call $form, $f, 20, $crate::__core::Dense<20>, $args),
-            50 => $crate::with_masses!(@call $form, $f, 50, $crate::__core::RungeKuttaOnly, $args),
             n => Err($crate::error::LabError::field(
                 "specimen.masses_kg",
                 format!("{n} masses; supported: {:?}", $crate::run::SUPPORTED_MASSES),

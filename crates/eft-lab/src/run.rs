@@ -12,10 +12,12 @@ use eft_io::record::Record;
 
 /// Masses the std layer can simulate (the core is generic over a compile-time N, and each
 /// count is compiled at every dispatch site): every count a lab's actuators can make up
-/// to 10, then 12, 20 and 50 for studies of taller buildings. Each count adds about 7 s of
-/// CPU to eft-lab's release build (155 s with 18 counts, 118 s with these 13: `touch
-/// crates/eft-lab/src/lib.rs; time cargo build --release -p eft-lab`), so the set stops there.
-pub const SUPPORTED_MASSES: &[usize] = &[1, 2, 3, 4, 5, 6, 7, 8, 9, 10, 12, 20, 50];
+/// to 10, then 12 and 20 for studies of taller buildings. Each count costs eft-lab's
+/// release build CPU time, the large ones most (its arrays are unrolled): 50 masses cost
+/// 24 s of its 124 s (`touch crates/eft-lab/src/lib.rs; time cargo build --release -p
+/// eft-lab`, docs/testing.md), a tenth of a fresh clone's first build, so 50 was dropped.
+/// eft-core itself takes any N.
+pub const SUPPORTED_MASSES: &[usize] = &[1, 2, 3, 4, 5, 6, 7, 8, 9, 10, 12, 20];
 
 /// A struct of named signals, declared once: its fields, their names in field order
 /// (`NAMES`, the Python and table names) and conversions to and from columns in that order.

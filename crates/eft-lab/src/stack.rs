@@ -1,10 +1,11 @@
 //! Deep enough stacks for simulations of many masses.
 //!
-//! eft-core keeps every array inline (`no_std`, no allocation), so a `Simulation<50, _>`
-//! is about 0.28 MB (it carries no propagator above 24 masses, `crate::dispatch`) and a
-//! `Simulation<20, _>` with its propagator 0.23 MB; building one holds several copies.
-//! Measured (docs/numerical-safety.md): release builds set up and run 50 masses in a 2 MiB
-//! stack but not in 1 MiB, debug builds need 4 MiB. That is more than the 512 KiB of a
+//! eft-core keeps every array inline (`no_std`, no allocation), so a `Simulation<20, _>`
+//! with its propagator is about 0.23 MB (the largest count the std layer compiles,
+//! `crate::dispatch`); building one holds several copies. Measured
+//! (docs/numerical-safety.md): release builds set up and run 20 masses in a 2 MiB stack
+//! but not in 1 MiB, debug builds need 2 MiB (50 masses, supported until stop 23, needed
+//! 4 MiB). That is more than the 512 KiB of a
 //! secondary thread on macOS and leaves no margin on a 2 MiB rayon worker, so every entry
 //! point that builds a simulation runs on a thread of [`SIMULATION_STACK`] bytes: the pools
 //! eft-lab creates get it from [`pool`], any other caller's work moves to a scoped thread

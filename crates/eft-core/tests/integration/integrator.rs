@@ -128,6 +128,25 @@ fn a_substep_rk4_cannot_integrate_is_refused() {
     assert!(Simulation::new(&cfg, cmd).is_ok());
 }
 
+/// Without the propagator's storage (`RungeKuttaOnly`, for counts above
+/// `PROPAGATOR_MAX_N`), auto integrates with RK4 and an explicit request is refused.
+#[test]
+fn the_propagator_without_its_storage_is_refused_and_auto_falls_back_to_rk4() {
+    let cmd = SineForce {
+        amplitude: [1e3],
+        omega: 10.0,
+    };
+    let mut cfg = Config::paper(Valve::gpm90(FlowLaw::Linear), Correction::Linear);
+    cfg.integrator = Integrator::Auto;
+    let auto = Simulation::<1, _, eft_core::RungeKuttaOnly>::with_store(&cfg, cmd).unwrap();
+    assert!(!auto.uses_propagator());
+    assert!(Simulation::new(&cfg, cmd).unwrap().uses_propagator());
+    cfg.integrator = Integrator::Propagator;
+    let err = Simulation::<1, _, eft_core::RungeKuttaOnly>::with_store(&cfg, cmd).unwrap_err();
+    assert!(matches!(err, Error::PropagatorNotStored), "{err}");
+    assert!(err.to_string().contains("at most 24 masses"), "{err}");
+}
+
 #[test]
 fn zero_rate_or_substeps_or_too_long_a_delay_are_refused() {
     let cmd = SineForce {

@@ -139,7 +139,7 @@ fn building(n: usize) -> LabConfig {
 }
 
 #[test]
-fn the_propagator_is_stored_up_to_twenty_masses_and_refused_by_name_above() {
+fn the_propagator_is_stored_up_to_twenty_masses_and_fifty_are_refused_by_name() {
     let rec = record(0.01, 5);
     // Auto picks the propagator for a linear building under digital timing up to
     // PROPAGATOR_MAX_N = 24, so where the 20-mass run does not use it, it was not stored.
@@ -158,17 +158,11 @@ fn the_propagator_is_stored_up_to_twenty_masses_and_refused_by_name_above() {
     for (p, q) in a.iter().zip(b) {
         assert!((p - q).abs() <= 1e-9 * scale, "{p} vs {q}");
     }
-    // Above 24 masses (the next supported count is 50) the simulation carries no
-    // propagator: auto integrates with RK4 and an explicit request is refused naming the key.
-    let mut explicit = building(50);
-    let auto = eft_lab::run::run(&rec, &explicit, "run").unwrap();
-    assert!(!auto.summary.propagator);
-    explicit
-        .set("controller.integrator", toml::Value::from("propagator"))
-        .unwrap();
-    let e = eft_lab::run::run(&rec, &explicit, "run").unwrap_err();
-    assert!(e.to_string().contains("at most 24 masses"), "{e}");
-    assert_eq!(field_key(e), "controller.integrator");
+    // No count above 20 is compiled (a count above 24 would carry no propagator: eft-core's
+    // tests/integration/integrator.rs): 50 masses are refused naming the key and the counts.
+    let e = eft_lab::run::run(&rec, &building(50), "run").unwrap_err();
+    assert!(e.to_string().contains("supported: [1, 2"), "{e}");
+    assert_eq!(field_key(e), "specimen.masses_kg");
 }
 
 #[test]
