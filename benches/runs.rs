@@ -41,11 +41,16 @@ fn config(rate: f64) -> LabConfig {
 /// every signal kept, the summary metrics. Counter: controller periods.
 #[divan::bench(args = [1024.0, 4096.0], sample_count = 10)]
 fn elcentro_run(b: Bencher, rate: f64) {
-    let rec = elcentro();
+    bench_run(b, &elcentro(), rate);
+}
+
+/// `eft_lab::run::run` of `rec` with the default configuration at `rate` Hz; counter:
+/// controller periods.
+fn bench_run(b: Bencher, rec: &Record, rate: f64) {
     let cfg = config(rate);
     let steps = (rec.duration() * rate).floor() as usize + 1;
     b.counter(ItemsCount::new(steps))
-        .bench_local(|| black_box(eft_lab::run::run(&rec, &cfg, "run").unwrap().summary.steps));
+        .bench_local(|| black_box(eft_lab::run::run(rec, &cfg, "run").unwrap().summary.steps));
 }
 
 /// The floor of `elcentro_run` in the same run: the eft-core `Simulation` of the same
@@ -88,11 +93,7 @@ fn long_record(minutes: f64) -> Record {
 /// the CLI on the same records (benches/README.md, "Long records").
 #[divan::bench(args = [0.5, 2.0, 8.0, 32.0], sample_count = 3, sample_size = 1)]
 fn long_record_run(b: Bencher, minutes: f64) {
-    let rec = long_record(minutes);
-    let cfg = config(4096.0);
-    let steps = (rec.duration() * 4096.0).floor() as usize + 1;
-    b.counter(ItemsCount::new(steps))
-        .bench_local(|| black_box(eft_lab::run::run(&rec, &cfg, "run").unwrap().summary.steps));
+    bench_run(b, &long_record(minutes), 4096.0);
 }
 
 /// The same run followed by the MCAP file of every signal (to a temporary directory).
