@@ -48,7 +48,7 @@ fn elcentro_run(b: Bencher, rate: f64) {
 /// controller periods.
 fn bench_run(b: Bencher, rec: &Record, rate: f64) {
     let cfg = config(rate);
-    let steps = (rec.duration() * rate).floor() as usize + 1;
+    let steps = eft_lab::setup::Setup::<1>::new(&cfg, rec).unwrap().periods;
     b.counter(ItemsCount::new(steps))
         .bench_local(|| black_box(eft_lab::run::run(rec, &cfg, "run").unwrap().summary.steps));
 }
