@@ -197,10 +197,11 @@ impl<'a, const N: usize> ExpectedStepper<'a, N> {
         let (xo, vo) = (x, v);
         let mut ao = [0.0; N];
         let mut dzo = [0.0; N];
-        self.deriv::<LINEAR>(&x, &v, &z, record.at(t), &mut ao, &mut dzo);
+        let g_t = record.at(t);
+        self.deriv::<LINEAR>(&x, &v, &z, g_t, &mut ao, &mut dzo);
         if let (true, Some(map)) = (LINEAR, self.sdof) {
             let mut y = [x[0], v[0]];
-            let mut g0 = record.at(t);
+            let mut g0 = g_t;
             for j in 0..substeps {
                 let g1 = record.at(t + (j + 1) as f64 * h);
                 y = map.apply(y, g0, g1);
