@@ -76,10 +76,14 @@ pub(crate) fn run(args: &RunArgs) -> Result<(), LabError> {
     // Refuse bad outputs (existing, a directory, unwritable, an input, each other) before
     // the work, and commit them together after it.
     let mut files = Outputs::new(&input_paths(&args.record, &args.config), args.force);
-    if !args.no_mcap {
-        eft_lab::mcap_out::check_options(&mcap_options(args)?)?;
+    let mcap = if args.no_mcap {
+        None
+    } else {
+        let options = mcap_options(args)?;
+        eft_lab::mcap_out::check_options(&options)?;
         files.reserve(&args.out)?;
-    }
+        Some(options)
+    };
     if let Some(path) = &args.summary {
         files.reserve(path)?;
     }
@@ -94,7 +98,7 @@ pub(crate) fn run(args: &RunArgs) -> Result<(), LabError> {
         files.set(path, summary.to_json().into_bytes())?;
         written.push(format!("summary {}", path.display()));
     }
-    if !args.no_mcap {
+    if let Some(options) = &mcap {
         let runs: Vec<McapRun<'_>> = variants
             .iter()
             .zip(&outputs)
@@ -103,9 +107,8 @@ pub(crate) fn run(args: &RunArgs) -> Result<(), LabError> {
                 output: o,
             })
             .collect();
-        let options = mcap_options(args)?;
         let t0 = std::time::Instant::now();
-        let stats = eft_lab::mcap_out::write_into(files.file(&args.out)?, &rec, &runs, &options)?;
+        let stats = eft_lab::mcap_out::write_into(files.file(&args.out)?, &rec, &runs, options)?;
         let took = t0.elapsed().as_secs_f64();
         written.push(format!(
             "mcap    {} ({} bytes, {} messages, {:.1} bytes/message, {} {}, written in {:.3} s)",

@@ -322,10 +322,9 @@ impl Mode {
 /// all fourteen. A building of N > 1 masses gets the four of digital timing (held volts)
 /// and one each for the tripped, mixed and analog modes, with the general structure and
 /// flow laws: those read each story's and valve's law, which gives the same bits for a
-/// linear law (`k u` and eq. 14), at the cost of a branch per story and valve. Each of
-/// the thirteen mass counts the std layer compiles costs its build seconds per instance
-/// (docs/testing.md, "Where the time goes"), and only digital timing is a building's
-/// production path.
+/// linear law (`k u` and eq. 14), at the cost of a branch per story and valve. Every mass
+/// count the std layer compiles costs its build seconds per instance (docs/testing.md,
+/// "Where the time goes"), and only digital timing is a building's production path.
 macro_rules! dispatch {
     ($mode:expr, $ls:expr, $lf:expr, $recv:ident.$f:ident($($arg:expr),*)) => {
         match ($mode, $ls, $lf) {
