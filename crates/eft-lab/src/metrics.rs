@@ -151,56 +151,71 @@ fn best_lag(scan: impl Iterator<Item = (i64, f64)>) -> i64 {
     best.0
 }
 
-/// `(lag, correlation)` for every lag in `-max_lag..=max_lag`, by a zero-padded FFT
-/// (padding to `n + max_lag` keeps the circular wrap out of those lags).
+/// `(lag, correlation)` for every lag in `-max_lag..=max_lag`, by FFTs of blocks
+/// (overlap-add): each block of [`correlation_block`] target samples is correlated with
+/// the measured samples it can meet at those lags, through one FFT long enough that the
+/// circular wrap stays out of them, and the blocks' correlations are added.
 ///
-/// Both signals go through one complex FFT of `m + i t`, and the inverse transform is the
-/// same forward plan on the conjugate (`ifft(x) = conj(fft(conj x)) / len`): two FFTs and
-/// one cached plan instead of three FFTs and two plans. The rounding differs from a
-/// separate transform per signal, but [`delay_samples`] re-sums its candidates directly,
-/// so the lag it returns does not depend on it.
+/// Blocks instead of one transform of the whole signal: the memory is one block's
+/// whatever the record's length (a 32-minute record at 4096 Hz needed two buffers of 2^23
+/// complex values, 268 MB), and short transforms stay in cache. Each block's two signals
+/// go through one complex FFT of `m + i t`, and the inverse transform is the same forward
+/// plan on the conjugate (`ifft(x) = conj(fft(conj x)) / len`). The rounding differs from
+/// one whole transform, but [`delay_samples`] re-sums its candidates directly, so the lag
+/// it returns does not depend on it.
 fn fft_correlation(m: &[f64], t: &[f64], max_lag: usize) -> Vec<(i64, f64)> {
     use rustfft::num_complex::Complex64;
-    let len = (m.len() + max_lag).next_power_of_two();
+    let (n, span) = (m.len().min(t.len()), 2 * max_lag);
+    let (len, block) = correlation_block(max_lag);
     let fft = plan(len);
+    let mut sums = vec![0.0; span + 1];
     with_buffers(len, fft.get_inplace_scratch_len(), |z, scratch| {
-        for (i, zi) in z.iter_mut().enumerate() {
-            *zi = Complex64::new(
-                m.get(i).copied().unwrap_or(0.0),
-                t.get(i).copied().unwrap_or(0.0),
-            );
+        for start in (0..n).step_by(block) {
+            // z_j = m[start - max_lag + j] + i t[start + j]: the measured samples from
+            // max_lag before the block to max_lag after it, the block's target samples.
+            for (j, zj) in z.iter_mut().enumerate() {
+                let mi = (start + j).checked_sub(max_lag).filter(|&i| i < n);
+                let ti = start + j;
+                *zj = Complex64::new(
+                    mi.map_or(0.0, |i| m[i]),
+                    if j < block && ti < n { t[ti] } else { 0.0 },
+                );
+            }
+            fft.process_with_scratch(z, scratch);
+            // M_k = (Z_k + conj Z_{len-k}) / 2 and T_k = (Z_k - conj Z_{len-k}) / 2i; the
+            // cross spectrum M_k conj(T_k) is formed for k and len - k together (both
+            // read before either is overwritten) and conjugated for the inverse below.
+            let cross = |zk: Complex64, zn: Complex64| {
+                let mk = (zk + zn.conj()) * 0.5;
+                let tk = (zk - zn.conj()) * Complex64::new(0.0, -0.5);
+                (mk * tk.conj()).conj()
+            };
+            for k in 0..=len / 2 {
+                let j = (len - k) % len;
+                let (zk, zj) = (z[k], z[j]);
+                z[k] = cross(zk, zj);
+                z[j] = cross(zj, zk);
+            }
+            fft.process_with_scratch(z, scratch);
+            // Shift s of the measured segment is lag s - max_lag; conj(fft(conj P)) / len
+            // has the real part of fft(conj P) / len.
+            for (s, sum) in sums.iter_mut().enumerate() {
+                *sum += z[s].re;
+            }
         }
-        fft.process_with_scratch(z, scratch);
-        // M_k = (Z_k + conj Z_{len-k}) / 2 and T_k = (Z_k - conj Z_{len-k}) / 2i; the
-        // cross spectrum M_k conj(T_k) is formed for k and len - k together (both read
-        // before either is overwritten) and conjugated for the inverse below.
-        let cross = |zk: Complex64, zn: Complex64| {
-            let mk = (zk + zn.conj()) * 0.5;
-            let tk = (zk - zn.conj()) * Complex64::new(0.0, -0.5);
-            (mk * tk.conj()).conj()
-        };
-        let half = len / 2;
-        for k in 0..=half {
-            let j = (len - k) % len;
-            let (zk, zj) = (z[k], z[j]);
-            z[k] = cross(zk, zj);
-            z[j] = cross(zj, zk);
-        }
-        fft.process_with_scratch(z, scratch);
-        let scale = 1.0 / len as f64;
-        let max_lag = max_lag as i64;
-        (-max_lag..=max_lag)
-            .map(|lag| {
-                let k = if lag >= 0 {
-                    lag as usize
-                } else {
-                    len - (-lag) as usize
-                };
-                // conj(fft(conj P)) / len: its real part is the real part of fft(conj P).
-                (lag, z[k].re * scale)
-            })
-            .collect()
-    })
+    });
+    let scale = 1.0 / len as f64;
+    (0..=span)
+        .map(|s| (s as i64 - max_lag as i64, sums[s] * scale))
+        .collect()
+}
+
+/// The FFT length and the block of target samples [`fft_correlation`] uses for lags up to
+/// `max_lag`: the block and the `2 max_lag` measured samples around it fit the transform
+/// without wrapping, and the block is at least three quarters of it.
+fn correlation_block(max_lag: usize) -> (usize, usize) {
+    let len = (8 * (2 * max_lag + 1)).next_power_of_two().max(1024);
+    (len, len - 2 * max_lag)
 }
 
 /// Plans kept across runs: the runs of a batch, the variants of `eft run` and a
@@ -268,11 +283,15 @@ fn with_buffers<T>(
 }
 
 /// Ratio of the Fourier amplitudes of `measured` and `target` over the DFT bins in
-/// `[f_lo, f_hi]` Hz: sqrt(sum |M(f)|^2 / sum |T(f)|^2). 1 means the band is delivered.
+/// `[f_lo, f_hi]` Hz: sqrt(sum |M_k|^2 / sum |T_k|^2). 1 means the band is delivered.
 ///
-/// Both spectra come from one complex FFT of `measured + i target` (O(n log n), whatever
-/// the band's width: the band holds `0.2 fn n dt` bins, so bin by bin the cost grew with
-/// the square of the record's length), from [`plan`]'s scalar planner.
+/// The DFT is of the signals zero-padded to `L`, the power of two at or above their
+/// length: bins `f_k = k / (L dt)`, a sampling of the same spectrum at most twice as
+/// fine as the unpadded DFT's, by radix-2 transforms whatever the length (a record of
+/// 127,714 periods, 2 x a prime, needed Bluestein's algorithm: three transforms of 2^18
+/// points and their memory). Each signal is one real FFT of `L` points, done as a complex
+/// FFT of `L/2`, so the memory is `8 L` bytes (and as much scratch), from [`plan`]'s scalar
+/// planner.
 pub fn band_amplitude_ratio(
     measured: &[f64],
     target: &[f64],
@@ -280,31 +299,44 @@ pub fn band_amplitude_ratio(
     f_lo: f64,
     f_hi: f64,
 ) -> f64 {
-    use rustfft::num_complex::Complex64;
     let n = measured.len().min(target.len());
     if n < 2 {
         return f64::NAN;
     }
-    let df = 1.0 / (n as f64 * dt);
+    let len = n.next_power_of_two();
+    let df = 1.0 / (len as f64 * dt);
     let (k0, k1) = ((f_lo / df).ceil() as usize, (f_hi / df).floor() as usize);
     let lo = k0.max(1);
-    // Bins above n/2 mirror those below; the band never reaches them in practice.
-    let hi = k1.max(lo).min(n / 2);
-    let fft = plan(n);
-    with_buffers(n, fft.get_inplace_scratch_len(), |z, scratch| {
-        for ((zi, &m), &t) in z.iter_mut().zip(&measured[..n]).zip(&target[..n]) {
-            *zi = Complex64::new(m, t);
+    let hi = k1.max(lo).min(len / 2);
+    let em = band_energy(&measured[..n], len, lo, hi);
+    let et = band_energy(&target[..n], len, lo, hi);
+    if et > 0.0 { (em / et).sqrt() } else { f64::NAN }
+}
+
+/// `sum |X_k|^2` over the bins `lo..=hi` (at most `len / 2`) of the DFT of `x` zero-padded
+/// to `len` (even) points: the real FFT from a complex FFT of `z_j = x_2j + i x_2j+1`,
+/// `len / 2` points.
+fn band_energy(x: &[f64], len: usize, lo: usize, hi: usize) -> f64 {
+    use rustfft::num_complex::Complex64;
+    let half = len / 2;
+    let fft = plan(half);
+    let at = |i: usize| x.get(i).copied().unwrap_or(0.0);
+    with_buffers(half, fft.get_inplace_scratch_len(), |z, scratch| {
+        for (j, zj) in z.iter_mut().enumerate() {
+            *zj = Complex64::new(at(2 * j), at(2 * j + 1));
         }
-        // The same plan `process` builds, with the scratch kept instead of allocated: the
-        // same sums, bit for bit.
         fft.process_with_scratch(z, scratch);
-        // For real m and t: M_k = (Z_k + conj Z_{n-k}) / 2, T_k = (Z_k - conj Z_{n-k}) / 2i.
-        let (mut em, mut et) = (0.0, 0.0);
-        for k in lo..=hi {
-            let (zk, zn) = (z[k], z[(n - k) % n].conj());
-            em += ((zk + zn) * 0.5).norm_sqr();
-            et += ((zk - zn) * 0.5).norm_sqr();
-        }
-        if et > 0.0 { (em / et).sqrt() } else { f64::NAN }
+        // With E_k, O_k the transforms of the even and odd samples:
+        // E_k = (Z_k + conj Z_{h-k}) / 2, O_k = (Z_k - conj Z_{h-k}) / 2i and
+        // X_k = E_k + e^{-2 pi i k / len} O_k (Z_h = Z_0).
+        (lo..=hi)
+            .map(|k| {
+                let (zk, zn) = (z[k % half], z[(half - k % half) % half].conj());
+                let even = (zk + zn) * 0.5;
+                let odd = (zk - zn) * Complex64::new(0.0, -0.5);
+                let (s, c) = (-2.0 * std::f64::consts::PI * k as f64 / len as f64).sin_cos();
+                (even + Complex64::new(c, s) * odd).norm_sqr()
+            })
+            .sum()
     })
 }

@@ -134,11 +134,13 @@ def fourier_amplitude(y: np.ndarray, dt: float) -> tuple[np.ndarray, np.ndarray]
 def band_ratio(measured: np.ndarray, target: np.ndarray, dt: float, f_lo: float,
                f_hi: float) -> float:
     """sqrt(sum |M_k|^2 / sum |T_k|^2) over the DFT bins with f_lo <= f_k <= f_hi (no
-    window, DC excluded): eft's ``fourier_ratio_near_fn`` for f_lo, f_hi = 0.9, 1.1 fn."""
-    f = np.fft.rfftfreq(len(target), dt)
+    window, DC excluded) of the signals zero-padded to the next power of two: eft's
+    ``fourier_ratio_near_fn`` for f_lo, f_hi = 0.9, 1.1 fn."""
+    n = 1 << (len(target) - 1).bit_length()
+    f = np.fft.rfftfreq(n, dt)
     sel = (f >= f_lo) & (f <= f_hi) & (f > 0)
-    pm = np.abs(np.fft.rfft(measured)[sel]) ** 2
-    pt = np.abs(np.fft.rfft(target)[sel]) ** 2
+    pm = np.abs(np.fft.rfft(measured, n)[sel]) ** 2
+    pt = np.abs(np.fft.rfft(target, n)[sel]) ** 2
     return float(np.sqrt(pm.sum() / pt.sum()))
 
 

@@ -97,14 +97,14 @@ fn long_signals_take_the_fft_path_and_find_the_same_lag_as_the_direct_scan() {
     }
 }
 
-/// `sqrt(sum |X_k|^2)` over bins `lo..=hi`, each bin summed directly: the definition.
-fn band_energy(x: &[f64], lo: usize, hi: usize) -> f64 {
-    let n = x.len() as f64;
+/// `sqrt(sum |X_k|^2)` over bins `lo..=hi` of the DFT of `x` zero-padded to `len` points,
+/// each bin summed directly: the definition.
+fn band_energy(x: &[f64], len: usize, lo: usize, hi: usize) -> f64 {
     let mut e = 0.0;
     for k in lo..=hi {
         let (mut re, mut im) = (0.0, 0.0);
         for (i, v) in x.iter().enumerate() {
-            let w = -2.0 * std::f64::consts::PI * (k * i) as f64 / n;
+            let w = -2.0 * std::f64::consts::PI * ((k * i) % len) as f64 / len as f64;
             re += v * w.cos();
             im += v * w.sin();
         }
@@ -115,10 +115,11 @@ fn band_energy(x: &[f64], lo: usize, hi: usize) -> f64 {
 
 #[test]
 fn the_band_ratio_is_the_ratio_of_the_band_amplitudes() {
-    // 6 Hz on a bin of a 5 s record at 200 Hz (df = 0.2 Hz), 2 Hz and 15 Hz outside the
-    // band, and an odd length (a Bluestein FFT) for the second case.
-    let dt = 1.0 / 200.0;
-    for n in [1000usize, 1001] {
+    // 6 Hz on a bin of a 4 s record at 256 Hz (1024 samples, df = 0.25 Hz), 2 Hz and
+    // 15 Hz outside the band; then lengths that are zero-padded to the next power of two
+    // (1000 and 1001 to 1024, 600 to 1024: a third of the bins are padding).
+    let dt = 1.0 / 256.0;
+    for n in [1024usize, 1000, 1001, 600] {
         let t: Vec<f64> = (0..n).map(|i| i as f64 * dt).collect();
         let s = |f: f64, a: f64| -> Vec<f64> {
             t.iter()
@@ -136,11 +137,12 @@ fn the_band_ratio_is_the_ratio_of_the_band_amplitudes() {
             .map(|(a, b)| a + b)
             .collect();
         let got = band_amplitude_ratio(&measured, &target, dt, 5.4, 6.6);
-        let df = 1.0 / (n as f64 * dt);
+        let len = n.next_power_of_two();
+        let df = 1.0 / (len as f64 * dt);
         let (lo, hi) = ((5.4 / df).ceil() as usize, (6.6 / df).floor() as usize);
-        let want = band_energy(&measured, lo, hi) / band_energy(&target, lo, hi);
+        let want = band_energy(&measured, len, lo, hi) / band_energy(&target, len, lo, hi);
         assert!((got - want).abs() <= 1e-12 * want, "n {n}: {got} vs {want}");
-        if n == 1000 {
+        if n == 1024 {
             // On a bin, the band holds the 6 Hz line only: the amplitude ratio 0.4.
             assert!((got - 0.4).abs() < 1e-12, "{got}");
         }
