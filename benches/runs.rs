@@ -37,20 +37,43 @@ fn config(rate: f64) -> LabConfig {
     c
 }
 
-/// One whole run as `eft run --single --no-mcap` does it: expected response, the loop,
-/// every signal kept, the summary metrics. Counter: controller periods.
+/// One whole run keeping every signal (`eft_lab::run::run`, what Python's `eft.run`
+/// returns): expected response, the loop, every signal, the summary metrics. Counter:
+/// controller periods.
 #[divan::bench(args = [1024.0, 4096.0], sample_count = 10)]
 fn elcentro_run(b: Bencher, rate: f64) {
-    bench_run(b, &elcentro(), rate);
+    let (rec, cfg) = (elcentro(), config(rate));
+    bench_periods(b, &rec, &cfg, || {
+        eft_lab::run::run(&rec, &cfg, "run").unwrap().summary
+    });
 }
 
-/// `eft_lab::run::run` of `rec` with the default configuration at `rate` Hz; counter:
-/// controller periods.
-fn bench_run(b: Bencher, rec: &Record, rate: f64) {
-    let cfg = config(rate);
-    let steps = eft_lab::setup::Setup::<1>::new(&cfg, rec).unwrap().periods;
+/// One whole run as `eft run --single --no-mcap` and a batch row do it
+/// (`eft_lab::run::run_summary`): the same summary, bit for bit, keeping only the four
+/// signals its metrics read. Counter: controller periods.
+#[divan::bench(args = [1024.0, 4096.0], sample_count = 10)]
+fn elcentro_run_summary(b: Bencher, rate: f64) {
+    let (rec, cfg) = (elcentro(), config(rate));
+    bench_summary(b, &rec, &cfg);
+}
+
+/// Time `run` (a run of `cfg` on `rec`); counter: controller periods.
+fn bench_periods(
+    b: Bencher,
+    rec: &Record,
+    cfg: &LabConfig,
+    run: impl Fn() -> eft_lab::run::RunSummary + Sync,
+) {
+    let steps = eft_lab::setup::Setup::<1>::new(cfg, rec).unwrap().periods;
     b.counter(ItemsCount::new(steps))
-        .bench_local(|| black_box(eft_lab::run::run(rec, &cfg, "run").unwrap().summary.steps));
+        .bench_local(|| black_box(run().steps));
+}
+
+/// [`bench_periods`] of `run_summary`.
+fn bench_summary(b: Bencher, rec: &Record, cfg: &LabConfig) {
+    bench_periods(b, rec, cfg, || {
+        eft_lab::run::run_summary(rec, cfg, "run").unwrap()
+    });
 }
 
 /// The floor of `elcentro_run` in the same run: the eft-core `Simulation` of the same
@@ -87,13 +110,63 @@ fn long_record(minutes: f64) -> Record {
     Record::from_samples(rec.dt(), accel, &label, eft_io::record::Units::MPerS2).unwrap()
 }
 
-/// `elcentro_run` at 4096 Hz on records of 0.5, 2, 8 and 32 minutes: with controller
-/// periods as the counter, the throughput column is the run time per simulated second
-/// (issue #14: constant within 20 % across the lengths). Peak memory is measured with
-/// the CLI on the same records (benches/README.md, "Long records").
+/// `elcentro_run_summary` (`eft run --single --no-mcap`) at 4096 Hz on records of 0.5,
+/// 2, 8 and 32 minutes: with controller periods as the counter, the throughput column is
+/// the run time per simulated second (issue #14: constant within 20 % across the
+/// lengths). Peak memory is measured with the CLI on the same records (benches/README.md,
+/// "Long records").
 #[divan::bench(args = [0.5, 2.0, 8.0, 32.0], sample_count = 3, sample_size = 1)]
 fn long_record_run(b: Bencher, minutes: f64) {
-    bench_run(b, &long_record(minutes), 4096.0);
+    bench_summary(b, &long_record(minutes), &config(4096.0));
+}
+
+/// `eft run --record records/elcentro.csv` without the printing: the comparison set
+/// simulated on three threads while this one writes the default MCAP file
+/// (`eft_lab::run_file`). Beside it, `elcentro_comparison_then_mcap`: the runs first,
+/// every signal kept, then the same file from them (how `eft run` did it before).
+#[divan::bench(sample_count = 5)]
+fn elcentro_comparison_live_mcap(b: Bencher) {
+    let rec = elcentro();
+    let variants = eft_lab::run::comparison_set(&LabConfig::default());
+    let dir = tempfile::tempdir().unwrap();
+    let path = dir.path().join("run.mcap");
+    b.bench_local(|| {
+        let out = eft_io::output::AtomicFile::create(&path, true).unwrap();
+        let done =
+            eft_lab::run_file::run_into(&out, &rec, &variants, &McapOptions::default()).unwrap();
+        out.commit().unwrap();
+        black_box(done.stats.bytes)
+    });
+}
+
+/// The comparison set run first (every signal kept), then written: the reference for
+/// `elcentro_comparison_live_mcap`.
+#[divan::bench(sample_count = 5)]
+fn elcentro_comparison_then_mcap(b: Bencher) {
+    let rec = elcentro();
+    let variants = eft_lab::run::comparison_set(&LabConfig::default());
+    let dir = tempfile::tempdir().unwrap();
+    let path = dir.path().join("run.mcap");
+    let options = McapOptions {
+        overwrite: true,
+        ..McapOptions::default()
+    };
+    b.bench_local(|| {
+        let outputs = eft_lab::run::run_all(&rec, &variants).unwrap();
+        let runs: Vec<McapRun<'_>> = variants
+            .iter()
+            .zip(&outputs)
+            .map(|(v, output)| McapRun {
+                config: &v.config,
+                output,
+            })
+            .collect();
+        black_box(
+            eft_lab::mcap_out::write(&path, &rec, &runs, &options)
+                .unwrap()
+                .bytes,
+        )
+    });
 }
 
 /// The same run followed by the MCAP file of every signal (to a temporary directory).

@@ -7,7 +7,7 @@ use eft_io::output::Outputs;
 use eft_io::record::Record;
 use eft_lab::config::LabConfig;
 use eft_lab::error::LabError;
-use eft_lab::mcap_out::{Compression, Encoding, McapOptions, McapRun, Precision};
+use eft_lab::mcap_out::{Compression, Encoding, McapOptions, Precision};
 use eft_lab::report::Summary;
 use eft_lab::run::{Variant, comparison_set};
 
@@ -90,37 +90,36 @@ pub(crate) fn run(args: &RunArgs) -> Result<(), LabError> {
     if args.stream {
         return stream(args, &rec, &variants[0].config, files);
     }
-    let outputs = eft_lab::run::run_all(&rec, &variants)?;
-    let summary = Summary::new(&rec, outputs.iter().map(|o| o.summary.clone()).collect());
+    // With a file, the runs are written while they are simulated, holding only what the
+    // summaries read; without one, nothing but that is kept.
+    let (summaries, mcap_line) = match &mcap {
+        Some(options) => {
+            let done =
+                eft_lab::run_file::run_into(files.file(&args.out)?, &rec, &variants, options)?;
+            let stats = &done.stats;
+            let line = format!(
+                "mcap    {} ({} bytes, {} messages, {:.1} bytes/message, {} {}; written during the run, writer busy {:.3} s, done {:.3} s after its last period)",
+                args.out.display(),
+                stats.bytes,
+                stats.total_messages,
+                stats.bytes_per_message,
+                options.encoding.precision.name(),
+                options.encoding.compression.name(),
+                done.writer_busy_s,
+                done.after_runs_s,
+            );
+            (done.summaries, Some(line))
+        }
+        None => (eft_lab::run::summary_all(&rec, &variants)?, None),
+    };
+    let summary = Summary::new(&rec, summaries);
     print!("{}", summary.table());
     let mut written = Vec::new();
     if let Some(path) = &args.summary {
         files.set(path, summary.to_json().into_bytes())?;
         written.push(format!("summary {}", path.display()));
     }
-    if let Some(options) = &mcap {
-        let runs: Vec<McapRun<'_>> = variants
-            .iter()
-            .zip(&outputs)
-            .map(|(v, o)| McapRun {
-                config: &v.config,
-                output: o,
-            })
-            .collect();
-        let t0 = std::time::Instant::now();
-        let stats = eft_lab::mcap_out::write_into(files.file(&args.out)?, &rec, &runs, options)?;
-        let took = t0.elapsed().as_secs_f64();
-        written.push(format!(
-            "mcap    {} ({} bytes, {} messages, {:.1} bytes/message, {} {}, written in {:.3} s)",
-            args.out.display(),
-            stats.bytes,
-            stats.total_messages,
-            stats.bytes_per_message,
-            options.encoding.precision.name(),
-            options.encoding.compression.name(),
-            took
-        ));
-    }
+    written.extend(mcap_line);
     files.commit()?;
     for line in written {
         println!("{line}");

@@ -7,7 +7,7 @@
 //! It holds what both front ends need, one implementation each: the [`config`] (TOML,
 //! presets, dotted keys), the one construction path from a configuration and a record to a
 //! simulation ([`setup`]), runs and their [`metrics`], the valve [`envelope`], [`batch`]
-//! sweeps and [`studies`], and MCAP output ([`mcap_out`], [`stream`]) and input
+//! sweeps and [`studies`], and MCAP output ([`mcap_out`], [`run_file`], [`stream`]) and input
 //! ([`mcap_in`]). The record readers and atomic outputs live in `eft-io` (re-exported here
 //! as [`record`] and [`output`]); the linear analysis, the figures and HTML reports, and the
 //! paced real-time loop live in `eft-analysis`, `eft-report` and `eft-rt`, which the Python
@@ -40,6 +40,7 @@ pub mod mcap_out;
 pub mod metrics;
 pub mod report;
 pub mod run;
+pub mod run_file;
 pub mod sample_loop;
 pub mod setup;
 pub mod stack;

@@ -279,7 +279,12 @@ pub fn write_into(
     Ok(stats(path, bytes, messages, chunks))
 }
 
-fn stats(path: &Path, bytes: u64, messages: BTreeMap<String, u64>, chunks: u32) -> McapStats {
+pub(crate) fn stats(
+    path: &Path,
+    bytes: u64,
+    messages: BTreeMap<String, u64>,
+    chunks: u32,
+) -> McapStats {
     let total_messages = messages.values().sum::<u64>();
     McapStats {
         path: path.to_path_buf(),
@@ -303,25 +308,34 @@ pub fn check_options(options: &McapOptions) -> Result<(), LabError> {
     options.encoding.check()
 }
 
-/// Checks the options and that every run's signals are complete, before touching any file.
-fn check_inputs(runs: &[McapRun<'_>], options: &McapOptions) -> Result<(), LabError> {
-    check_options(options)?;
-    if runs.is_empty() {
-        return Err(LabError::field(
-            "mcap.runs",
-            "no runs to write; an MCAP file needs at least one".into(),
-        ));
-    }
-    let mut names = std::collections::BTreeSet::new();
-    for run in runs {
-        let name = &run.output.summary.variant;
+/// Check the runs' variant names: at least one, each a topic ([`check_variant`]), none
+/// twice.
+pub(crate) fn check_topics<'a>(names: impl IntoIterator<Item = &'a str>) -> Result<(), LabError> {
+    let mut seen = std::collections::BTreeSet::new();
+    for name in names {
         check_variant(name)?;
-        if !names.insert(name.as_str()) {
+        if !seen.insert(name) {
             return Err(LabError::field(
                 "variant",
                 format!("{name:?} appears twice; topics must be unique"),
             ));
         }
+    }
+    if seen.is_empty() {
+        return Err(LabError::field(
+            "mcap.runs",
+            "no runs to write; an MCAP file needs at least one".into(),
+        ));
+    }
+    Ok(())
+}
+
+/// Checks the options and that every run's signals are complete, before touching any file.
+fn check_inputs(runs: &[McapRun<'_>], options: &McapOptions) -> Result<(), LabError> {
+    check_options(options)?;
+    check_topics(runs.iter().map(|r| r.output.summary.variant.as_str()))?;
+    for run in runs {
+        let name = &run.output.summary.variant;
         let s = &run.output.signals;
         let n = s.time.len();
         let bad = |what: &str, len: usize| {
@@ -513,6 +527,33 @@ impl<'a> RunFile<'a> {
         }
         self.w
             .message(channel, k as u32, log_time, self.row.iter().copied())
+    }
+
+    /// Values one [`period_row`](Self::period_row) of run `run` holds: the ground
+    /// acceleration, the actuators' fields, the masses' fields.
+    pub(crate) fn row_len(&self, run: usize) -> usize {
+        PERIOD.values(self.channels[run].1)
+    }
+
+    /// [`period`](Self::period) from the row of values in message order (its length is
+    /// [`row_len`](Self::row_len), or the run's error).
+    pub(crate) fn period_row(
+        &mut self,
+        run: usize,
+        k: usize,
+        log_time: u64,
+        values: &[f64],
+    ) -> Result<(), LabError> {
+        if values.len() != self.row_len(run) {
+            return Err(LabError::internal(format!(
+                "a period row of {} values for a run of {} masses",
+                values.len(),
+                self.channels[run].1
+            )));
+        }
+        let channel = self.channels[run].0;
+        self.w
+            .message(channel, k as u32, log_time, values.iter().copied())
     }
 
     /// Messages written so far.

@@ -281,6 +281,16 @@ pub fn run_all(record: &Record, variants: &[Variant]) -> Result<Vec<RunOutput>, 
         .collect()
 }
 
+/// [`run_summary`] of every variant, in parallel (each on its own, so the results do not
+/// depend on the thread count): the comparison set when no signal is written.
+pub fn summary_all(record: &Record, variants: &[Variant]) -> Result<Vec<RunSummary>, LabError> {
+    use rayon::prelude::*;
+    variants
+        .par_iter()
+        .map(|v| run_summary(record, &v.config, &v.name))
+        .collect()
+}
+
 /// Most memory one in-memory run may hold for its signals and expected responses (bytes,
 /// 4 GiB): beyond it a run is refused before it allocates, pointing to `--stream`, whose
 /// memory does not grow with the run.
@@ -294,9 +304,10 @@ fn run_bytes(periods: usize, n: usize) -> f64 {
     periods as f64 * (8.0 * (per_mass * n as f64 + 2.0) + 1.0)
 }
 
-/// Refuse a run whose signals would not fit [`MAX_RUN_BYTES`].
-fn check_memory(periods: usize, n: usize) -> Result<(), LabError> {
-    let bytes = run_bytes(periods, n);
+/// Refuse a run of `periods` periods of `n` masses whose sink, holding `per_period`
+/// bytes a period, would not fit [`MAX_RUN_BYTES`].
+fn check_memory(periods: usize, n: usize, per_period: f64) -> Result<(), LabError> {
+    let bytes = periods as f64 * per_period;
     if bytes > MAX_RUN_BYTES {
         return Err(LabError::field(
             "controller.rate_hz",
@@ -496,17 +507,67 @@ pub fn run_summary(
     crate::dispatch::with_masses!(config.masses(), store summary_run_n(record, config, variant))
 }
 
-/// Where a run's loop puts each sample: every signal ([`Signals`]) or what the summary
-/// needs ([`SummarySink`]).
-trait Sink<const N: usize> {
+/// Where a run's loop puts each sample: every signal ([`Signals`]), what the summary
+/// needs ([`SummarySink`]), or the rows of an MCAP file written during the run
+/// (`crate::run_file`).
+pub(crate) trait Sink<const N: usize> {
+    /// Bytes this sink holds per controller period (for [`check_memory`]).
+    fn bytes_per_period(&self) -> f64;
+
     /// Keep sample `s` with the record's ground acceleration `ag` and the true
-    /// structure's expected displacement and velocity at the same instant.
-    fn push(&mut self, s: &eft_core::Sample<N>, ag: f64, x_exp: &[f64; N], v_exp: &[f64; N]);
+    /// structure's expected displacement and velocity at the same instant; an error stops
+    /// the run (a sink whose reader has gone).
+    fn push(
+        &mut self,
+        s: &eft_core::Sample<N>,
+        ag: f64,
+        x_exp: &[f64; N],
+        v_exp: &[f64; N],
+    ) -> Result<(), LabError>;
+
+    /// The loop has ended: hand over what is held back.
+    fn finish(&mut self) -> Result<(), LabError> {
+        Ok(())
+    }
+}
+
+/// Two sinks fed the same samples, the first before the second.
+impl<const N: usize, A: Sink<N>, B: Sink<N>> Sink<N> for (&mut A, &mut B) {
+    fn bytes_per_period(&self) -> f64 {
+        self.0.bytes_per_period() + self.1.bytes_per_period()
+    }
+
+    #[inline]
+    fn push(
+        &mut self,
+        s: &eft_core::Sample<N>,
+        ag: f64,
+        x_exp: &[f64; N],
+        v_exp: &[f64; N],
+    ) -> Result<(), LabError> {
+        self.0.push(s, ag, x_exp, v_exp)?;
+        self.1.push(s, ag, x_exp, v_exp)
+    }
+
+    fn finish(&mut self) -> Result<(), LabError> {
+        self.0.finish()?;
+        self.1.finish()
+    }
 }
 
 impl<const N: usize> Sink<N> for Signals {
+    fn bytes_per_period(&self) -> f64 {
+        run_bytes(1, N)
+    }
+
     #[inline]
-    fn push(&mut self, s: &eft_core::Sample<N>, ag: f64, x_exp: &[f64; N], v_exp: &[f64; N]) {
+    fn push(
+        &mut self,
+        s: &eft_core::Sample<N>,
+        ag: f64,
+        x_exp: &[f64; N],
+        v_exp: &[f64; N],
+    ) -> Result<(), LabError> {
         self.time.push(s.time);
         self.ground_accel.push(ag);
         self.tripped.push(s.tripped);
@@ -528,6 +589,7 @@ impl<const N: usize> Sink<N> for Signals {
             m.x_expected.push(x_exp[i]);
             m.v_expected.push(v_exp[i]);
         }
+        Ok(())
     }
 }
 
@@ -537,7 +599,7 @@ type TrackedSignals = [Vec<f64>; 4];
 
 /// What [`run_summary`] keeps: the tracked signals up to a trip, running peaks before and
 /// after it.
-struct SummarySink {
+pub(crate) struct SummarySink {
     tracked: Vec<TrackedSignals>,
     peaks: Vec<Peaks>,
     post: Vec<PostTripPeaks>,
@@ -569,8 +631,18 @@ impl SummarySink {
 }
 
 impl<const N: usize> Sink<N> for SummarySink {
+    fn bytes_per_period(&self) -> f64 {
+        (8 * 4 * N) as f64
+    }
+
     #[inline]
-    fn push(&mut self, s: &eft_core::Sample<N>, _ag: f64, x_exp: &[f64; N], _v: &[f64; N]) {
+    fn push(
+        &mut self,
+        s: &eft_core::Sample<N>,
+        _ag: f64,
+        x_exp: &[f64; N],
+        _v: &[f64; N],
+    ) -> Result<(), LabError> {
         // The first tripped sample and every one after it count as after the trip, as
         // `actuator_summaries` cuts at the first tripped sample.
         self.tripped |= s.tripped;
@@ -596,6 +668,7 @@ impl<const N: usize> Sink<N> for SummarySink {
                 p.x_expected = p.x_expected.max(x_exp[i].abs());
             }
         }
+        Ok(())
     }
 }
 
@@ -615,7 +688,7 @@ fn run_loop<const N: usize, S: eft_core::PropagatorStore<N>>(
     setup: Setup<'_, N>,
     sink: &mut impl Sink<N>,
 ) -> Result<Looped, LabError> {
-    check_memory(setup.periods, N)?;
+    check_memory(setup.periods, N, sink.bytes_per_period())?;
     // The command carries the controller's expected response only where the controller
     // reads it (the precorrected velocity source): the predictors and the feedforward
     // read the command and the measurements, so elsewhere it would only cost two
@@ -638,8 +711,9 @@ fn run_loop<const N: usize, S: eft_core::PropagatorStore<N>>(
     for _ in 0..steps {
         let s = sim.step().map_err(LabError::core)?;
         let (x_exp, v_exp, _) = truth.next_sample();
-        sink.push(&s, core_record.at(s.time), &x_exp, &v_exp);
+        sink.push(&s, core_record.at(s.time), &x_exp, &v_exp)?;
     }
+    sink.finish()?;
     Ok(Looped {
         fn_hz: first_frequency_hz(cfg),
         propagator: sim.uses_propagator(),
@@ -661,7 +735,8 @@ fn run_n<const N: usize, S: eft_core::PropagatorStore<N>>(
 ) -> Result<RunOutput, LabError> {
     let setup = Setup::<N>::new(config, record)?;
     let (cfg, dt, steps) = (setup.config, setup.period, setup.periods);
-    check_memory(steps, N)?;
+    // Before the signals are allocated.
+    check_memory(steps, N, run_bytes(1, N))?;
     let mut sig = Signals {
         dt,
         time: Vec::with_capacity(steps),
@@ -709,6 +784,37 @@ fn summary_run_n<const N: usize, S: eft_core::PropagatorStore<N>>(
     config: &LabConfig,
     variant: &str,
 ) -> Result<RunSummary, LabError> {
+    summary_run_with::<N, S>(record, config, variant, &mut NoTap)
+}
+
+/// A second sink that keeps nothing.
+struct NoTap;
+
+impl<const N: usize> Sink<N> for NoTap {
+    fn bytes_per_period(&self) -> f64 {
+        0.0
+    }
+
+    #[inline(always)]
+    fn push(
+        &mut self,
+        _: &eft_core::Sample<N>,
+        _: f64,
+        _: &[f64; N],
+        _: &[f64; N],
+    ) -> Result<(), LabError> {
+        Ok(())
+    }
+}
+
+/// [`run_summary`] of N masses with every sample also pushed into `tap` (the MCAP rows of
+/// `crate::run_file`), after the summary's sink has kept it.
+pub(crate) fn summary_run_with<const N: usize, S: eft_core::PropagatorStore<N>>(
+    record: &Record,
+    config: &LabConfig,
+    variant: &str,
+    tap: &mut impl Sink<N>,
+) -> Result<RunSummary, LabError> {
     use std::cell::RefCell;
     thread_local! {
         /// The tracked signals of this thread's last summary run, reused by its next.
@@ -718,7 +824,7 @@ fn summary_run_n<const N: usize, S: eft_core::PropagatorStore<N>>(
     let (cfg, dt, steps) = (setup.config, setup.period, setup.periods);
     let buffers = BUFFERS.take();
     let mut sink = SummarySink::new(N, steps, buffers);
-    let done = run_loop::<N, S>(config, setup, &mut sink)?;
+    let done = run_loop::<N, S>(config, setup, &mut (&mut sink, tap))?;
     let actuators = (0..N)
         .map(|i| {
             let [force, force_cmd, x, x_expected] = &sink.tracked[i];

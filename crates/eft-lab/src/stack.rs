@@ -34,18 +34,27 @@ pub fn on_simulation_stack<T: Send>(
         return f();
     }
     std::thread::scope(|scope| {
-        let handle = std::thread::Builder::new()
-            .name("eft-simulation".into())
-            .stack_size(SIMULATION_STACK)
-            .spawn_scoped(scope, || {
-                DEEP.set(true);
-                f()
-            })
-            .map_err(|e| LabError::Internal(format!("cannot start a simulation thread: {e}")))?;
-        handle
+        spawn_scoped(scope, "eft-simulation", f)?
             .join()
             .unwrap_or_else(|panic| std::panic::resume_unwind(panic))
     })
+}
+
+/// Start `f` on a thread of `scope` named `name` with [`SIMULATION_STACK`] (the
+/// simulations it builds then run on it, [`on_simulation_stack`] adds no thread).
+pub fn spawn_scoped<'scope, T: Send + 'scope>(
+    scope: &'scope std::thread::Scope<'scope, '_>,
+    name: &str,
+    f: impl FnOnce() -> Result<T, LabError> + Send + 'scope,
+) -> Result<std::thread::ScopedJoinHandle<'scope, Result<T, LabError>>, LabError> {
+    std::thread::Builder::new()
+        .name(name.into())
+        .stack_size(SIMULATION_STACK)
+        .spawn_scoped(scope, || {
+            DEEP.set(true);
+            f()
+        })
+        .map_err(|e| LabError::Internal(format!("cannot start a simulation thread: {e}")))
 }
 
 /// Most worker threads a pool may have: far beyond the cores of any workstation; more only

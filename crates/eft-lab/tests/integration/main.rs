@@ -7,6 +7,7 @@ mod mcap_crc;
 mod mcap_out;
 mod metrics;
 mod output_errors;
+mod run_file;
 mod setup;
 mod stream;
 mod summary;
