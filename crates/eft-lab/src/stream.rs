@@ -1,9 +1,10 @@
 //! A long run streamed to MCAP while it is simulated, in memory that does not grow with
 //! its length: the soak path (`eft run --single --stream`, `scripts/soak`).
 //!
-//! [`crate::run::run`] keeps every signal (about 150 bytes per controller period for one
-//! mass) and computes the tracking metrics over the whole run, so an hour at 4096 Hz would
-//! need gigabytes. Here each controller period is written as soon as it is computed, the
+//! `eft run` without `--stream` ([`crate::run_file`]) also writes each period during the
+//! run, but keeps the four signals its tracking metrics read over the whole run (32 bytes
+//! per controller period and actuator: 470 MB for an hour at 4096 Hz). Here each
+//! controller period is written as soon as it is computed, the
 //! expected response is integrated alongside ([`eft_core::offline::ExpectedStepper`]), and
 //! the summary keeps only running peaks and the trip. The file is written by the same
 //! code as [`crate::mcap_out`]'s (`RunFile`), so it has the same topic, schema, messages
