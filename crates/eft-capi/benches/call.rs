@@ -173,6 +173,44 @@ fn controller_update_rust_outlined(b: Bencher) {
     });
 }
 
+/// [`update_outlined`] after the C ABI's own finiteness check of the input: what a Rust
+/// loop fed from an ADC needs as much as a C one (`Controller::update` trusts its input),
+/// so the C ABI's cost over this is the boundary's alone (pointers, poison flag, status).
+#[inline(never)]
+fn update_checked(
+    ctrl: &mut Controller,
+    inp: &ControllerInput,
+) -> Option<eft_core::ControllerOutput> {
+    // SAFETY: the two structs have one layout (eft-capi asserts it at compile time).
+    let as_c = unsafe { &*(inp as *const ControllerInput).cast::<EftControllerInput>() };
+    if as_c.first_non_finite().is_some() {
+        return None;
+    }
+    Some(ctrl.update(inp))
+}
+
+#[divan::bench(sample_count = 100, sample_size = 10_000)]
+fn controller_update_rust_checked(b: Bencher) {
+    let g = ground();
+    let config = Config::paper(Valve::gpm90(FlowLaw::Linear), Correction::Linear);
+    let mut ctrl: Controller = config.controller(0).expect("controller");
+    let update: fn(&mut Controller, &ControllerInput) -> Option<eft_core::ControllerOutput> =
+        black_box(update_checked);
+    let mut k = 0usize;
+    b.bench_local(|| {
+        let i = controller_input(g, k);
+        k += 1;
+        let inp = black_box(ControllerInput {
+            force_cmd: i.force_cmd,
+            force: i.force,
+            velocity: i.velocity,
+            window_force_cmd: i.window_force_cmd,
+            ..ControllerInput::default()
+        });
+        black_box(update(&mut ctrl, &inp))
+    });
+}
+
 #[divan::bench(sample_count = 100, sample_size = 10_000)]
 fn controller_update_c_abi(b: Bencher) {
     let g = ground();

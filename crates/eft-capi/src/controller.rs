@@ -225,16 +225,25 @@ impl EftControllerInput {
     ///
     /// One test for all eleven: their sum is finite when they all are, and a value that is
     /// not makes it infinite or NaN. A sum of finite values that overflows only sends the
-    /// call to the search, which then finds nothing. A test
-    /// per value cost about 40 of the call's 152 instructions (callgrind,
-    /// `benches/README.md`, "The C ABI").
+    /// call to the search, which then finds nothing. A test per value cost about 40 of the
+    /// call's 152 instructions (callgrind, `benches/README.md`, "The C ABI").
     #[inline]
     pub fn first_non_finite(&self) -> Option<usize> {
-        // One load per field (volatile, so they are not paired into 16-byte loads, which
-        // wait for the caller's 8-byte stores to reach the cache; see `core_input`).
+        if sum_is_finite(&self.values()) {
+            None
+        } else {
+            self.search()
+        }
+    }
+
+    /// The eleven values in the order of `EFT_FIELD_CONTROLLER_INPUT`, one 8-byte load
+    /// each: volatile, so they are not paired into 16-byte loads, which wait for the
+    /// caller's 8-byte stores to reach the cache (see `core_input`).
+    #[inline]
+    fn values(&self) -> [f64; 11] {
         // SAFETY: a reference to a double is valid for reads.
         let f = |x: &f64| unsafe { core::ptr::read_volatile(x) };
-        let v = [
+        [
             f(&self.force_cmd),
             f(&self.force_cmd_rate),
             f(&self.expected_velocity),
@@ -246,18 +255,33 @@ impl EftControllerInput {
             f(&self.window_force_cmd[0]),
             f(&self.window_force_cmd[1]),
             f(&self.window_expected_velocity),
-        ];
-        // A tree, not a chain: the test's latency is four additions, not ten (a chain
-        // measured 1.5 times the Rust call, the tree 1.2).
-        let sum = ((v[0] + v[1]) + (v[2] + v[3]))
-            + ((v[4] + v[5]) + (v[6] + v[7]))
-            + ((v[8] + v[9]) + v[10]);
-        if sum.is_finite() {
-            None
-        } else {
-            v.iter().position(|x| !x.is_finite())
-        }
+        ]
     }
+
+    /// The slow half of [`Self::first_non_finite`], out of line so the call's hot path
+    /// holds only the sum. It reads the fields again rather than taking the sum's values:
+    /// a reference to those would make the hot path store all eleven to the stack.
+    #[cold]
+    #[inline(never)]
+    fn search(&self) -> Option<usize> {
+        self.values().iter().position(|x| !x.is_finite())
+    }
+}
+
+/// Whether the sum of `v` is finite: a tree, so its latency is four additions, not ten.
+/// Additions and subtractions alternate between neighbours (either propagates an infinity
+/// or a NaN) so the optimiser does not pack the scalars into SSE2 pairs, whose shuffles
+/// outnumber the additions saved (18 instructions for the sum against 13; the call 134
+/// against 127, callgrind, `benches/README.md`). `x - x` is NaN exactly when `x` is not
+/// finite: a subtraction and an unordered compare, against `f64::is_finite`'s move to an
+/// integer register, mask and compare.
+#[inline(always)]
+// `sum - sum` is the test, not a slip.
+#[allow(clippy::eq_op)]
+fn sum_is_finite(v: &[f64; 11]) -> bool {
+    let sum =
+        ((v[0] + v[1]) - (v[2] - v[3])) + ((v[4] - v[5]) - (v[6] + v[7])) - ((v[8] + v[9]) - v[10]);
+    !(sum - sum).is_nan()
 }
 
 /// The C input as the core's, field for field (no check: `eft_controller_update` checks).

@@ -1,15 +1,19 @@
 //! C structs to eft-core's types and back. Only codes and layouts are translated here; every
-//! range check is the core's own (`validate`), reported through [`core_error`].
+//! range check is the core's own (`validate`), reported through `core_error`.
 
 use eft_core::{
-    Actuator, Clock, Config, ControllerParams, Correction, Error, Field, FlowLaw, Integrator, Lead,
-    Limit, Limits, MassModel, Plant, Prediction, Rayleigh, SensorParams, SensorSet, Shutdown,
-    StateVar, Story, StoryLaw, Structure, Timing, Valve, ValveDrive, VelocitySource,
+    Actuator, Clock, Config, ControllerParams, Correction, FlowLaw, Integrator, Lead, Limits,
+    MassModel, Plant, Prediction, Rayleigh, SensorParams, SensorSet, Shutdown, Story, StoryLaw,
+    Structure, Timing, Valve, ValveDrive, VelocitySource,
 };
+// What only the C functions' error reports use (the `c-abi` feature).
+#[cfg(feature = "c-abi")]
+use eft_core::{Error, Field, Limit, StateVar};
 
 use crate::types::*;
 
 /// The code of a core field (an exhaustive match: a new core field fails to compile here).
+#[cfg(feature = "c-abi")]
 pub(crate) fn field_code(field: Field) -> u32 {
     match field {
         Field::Mass => EFT_FIELD_MASS,
@@ -40,6 +44,7 @@ pub(crate) fn field_code(field: Field) -> u32 {
     }
 }
 
+#[cfg(feature = "c-abi")]
 fn state_code(var: StateVar) -> u32 {
     match var {
         StateVar::Displacement => EFT_FIELD_STATE_DISPLACEMENT,
@@ -50,6 +55,7 @@ fn state_code(var: StateVar) -> u32 {
 }
 
 /// A core error as a status and its details.
+#[cfg(feature = "c-abi")]
 pub(crate) fn core_error(e: Error) -> EftError {
     match e {
         Error::Invalid {
@@ -90,6 +96,7 @@ pub(crate) fn core_error(e: Error) -> EftError {
 }
 
 /// The code of a trip's limit.
+#[cfg(feature = "c-abi")]
 pub(crate) fn limit_code(limit: Limit) -> u32 {
     match limit {
         Limit::Force => EFT_LIMIT_FORCE,
@@ -541,6 +548,7 @@ impl Default for EftControllerParams {
 /// # Safety
 /// `r.samples` is NULL or points to `r.len` readable doubles that stay unchanged while the
 /// returned record is used.
+#[cfg(feature = "c-abi")]
 pub(crate) unsafe fn record<'a>(r: &EftRecord) -> Option<eft_core::Record<'a>> {
     if !(r.dt.is_finite() && r.dt > 0.0) {
         return None;

@@ -22,21 +22,35 @@
 #![deny(missing_docs)]
 #![deny(unsafe_op_in_unsafe_fn)]
 
+// The C functions, and the objects only they reach, exist with the `c-abi` feature (on by
+// default): a Rust crate that wants the structs and their conversions alone (eft-fmu)
+// turns it off, so its own shared library does not export this library's `eft_*`
+// symbols (a `#[no_mangle]` item of any crate linked into a cdylib is exported by it).
+#[cfg(feature = "c-abi")]
 mod controller;
 mod convert;
+#[cfg(feature = "c-abi")]
 mod sim;
 mod types;
 
+#[cfg(feature = "c-abi")]
 pub use controller::*;
 pub use convert::Code;
+#[cfg(feature = "c-abi")]
 pub use sim::*;
 pub use types::*;
 
+#[cfg(feature = "c-abi")]
 use std::panic::{AssertUnwindSafe, catch_unwind};
+
+/// Whether this build has the `eft_*` C functions (the `c-abi` feature): a crate that turns
+/// it off, as eft-fmu does, can check that cargo did not unify it back on.
+pub const EXPORTS_C_FUNCTIONS: bool = cfg!(feature = "c-abi");
 
 /// Run an ABI body, turning a panic into [`EFT_ERR_PANIC`] instead of letting it reach the
 /// `extern "C"` boundary (where Rust aborts the process). The core's step path is written
 /// not to panic; this is the guarantee that holds even if it did.
+#[cfg(feature = "c-abi")]
 pub(crate) fn guard(body: impl FnOnce() -> EftStatus) -> EftStatus {
     catch_unwind(AssertUnwindSafe(body)).unwrap_or(EFT_ERR_PANIC)
 }
@@ -46,6 +60,7 @@ pub(crate) fn guard(body: impl FnOnce() -> EftStatus) -> EftStatus {
 ///
 /// # Safety
 /// `out` is NULL or valid for writing one `EftError`.
+#[cfg(feature = "c-abi")]
 pub(crate) unsafe fn report(out: *mut EftError, error: EftError) -> EftStatus {
     if !out.is_null() {
         // SAFETY: non-null, and the caller guarantees it is valid for writes.
@@ -55,6 +70,7 @@ pub(crate) unsafe fn report(out: *mut EftError, error: EftError) -> EftStatus {
 }
 
 /// Whether `mem` can hold a `T`: not NULL, aligned for `T`, and `size` bytes at least.
+#[cfg(feature = "c-abi")]
 pub(crate) fn fits<T>(mem: *mut core::ffi::c_void, size: usize) -> Result<(), EftError> {
     if mem.is_null() {
         return Err(EftError::status(EFT_ERR_NULL));
@@ -70,6 +86,7 @@ pub(crate) fn fits<T>(mem: *mut core::ffi::c_void, size: usize) -> Result<(), Ef
 
 /// The ABI version this library implements: [`EFT_ABI_VERSION`]. A C program compares it
 /// with the header's `EFT_ABI_VERSION` at start, to catch a header and library that differ.
+#[cfg(feature = "c-abi")]
 #[unsafe(no_mangle)]
 pub extern "C" fn eft_abi_version() -> u32 {
     EFT_ABI_VERSION
@@ -77,6 +94,7 @@ pub extern "C" fn eft_abi_version() -> u32 {
 
 /// The name of a status code, as a static NUL-terminated string ("unknown status" for a
 /// code this library does not define). Never NULL; real-time safe.
+#[cfg(feature = "c-abi")]
 #[unsafe(no_mangle)]
 pub extern "C" fn eft_status_name(status: EftStatus) -> *const core::ffi::c_char {
     types::status_name(status).as_ptr()
@@ -84,6 +102,7 @@ pub extern "C" fn eft_status_name(status: EftStatus) -> *const core::ffi::c_char
 
 /// The name of an `EFT_FIELD_*` code (as in `EftError.field`), as a static NUL-terminated
 /// string ("unknown field" for a code this library does not define). Never NULL.
+#[cfg(feature = "c-abi")]
 #[unsafe(no_mangle)]
 pub extern "C" fn eft_field_name(field: u32) -> *const core::ffi::c_char {
     types::field_name(field).as_ptr()
@@ -96,6 +115,7 @@ pub extern "C" fn eft_field_name(field: u32) -> *const core::ffi::c_char {
 /// # Safety
 /// `record` is NULL or points to an `EftRecord` whose `samples` holds `len` doubles;
 /// `ag` is NULL or valid for writing one double.
+#[cfg(feature = "c-abi")]
 #[unsafe(no_mangle)]
 pub unsafe extern "C" fn eft_record_at(
     record: *const EftRecord,

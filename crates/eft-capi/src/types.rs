@@ -213,6 +213,7 @@ pub struct EftError {
 
 impl EftError {
     /// `status` with nothing to name.
+    #[cfg(feature = "c-abi")]
     pub(crate) fn status(status: EftStatus) -> Self {
         EftError {
             status,
@@ -232,6 +233,7 @@ impl EftError {
     }
 
     /// A memory argument that is too small or misaligned: `needed` bytes.
+    #[cfg(feature = "c-abi")]
     pub(crate) fn memory(needed: f64) -> Self {
         Self::named(EFT_ERR_MEMORY, EFT_FIELD_MEMORY, 0, needed)
     }

@@ -278,3 +278,79 @@ fn instantiate_refuses_a_wrong_guid_model_exchange_and_a_missing_file() {
     }
     let _ = std::fs::remove_dir_all(dir);
 }
+
+/// `libeft_fmu.so` exports the FMI functions and none of eft-capi's `eft_*` ones: eft-fmu
+/// links eft-capi without its `c-abi` feature. A build that also selects eft-capi (`cargo
+/// test --workspace`, or `-p eft-capi -p eft-fmu`) unifies that feature back on; the test
+/// then checks that the symbols are there instead, which shows it reads the right file and
+/// that the feature is what gates them. The shipped build, `cargo build --release -p
+/// eft-cli -p eft-fmu`, selects eft-fmu without eft-capi.
+#[cfg(target_os = "linux")]
+#[test]
+fn the_library_exports_fmi2_and_eft_symbols_only_with_the_c_abi_feature() {
+    // Cargo builds the library's crate types in one compiler run, so the shared library
+    // beside this test in `deps` is the code under test (`target/*/libeft_fmu.so` is only
+    // refreshed by `cargo build`).
+    let exe = std::env::current_exe().expect("the test's path");
+    let lib = exe.parent().expect("deps directory").join("libeft_fmu.so");
+    let elf = std::fs::read(&lib).unwrap_or_else(|e| panic!("{}: {e}", lib.display()));
+    let names = exported_symbols(&elf);
+    for fmi in [
+        "fmi2Instantiate",
+        "fmi2DoStep",
+        "fmi2GetReal",
+        "fmi2FreeInstance",
+    ] {
+        assert!(names.iter().any(|n| n == fmi), "{fmi} not exported");
+    }
+    let eft: Vec<&String> = names.iter().filter(|n| n.starts_with("eft_")).collect();
+    if eft::EXPORTS_C_FUNCTIONS {
+        assert!(
+            eft.iter().any(|n| *n == "eft_controller_update"),
+            "eft-capi has its c-abi feature, yet {} does not export its functions",
+            lib.display()
+        );
+    } else {
+        assert!(eft.is_empty(), "{} exports {eft:?}", lib.display());
+    }
+}
+
+/// The names an ELF64 little-endian shared library exports: its dynamic symbols that are
+/// defined, global or weak, and of default visibility (what `nm -D --defined-only` lists,
+/// without depending on binutils being installed).
+#[cfg(target_os = "linux")]
+fn exported_symbols(elf: &[u8]) -> Vec<String> {
+    let u16_at = |o: usize| u16::from_le_bytes([elf[o], elf[o + 1]]) as usize;
+    let u32_at = |o: usize| u32::from_le_bytes(elf[o..o + 4].try_into().unwrap()) as usize;
+    let u64_at = |o: usize| u64::from_le_bytes(elf[o..o + 8].try_into().unwrap()) as usize;
+    assert!(
+        elf.starts_with(b"\x7fELF") && elf[4] == 2 && elf[5] == 1,
+        "not ELF64 LE"
+    );
+    let (shoff, shentsize, shnum) = (u64_at(0x28), u16_at(0x3a), u16_at(0x3c));
+    let section = |i: usize| shoff + i * shentsize;
+    const SHT_DYNSYM: usize = 11;
+    let dynsym = (0..shnum)
+        .map(section)
+        .find(|&h| u32_at(h + 4) == SHT_DYNSYM)
+        .expect("a .dynsym section");
+    let (offset, size, entsize) = (
+        u64_at(dynsym + 24),
+        u64_at(dynsym + 32),
+        u64_at(dynsym + 56),
+    );
+    let strtab = u64_at(section(u32_at(dynsym + 40)) + 24);
+    (offset..offset + size)
+        .step_by(entsize)
+        .filter(|&s| {
+            let (info, other, shndx) = (elf[s + 4], elf[s + 5], u16_at(s + 6));
+            // Binding global (1) or weak (2), visibility default (0), not undefined (0).
+            matches!(info >> 4, 1 | 2) && other & 3 == 0 && shndx != 0
+        })
+        .map(|s| {
+            let name = &elf[strtab + u32_at(s)..];
+            let end = name.iter().position(|&b| b == 0).expect("NUL-terminated");
+            String::from_utf8_lossy(&name[..end]).into_owned()
+        })
+        .collect()
+}

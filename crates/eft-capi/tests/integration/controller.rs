@@ -338,6 +338,85 @@ fn a_non_finite_input_is_refused_and_writes_nothing() {
     );
 }
 
+/// The input's field `index` (the order of `EFT_FIELD_CONTROLLER_INPUT`).
+fn field_mut(i: &mut EftControllerInput, index: usize) -> &mut f64 {
+    match index {
+        0 => &mut i.force_cmd,
+        1 => &mut i.force_cmd_rate,
+        2 => &mut i.expected_velocity,
+        3 => &mut i.expected_acceleration,
+        4 => &mut i.force,
+        5 => &mut i.displacement,
+        6 => &mut i.velocity,
+        7 => &mut i.acceleration,
+        8 => &mut i.window_force_cmd[0],
+        9 => &mut i.window_force_cmd[1],
+        10 => &mut i.window_expected_velocity,
+        _ => unreachable!("eleven fields"),
+    }
+}
+
+/// The check is one test of the inputs' sum: every field, NaN and either infinity, must
+/// still be found (and its index named), and finite values whose sum overflows must not be
+/// refused.
+#[test]
+fn every_non_finite_field_is_refused_and_an_overflowing_sum_is_not() {
+    let mut mem = Memory::new();
+    let (_, ctrl, _) = init(&mut mem, &default_params());
+    let good = inputs(1)[0];
+    assert_eq!(good.first_non_finite(), None);
+    for index in 0..11 {
+        for bad in [f64::NAN, f64::INFINITY, f64::NEG_INFINITY] {
+            let mut input = good;
+            *field_mut(&mut input, index) = bad;
+            assert_eq!(
+                input.first_non_finite(),
+                Some(index),
+                "field {index} = {bad}"
+            );
+            let sentinel = EftControllerOutput {
+                drive_volts: 7.0,
+                ..EftControllerOutput::default()
+            };
+            let (mut out, mut vc, mut vvfc) = (sentinel, 7.0, 7.0);
+            // SAFETY: an initialised controller and valid pointers.
+            unsafe {
+                assert_eq!(
+                    eft_controller_update(ctrl, &input, &mut out),
+                    EFT_ERR_BAD_INPUT
+                );
+                assert_eq!(
+                    eft_controller_reference(ctrl, &input, &mut vc, &mut vvfc),
+                    EFT_ERR_BAD_INPUT
+                );
+            }
+            assert_eq!(
+                (out, vc, vvfc),
+                (sentinel, 7.0, 7.0),
+                "field {index} = {bad}"
+            );
+        }
+    }
+    // All eleven at the largest double: the sum overflows, the values are finite.
+    let mut huge = good;
+    for index in 0..11 {
+        *field_mut(&mut huge, index) = if index % 2 == 0 { f64::MAX } else { -f64::MAX };
+    }
+    let mut same_sign = huge;
+    for index in 0..11 {
+        *field_mut(&mut same_sign, index) = f64::MAX;
+    }
+    for input in [huge, same_sign] {
+        assert_eq!(input.first_non_finite(), None);
+        let mut out = EftControllerOutput::default();
+        // SAFETY: as above.
+        assert_eq!(
+            unsafe { eft_controller_update(ctrl, &input, &mut out) },
+            EFT_OK
+        );
+    }
+}
+
 #[test]
 fn mixed_timing_reference_and_force_loop_add_up_to_update() {
     let mut mem = Memory::new();
