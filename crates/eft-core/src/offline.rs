@@ -71,31 +71,86 @@ pub struct ExpectedStepper<'a, const N: usize> {
     k: usize,
     /// Every story linear: [`ExpectedStepper::next_sample`] skips the story laws.
     linear: bool,
-    /// A single linear story: its RK4 substep as the linear map it is.
-    sdof: Option<SubstepMap>,
+    /// A single linear story with at most [`PERIOD_MAP_SUBSTEPS`] substeps: its period
+    /// of RK4 substeps as the linear map it is.
+    sdof: Option<PeriodMap>,
+}
+
+/// Most substeps a [`PeriodMap`] composes (the default is 4); more take the substeps one
+/// by one.
+pub const PERIOD_MAP_SUBSTEPS: usize = 16;
+
+/// A single linear story's whole output interval of `substeps` RK4 substeps, under the
+/// ground acceleration linear between the substeps' ends `g_0 .. g_S`, composed into the
+/// linear map it is: `(x, v) -> a (x, v) + sum_j c_j g_j`. The same RK4 as the substeps
+/// one by one, to rounding, for 4 + 2 (S + 1) multiply-adds instead of 8 S, and only its
+/// first four are on the chain from one period to the next.
+#[derive(Clone, Copy, Debug)]
+struct PeriodMap {
+    a: [[f64; 2]; 2],
+    c: [[f64; 2]; PERIOD_MAP_SUBSTEPS + 1],
+    substeps: usize,
+}
+
+impl PeriodMap {
+    /// The composition of `substeps` (at most [`PERIOD_MAP_SUBSTEPS`]) steps of `map`.
+    fn compose(map: &SubstepMap, substeps: usize) -> Self {
+        let phi = &map.phi;
+        let times = |m: [f64; 2]| {
+            [
+                phi[0][0] * m[0] + phi[0][1] * m[1],
+                phi[1][0] * m[0] + phi[1][1] * m[1],
+            ]
+        };
+        let mut pm = PeriodMap {
+            a: [[1.0, 0.0], [0.0, 1.0]],
+            c: [[0.0; 2]; PERIOD_MAP_SUBSTEPS + 1],
+            substeps,
+        };
+        // y_{j+1} = phi y_j + p g_j + q g_{j+1}: every term so far is carried through phi.
+        for j in 0..substeps {
+            let [c0, c1] = [
+                times([pm.a[0][0], pm.a[1][0]]),
+                times([pm.a[0][1], pm.a[1][1]]),
+            ];
+            pm.a = [[c0[0], c1[0]], [c0[1], c1[1]]];
+            for c in &mut pm.c[..=j] {
+                *c = times(*c);
+            }
+            for i in 0..2 {
+                pm.c[j][i] += map.p[i];
+                pm.c[j + 1][i] += map.q[i];
+            }
+        }
+        pm
+    }
+
+    /// `(x, v)` one interval on from `y`, under `g[..=substeps]`.
+    #[inline(always)]
+    fn apply(&self, y: [f64; 2], g: &[f64; PERIOD_MAP_SUBSTEPS + 1]) -> [f64; 2] {
+        let (mut f0, mut f1) = (0.0, 0.0);
+        for (c, g) in self.c[..=self.substeps].iter().zip(g) {
+            f0 += c[0] * g;
+            f1 += c[1] * g;
+        }
+        let a = &self.a;
+        [
+            a[0][0] * y[0] + a[0][1] * y[1] + f0,
+            a[1][0] * y[0] + a[1][1] * y[1] + f1,
+        ]
+    }
 }
 
 /// RK4's substep of one linear story (mass) under a ground acceleration linear over the
 /// substep, `g0` at its start and `g1` at its end, is linear in the state and the two:
 /// `(x, v) -> phi (x, v) + p g0 + q g1`. Built by stepping the unit states and inputs
-/// through [`ExpectedStepper`]'s own RK4 substep, it is that substep to rounding, for 8
-/// multiply-adds instead of four derivatives and two record lookups.
+/// through [`ExpectedStepper`]'s own RK4 substep, it is that substep to rounding; a
+/// [`PeriodMap`] composes it over the interval.
 #[derive(Clone, Copy, Debug)]
 struct SubstepMap {
     phi: [[f64; 2]; 2],
     p: [f64; 2],
     q: [f64; 2],
-}
-
-impl SubstepMap {
-    #[inline(always)]
-    fn apply(&self, y: [f64; 2], g0: f64, g1: f64) -> [f64; 2] {
-        let m = &self.phi;
-        [
-            m[0][0] * y[0] + m[0][1] * y[1] + self.p[0] * g0 + self.q[0] * g1,
-            m[1][0] * y[0] + m[1][1] * y[1] + self.p[1] * g0 + self.q[1] * g1,
-        ]
-    }
 }
 
 impl<'a, const N: usize> ExpectedStepper<'a, N> {
@@ -130,8 +185,9 @@ impl<'a, const N: usize> ExpectedStepper<'a, N> {
             linear: structure.is_linear(),
             sdof: None,
         };
-        if N == 1 && stepper.linear {
-            stepper.sdof = Some(stepper.substep_map(dt / substeps as f64));
+        if N == 1 && stepper.linear && substeps <= PERIOD_MAP_SUBSTEPS {
+            let map = stepper.substep_map(dt / substeps as f64);
+            stepper.sdof = Some(PeriodMap::compose(&map, substeps));
         }
         Ok(stepper)
     }
@@ -187,7 +243,7 @@ impl<'a, const N: usize> ExpectedStepper<'a, N> {
     /// [`next_sample`](Self::next_sample) for linear (`LINEAR`) or hysteretic stories. The
     /// linear case is the same arithmetic on the same values: a linear story's force is
     /// `k u` either way, its state z stays 0 (its rate and projection are 0), so only the
-    /// work on z is left out. A single linear story steps by its [`SubstepMap`] instead.
+    /// work on z is left out. A single linear story steps by its [`PeriodMap`] instead.
     #[inline(always)]
     fn advance<const LINEAR: bool>(&mut self) -> ([f64; N], [f64; N], [f64; N]) {
         let (record, dt, substeps) = (self.record, self.dt, self.substeps);
@@ -199,14 +255,13 @@ impl<'a, const N: usize> ExpectedStepper<'a, N> {
         let mut dzo = [0.0; N];
         let g_t = record.at(t);
         self.deriv::<LINEAR>(&x, &v, &z, g_t, &mut ao, &mut dzo);
-        if let (true, Some(map)) = (LINEAR, self.sdof) {
-            let mut y = [x[0], v[0]];
-            let mut g0 = g_t;
-            for j in 0..substeps {
-                let g1 = record.at(t + (j + 1) as f64 * h);
-                y = map.apply(y, g0, g1);
-                g0 = g1;
+        if let (true, Some(map)) = (LINEAR, &self.sdof) {
+            let mut g = [0.0; PERIOD_MAP_SUBSTEPS + 1];
+            g[0] = g_t;
+            for (j, g) in g[1..=substeps].iter_mut().enumerate() {
+                *g = record.at(t + (j + 1) as f64 * h);
             }
+            let y = map.apply([x[0], v[0]], &g);
             (x[0], v[0]) = (y[0], y[1]);
         } else {
             for j in 0..substeps {
