@@ -96,18 +96,8 @@ impl<T> Signal<'_, T> {
         if u.is_nan() || u < 0.0 {
             return None;
         }
-        // Below 2^63 (any record) through i64: the same truncation and the same
-        // conversion back as through usize, each one instruction instead of the unsigned
-        // sequences (this runs several times a controller period). Far beyond the end the
-        // saturating cast reads as zero.
-        const I64_RANGE: f64 = 9_223_372_036_854_775_808.0;
-        if u < I64_RANGE {
-            let k = u as i64;
-            Some((k as usize, u - k as f64))
-        } else {
-            let k = u as usize;
-            Some((k, u - k as f64))
-        }
+        let k = u as usize; // saturating cast: far beyond the end reads as zero
+        Some((k, u - k as f64))
     }
 }
 
@@ -127,12 +117,8 @@ impl Record<'_> {
     pub fn at(&self, t: f64) -> f64 {
         match self.locate(t) {
             Some((k, frac)) => {
-                // Both samples with one bounds check; at and after the last, zeros.
-                let (a, b) = match self.samples.get(k..k.saturating_add(2)) {
-                    Some(&[a, b]) => (a, b),
-                    _ => (self.get(k), self.get(k.saturating_add(1))),
-                };
-                a + frac * (b - a)
+                let a = self.get(k);
+                a + frac * (self.get(k + 1) - a)
             }
             None => 0.0,
         }
@@ -142,7 +128,7 @@ impl Record<'_> {
     #[inline]
     pub fn slope(&self, t: f64) -> f64 {
         match self.locate(t) {
-            Some((k, _)) => (self.get(k.saturating_add(1)) - self.get(k)) / self.dt,
+            Some((k, _)) => (self.get(k + 1) - self.get(k)) / self.dt,
             None => 0.0,
         }
     }
@@ -165,11 +151,7 @@ impl<const N: usize> Signal<'_, [f64; N]> {
         let mut out = [0.0; N];
         if let Some((k, frac)) = self.locate(t) {
             let a = self.samples.get(k).copied().unwrap_or([0.0; N]);
-            let b = self
-                .samples
-                .get(k.saturating_add(1))
-                .copied()
-                .unwrap_or([0.0; N]);
+            let b = self.samples.get(k + 1).copied().unwrap_or([0.0; N]);
             for ((o, ai), bi) in out.iter_mut().zip(a.iter()).zip(b.iter()) {
                 *o = ai + frac * (bi - ai);
             }
