@@ -153,8 +153,9 @@ fn best_lag(scan: impl Iterator<Item = (i64, f64)>) -> i64 {
 
 /// `(lag, correlation)` for every lag in `-max_lag..=max_lag`, by FFTs of blocks
 /// (overlap-add): each block of [`correlation_block`] target samples is correlated with
-/// the measured samples it can meet at those lags, through one FFT long enough that the
-/// circular wrap stays out of them, and the blocks' correlations are added.
+/// the measured samples it can meet at those lags, in a transform long enough that the
+/// circular wrap stays out of them. The blocks' cross spectra are added and transformed
+/// back once (the inverse transform is linear), so a block costs one FFT.
 ///
 /// Blocks instead of one transform of the whole signal: the memory is one block's
 /// whatever the record's length (a 32-minute record at 4096 Hz needed two buffers of 2^23
@@ -165,49 +166,58 @@ fn best_lag(scan: impl Iterator<Item = (i64, f64)>) -> i64 {
 /// it returns does not depend on it.
 fn fft_correlation(m: &[f64], t: &[f64], max_lag: usize) -> Vec<(i64, f64)> {
     use rustfft::num_complex::Complex64;
+    use std::cell::RefCell;
+    thread_local! {
+        /// The cross spectra's sum, kept between calls like [`with_buffers`]' buffers.
+        static SUM: RefCell<Vec<Complex64>> = const { RefCell::new(Vec::new()) };
+    }
+    let zero = Complex64::new(0.0, 0.0);
     let (n, span) = (m.len().min(t.len()), 2 * max_lag);
     let (len, block) = correlation_block(max_lag);
     let fft = plan(len);
-    let mut sums = vec![0.0; span + 1];
-    with_buffers(len, fft.get_inplace_scratch_len(), |z, scratch| {
+    let mut sum = SUM.take();
+    sum.clear();
+    sum.resize(len, zero);
+    let correlation = with_buffers(len, fft.get_inplace_scratch_len(), |z, scratch| {
         for start in (0..n).step_by(block) {
             // z_j = m[start - max_lag + j] + i t[start + j]: the measured samples from
             // max_lag before the block to max_lag after it, the block's target samples.
-            for (j, zj) in z.iter_mut().enumerate() {
-                let mi = (start + j).checked_sub(max_lag).filter(|&i| i < n);
-                let ti = start + j;
-                *zj = Complex64::new(
-                    mi.map_or(0.0, |i| m[i]),
-                    if j < block && ti < n { t[ti] } else { 0.0 },
-                );
+            z.fill(zero);
+            let m_from = start.saturating_sub(max_lag);
+            let m_to = (start + block + max_lag).min(n);
+            let skip = m_from + max_lag - start;
+            for (zj, &v) in z[skip..].iter_mut().zip(&m[m_from..m_to]) {
+                zj.re = v;
+            }
+            for (zj, &v) in z.iter_mut().zip(&t[start..(start + block).min(n)]) {
+                zj.im = v;
             }
             fft.process_with_scratch(z, scratch);
             // M_k = (Z_k + conj Z_{len-k}) / 2 and T_k = (Z_k - conj Z_{len-k}) / 2i; the
-            // cross spectrum M_k conj(T_k) is formed for k and len - k together (both
-            // read before either is overwritten) and conjugated for the inverse below.
+            // cross spectrum M_k conj(T_k), conjugated for the inverse below, is added for
+            // k and len - k together.
             let cross = |zk: Complex64, zn: Complex64| {
                 let mk = (zk + zn.conj()) * 0.5;
                 let tk = (zk - zn.conj()) * Complex64::new(0.0, -0.5);
                 (mk * tk.conj()).conj()
             };
-            for k in 0..=len / 2 {
-                let j = (len - k) % len;
-                let (zk, zj) = (z[k], z[j]);
-                z[k] = cross(zk, zj);
-                z[j] = cross(zj, zk);
-            }
-            fft.process_with_scratch(z, scratch);
-            // Shift s of the measured segment is lag s - max_lag; conj(fft(conj P)) / len
-            // has the real part of fft(conj P) / len.
-            for (s, sum) in sums.iter_mut().enumerate() {
-                *sum += z[s].re;
+            for k in 0..len {
+                sum[k] += cross(z[k], z[(len - k) % len]);
             }
         }
+        z.copy_from_slice(&sum);
+        fft.process_with_scratch(z, scratch);
+        // Shift s of the measured segment is lag s - max_lag; conj(fft(conj P)) / len
+        // has the real part of fft(conj P) / len.
+        let scale = 1.0 / len as f64;
+        (0..=span)
+            .map(|s| (s as i64 - max_lag as i64, z[s].re * scale))
+            .collect()
     });
-    let scale = 1.0 / len as f64;
-    (0..=span)
-        .map(|s| (s as i64 - max_lag as i64, sums[s] * scale))
-        .collect()
+    if crate::stack::keep_for_reuse(16 * sum.capacity()) {
+        SUM.set(sum);
+    }
+    correlation
 }
 
 /// The FFT length and the block of target samples [`fft_correlation`] uses for lags up to
@@ -256,7 +266,7 @@ fn plan(len: usize) -> std::sync::Arc<dyn rustfft::Fft<f64>> {
 }
 
 /// Run `f` on this thread's FFT buffer of `len` points and scratch of `scratch` points,
-/// kept between calls so a batch worker allocates them once.
+/// kept between calls (up to `crate::stack::REUSE_BYTES`) so a worker allocates them once.
 fn with_buffers<T>(
     len: usize,
     scratch: usize,
@@ -278,7 +288,11 @@ fn with_buffers<T>(
         };
         z.resize(len, Complex64::new(0.0, 0.0));
         s.resize(scratch, Complex64::new(0.0, 0.0));
-        f(&mut z[..len], &mut s[..scratch])
+        let out = f(&mut z[..len], &mut s[..scratch]);
+        if !crate::stack::keep_for_reuse(16 * (z.capacity() + s.capacity())) {
+            (*z, *s) = (Vec::new(), Vec::new());
+        }
+        out
     })
 }
 

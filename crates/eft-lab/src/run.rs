@@ -839,7 +839,15 @@ pub(crate) fn summary_run_with<const N: usize, S: eft_core::PropagatorStore<N>>(
             actuator_summary(&cfg, i, &t, dt, done.fn_hz)
         })
         .collect();
-    BUFFERS.set(sink.tracked);
+    let bytes: usize = sink
+        .tracked
+        .iter()
+        .flatten()
+        .map(|v| 8 * v.capacity())
+        .sum();
+    if crate::stack::keep_for_reuse(bytes) {
+        BUFFERS.set(sink.tracked);
+    }
     Ok(summary_from(
         config, variant, steps, dt, &cfg, &done, actuators,
     ))

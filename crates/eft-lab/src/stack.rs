@@ -8,8 +8,8 @@
 //! 4 MiB). That is more than the 512 KiB of a
 //! secondary thread on macOS and leaves no margin on a 2 MiB rayon worker, so every entry
 //! point that builds a simulation runs on a thread of [`SIMULATION_STACK`] bytes: the pools
-//! eft-lab creates get it from [`pool`], any other caller's work moves to a scoped thread
-//! of that size ([`on_simulation_stack`]).
+//! eft-lab creates get it from [`pool`], any other caller's work moves to the process's
+//! pool of such threads ([`on_simulation_stack`]).
 
 use std::cell::Cell;
 
@@ -33,11 +33,32 @@ pub fn on_simulation_stack<T: Send>(
     if DEEP.get() {
         return f();
     }
-    std::thread::scope(|scope| {
-        spawn_scoped(scope, "eft-simulation", f)?
-            .join()
-            .unwrap_or_else(|panic| std::panic::resume_unwind(panic))
-    })
+    // The same few threads for every call, not a new one each: the buffers a run keeps for
+    // the next (its tracked signals, the metrics' FFT buffers) are per thread, and a
+    // fresh thread's first touch of them was a sixth of a 1024 Hz El Centro run in page
+    // faults (`perf`, benches/README.md).
+    simulation_pool()?.install(f)
+}
+
+/// The process's pool of simulation threads, one per core, started on first use.
+fn simulation_pool() -> Result<&'static rayon::ThreadPool, LabError> {
+    static POOL: std::sync::OnceLock<rayon::ThreadPool> = std::sync::OnceLock::new();
+    if let Some(p) = POOL.get() {
+        return Ok(p);
+    }
+    let p = pool(0)?;
+    // Another thread may have set it meanwhile; its pool is as good, this one is dropped.
+    Ok(POOL.get_or_init(|| p))
+}
+
+/// Most bytes a simulation thread keeps between runs in buffers it reuses (64 MiB: the
+/// tracked signals of about 8 minutes at 4096 Hz): a longer run's are freed, so a session
+/// does not hold a long run's memory after it.
+pub const REUSE_BYTES: usize = 64 << 20;
+
+/// Whether buffers of `bytes` in all are kept for the next run ([`REUSE_BYTES`]).
+pub fn keep_for_reuse(bytes: usize) -> bool {
+    bytes <= REUSE_BYTES
 }
 
 /// Start `f` on a thread of `scope` named `name` with [`SIMULATION_STACK`] (the
