@@ -40,6 +40,19 @@ pub fn on_simulation_stack<T: Send>(
     simulation_pool()?.install(f)
 }
 
+/// Run `f` on a new thread of [`SIMULATION_STACK`] that ends with it: for work that
+/// changes its own thread (the paced real-time loop puts it under SCHED_FIFO), which must
+/// not leave that on a pooled thread the next run would share.
+pub fn on_own_simulation_thread<T: Send>(
+    f: impl FnOnce() -> Result<T, LabError> + Send,
+) -> Result<T, LabError> {
+    std::thread::scope(|scope| {
+        spawn_scoped(scope, "eft-simulation", f)?
+            .join()
+            .unwrap_or_else(|panic| std::panic::resume_unwind(panic))
+    })
+}
+
 /// The process's pool of simulation threads, one per core, started on first use.
 fn simulation_pool() -> Result<&'static rayon::ThreadPool, LabError> {
     static POOL: std::sync::OnceLock<rayon::ThreadPool> = std::sync::OnceLock::new();

@@ -214,7 +214,9 @@ pub fn run(record: &Record, config: &LabConfig, options: &RtOptions) -> Result<R
         ));
     }
     let periods = periods_of(config, options)?;
-    match options.mode {
+    // On a thread of its own (the loop turns it SCHED_FIFO), where the dispatch below
+    // then runs inline.
+    eft_lab::stack::on_own_simulation_thread(|| match options.mode {
         Mode::Simulation => simulate(record, config, options, periods),
         Mode::ControllerOnly => {
             eft_lab::with_masses!(
@@ -222,7 +224,7 @@ pub fn run(record: &Record, config: &LabConfig, options: &RtOptions) -> Result<R
                 controller_only(record, config, options, periods)
             )
         }
-    }
+    })
 }
 
 /// The periods `options` pace at the configured rate, or the field that is wrong.
