@@ -201,8 +201,9 @@ fn fft_correlation(m: &[f64], t: &[f64], max_lag: usize) -> Vec<(i64, f64)> {
                 let tk = (zk - zn.conj()) * Complex64::new(0.0, -0.5);
                 (mk * tk.conj()).conj()
             };
-            for k in 0..len {
-                sum[k] += cross(z[k], z[(len - k) % len]);
+            sum[0] += cross(z[0], z[0]);
+            for k in 1..len {
+                sum[k] += cross(z[k], z[len - k]);
             }
         }
         z.copy_from_slice(&sum);
@@ -303,9 +304,9 @@ fn with_buffers<T>(
 /// length: bins `f_k = k / (L dt)`, a sampling of the same spectrum at most twice as
 /// fine as the unpadded DFT's, by radix-2 transforms whatever the length (a record of
 /// 127,714 periods, 2 x a prime, needed Bluestein's algorithm: three transforms of 2^18
-/// points and their memory). Each signal is one real FFT of `L` points, done as a complex
-/// FFT of `L/2`, so the memory is `8 L` bytes (and as much scratch), from [`plan`]'s scalar
-/// planner.
+/// points and their memory). Only the band's bins are formed, from transforms of at most
+/// [`BAND_FFT_POINTS`] points ([`band_spectra`]), so the cost per sample and the memory do
+/// not grow with the record.
 pub fn band_amplitude_ratio(
     measured: &[f64],
     target: &[f64],
@@ -322,35 +323,54 @@ pub fn band_amplitude_ratio(
     let (k0, k1) = ((f_lo / df).ceil() as usize, (f_hi / df).floor() as usize);
     let lo = k0.max(1);
     let hi = k1.max(lo).min(len / 2);
-    let em = band_energy(&measured[..n], len, lo, hi);
-    let et = band_energy(&target[..n], len, lo, hi);
+    let (em, et) = band_spectra(&measured[..n], &target[..n], len, lo, hi);
     if et > 0.0 { (em / et).sqrt() } else { f64::NAN }
 }
 
-/// `sum |X_k|^2` over the bins `lo..=hi` (at most `len / 2`) of the DFT of `x` zero-padded
-/// to `len` (even) points: the real FFT from a complex FFT of `z_j = x_2j + i x_2j+1`,
-/// `len / 2` points.
-fn band_energy(x: &[f64], len: usize, lo: usize, hi: usize) -> f64 {
+/// Longest transform [`band_spectra`] takes (2^16 points, 1 MiB): longer records are
+/// split into phases of this length.
+pub const BAND_FFT_POINTS: usize = 1 << 16;
+
+/// `(sum |M_k|^2, sum |T_k|^2)` over the bins `lo..=hi` (at most `len / 2`) of the DFTs of
+/// `m` and `t` zero-padded to `len` points (a power of two).
+///
+/// Polyphase: with `D = len / P` phases of `P = min(len, BAND_FFT_POINTS)` points,
+/// `X_k = sum_r e^{-2 pi i r k / len} Y_r(k mod P)` where `Y_r` is the `P`-point DFT of
+/// the samples `r, r + D, r + 2D, ...`; both signals go through one complex FFT of
+/// `m + i t` per phase. The same sums as one transform of `len` points, to rounding, in
+/// one transform's memory of `P` points and `len log2 P` work.
+fn band_spectra(m: &[f64], t: &[f64], len: usize, lo: usize, hi: usize) -> (f64, f64) {
     use rustfft::num_complex::Complex64;
-    let half = len / 2;
-    let fft = plan(half);
-    let at = |i: usize| x.get(i).copied().unwrap_or(0.0);
-    with_buffers(half, fft.get_inplace_scratch_len(), |z, scratch| {
-        for (j, zj) in z.iter_mut().enumerate() {
-            *zj = Complex64::new(at(2 * j), at(2 * j + 1));
+    let zero = Complex64::new(0.0, 0.0);
+    let points = len.min(BAND_FFT_POINTS);
+    let phases = len / points;
+    let fft = plan(points);
+    let mut xm = vec![zero; hi + 1 - lo];
+    let mut xt = xm.clone();
+    with_buffers(points, fft.get_inplace_scratch_len(), |z, scratch| {
+        for r in 0..phases {
+            for (q, zq) in z.iter_mut().enumerate() {
+                let i = q * phases + r;
+                *zq = Complex64::new(
+                    m.get(i).copied().unwrap_or(0.0),
+                    t.get(i).copied().unwrap_or(0.0),
+                );
+            }
+            fft.process_with_scratch(z, scratch);
+            // For real m and t: M = (Z_j + conj Z_{P-j}) / 2, T = (Z_j - conj Z_{P-j}) / 2i.
+            for (b, k) in (lo..=hi).enumerate() {
+                let j = k % points;
+                let (zj, zn) = (z[j], z[(points - j) % points].conj());
+                // r k < len^2 / 2 stays exact in u64 for any record; reduced mod len
+                // before the angle, so the twiddle is as accurate as sin_cos.
+                let turn = ((r as u64 * k as u64) % len as u64) as f64 / len as f64;
+                let (sin, cos) = (-2.0 * std::f64::consts::PI * turn).sin_cos();
+                let w = Complex64::new(cos, sin);
+                xm[b] += w * ((zj + zn) * 0.5);
+                xt[b] += w * ((zj - zn) * Complex64::new(0.0, -0.5));
+            }
         }
-        fft.process_with_scratch(z, scratch);
-        // With E_k, O_k the transforms of the even and odd samples:
-        // E_k = (Z_k + conj Z_{h-k}) / 2, O_k = (Z_k - conj Z_{h-k}) / 2i and
-        // X_k = E_k + e^{-2 pi i k / len} O_k (Z_h = Z_0).
-        (lo..=hi)
-            .map(|k| {
-                let (zk, zn) = (z[k % half], z[(half - k % half) % half].conj());
-                let even = (zk + zn) * 0.5;
-                let odd = (zk - zn) * Complex64::new(0.0, -0.5);
-                let (s, c) = (-2.0 * std::f64::consts::PI * k as f64 / len as f64).sin_cos();
-                (even + Complex64::new(c, s) * odd).norm_sqr()
-            })
-            .sum()
-    })
+    });
+    let energy = |x: &[Complex64]| x.iter().map(|v| v.norm_sqr()).sum::<f64>();
+    (energy(&xm), energy(&xt))
 }

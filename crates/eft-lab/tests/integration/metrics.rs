@@ -148,3 +148,29 @@ fn the_band_ratio_is_the_ratio_of_the_band_amplitudes() {
         }
     }
 }
+
+#[test]
+fn a_long_record_takes_phases_and_gives_the_band_ratio_of_the_definition() {
+    // 200,000 samples at 1024 Hz pad to 262,144 points: four phases of BAND_FFT_POINTS.
+    // Two tones and a chirp-like sum, against the bins summed directly.
+    assert_eq!(262_144 / eft_lab::metrics::BAND_FFT_POINTS, 4);
+    let (n, dt) = (200_000usize, 1.0 / 1024.0);
+    let tau = std::f64::consts::TAU;
+    let target: Vec<f64> = (0..n)
+        .map(|i| {
+            let t = i as f64 * dt;
+            (tau * 6.0 * t).sin() + 0.5 * (tau * 6.3 * t + 0.4).cos() + 2.0 * (tau * 1.5 * t).sin()
+        })
+        .collect();
+    let measured: Vec<f64> = target
+        .iter()
+        .enumerate()
+        .map(|(i, v)| 0.7 * v + 0.2 * (tau * 5.9 * i as f64 * dt).sin())
+        .collect();
+    let got = band_amplitude_ratio(&measured, &target, dt, 5.8, 6.4);
+    let len = n.next_power_of_two();
+    let df = 1.0 / (len as f64 * dt);
+    let (lo, hi) = ((5.8 / df).ceil() as usize, (6.4 / df).floor() as usize);
+    let want = band_energy(&measured, len, lo, hi) / band_energy(&target, len, lo, hi);
+    assert!((got - want).abs() <= 1e-10 * want, "{got} vs {want}");
+}
