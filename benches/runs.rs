@@ -153,14 +153,7 @@ fn elcentro_comparison_then_mcap(b: Bencher) {
     };
     b.bench_local(|| {
         let outputs = eft_lab::run::run_all(&rec, &variants).unwrap();
-        let runs: Vec<McapRun<'_>> = variants
-            .iter()
-            .zip(&outputs)
-            .map(|(v, output)| McapRun {
-                config: &v.config,
-                output,
-            })
-            .collect();
+        let runs = mcap_runs(&variants, &outputs);
         black_box(
             eft_lab::mcap_out::write(&path, &rec, &runs, &options)
                 .unwrap()
@@ -233,6 +226,21 @@ fn comparison_set() -> (Record, Vec<Variant>, Vec<eft_lab::run::RunOutput>) {
     (rec, variants, outputs)
 }
 
+/// The variants' runs as the MCAP writer takes them.
+fn mcap_runs<'a>(
+    variants: &'a [Variant],
+    outputs: &'a [eft_lab::run::RunOutput],
+) -> Vec<McapRun<'a>> {
+    variants
+        .iter()
+        .zip(outputs)
+        .map(|(v, output)| McapRun {
+            config: &v.config,
+            output,
+        })
+        .collect()
+}
+
 /// The encoding named `label`: `{f32|f64}-{none|lz4|zstdL}[-tT]` (zstd level L, T worker
 /// threads).
 fn encoding(label: &str) -> Encoding {
@@ -267,14 +275,7 @@ fn encoding(label: &str) -> Encoding {
 )]
 fn comparison_mcap_write(b: Bencher, label: &str) {
     let (rec, variants, outputs) = comparison_set();
-    let runs: Vec<McapRun<'_>> = variants
-        .iter()
-        .zip(&outputs)
-        .map(|(v, output)| McapRun {
-            config: &v.config,
-            output,
-        })
-        .collect();
+    let runs = mcap_runs(&variants, &outputs);
     let dir = tempfile::tempdir().unwrap();
     let out = dir.path().join("run.mcap");
     let options = McapOptions {

@@ -153,11 +153,16 @@ fn update_outlined(ctrl: &mut Controller, inp: &ControllerInput) -> eft_core::Co
 
 #[divan::bench(sample_count = 100, sample_size = 10_000)]
 fn controller_update_rust_outlined(b: Bencher) {
+    bench_opaque_update(b, update_outlined);
+}
+
+/// `update` behind a function pointer the optimiser cannot see through, on the record's
+/// inputs period after period.
+fn bench_opaque_update<R>(b: Bencher, update: fn(&mut Controller, &ControllerInput) -> R) {
     let g = ground();
     let config = Config::paper(Valve::gpm90(FlowLaw::Linear), Correction::Linear);
     let mut ctrl: Controller = config.controller(0).expect("controller");
-    let update: fn(&mut Controller, &ControllerInput) -> eft_core::ControllerOutput =
-        black_box(update_outlined);
+    let update = black_box(update);
     let mut k = 0usize;
     b.bench_local(|| {
         let i = controller_input(g, k);
@@ -191,24 +196,7 @@ fn update_checked(
 
 #[divan::bench(sample_count = 100, sample_size = 10_000)]
 fn controller_update_rust_checked(b: Bencher) {
-    let g = ground();
-    let config = Config::paper(Valve::gpm90(FlowLaw::Linear), Correction::Linear);
-    let mut ctrl: Controller = config.controller(0).expect("controller");
-    let update: fn(&mut Controller, &ControllerInput) -> Option<eft_core::ControllerOutput> =
-        black_box(update_checked);
-    let mut k = 0usize;
-    b.bench_local(|| {
-        let i = controller_input(g, k);
-        k += 1;
-        let inp = black_box(ControllerInput {
-            force_cmd: i.force_cmd,
-            force: i.force,
-            velocity: i.velocity,
-            window_force_cmd: i.window_force_cmd,
-            ..ControllerInput::default()
-        });
-        black_box(update(&mut ctrl, &inp))
-    });
+    bench_opaque_update(b, update_checked);
 }
 
 #[divan::bench(sample_count = 100, sample_size = 10_000)]

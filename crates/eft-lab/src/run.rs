@@ -507,6 +507,16 @@ pub fn run_summary(
     crate::dispatch::with_masses!(config.masses(), store summary_run_n(record, config, variant))
 }
 
+/// One controller period as the loop hands it to a [`Sink`]: the sample, the record's
+/// ground acceleration and the true structure's expected displacement and velocity at the
+/// same instant.
+pub(crate) struct Tick<'a, const N: usize> {
+    pub(crate) s: &'a eft_core::Sample<N>,
+    pub(crate) ag: f64,
+    pub(crate) x_exp: &'a [f64; N],
+    pub(crate) v_exp: &'a [f64; N],
+}
+
 /// Where a run's loop puts each sample: every signal ([`Signals`]), what the summary
 /// needs ([`SummarySink`]), or the rows of an MCAP file written during the run
 /// (`crate::run_file`).
@@ -514,16 +524,8 @@ pub(crate) trait Sink<const N: usize> {
     /// Bytes this sink holds per controller period (for [`check_memory`]).
     fn bytes_per_period(&self) -> f64;
 
-    /// Keep sample `s` with the record's ground acceleration `ag` and the true
-    /// structure's expected displacement and velocity at the same instant; an error stops
-    /// the run (a sink whose reader has gone).
-    fn push(
-        &mut self,
-        s: &eft_core::Sample<N>,
-        ag: f64,
-        x_exp: &[f64; N],
-        v_exp: &[f64; N],
-    ) -> Result<(), LabError>;
+    /// Keep one period; an error stops the run (a sink whose reader has gone).
+    fn push(&mut self, t: &Tick<'_, N>) -> Result<(), LabError>;
 
     /// The loop has ended: hand over what is held back.
     fn finish(&mut self) -> Result<(), LabError> {
@@ -538,15 +540,9 @@ impl<const N: usize, A: Sink<N>, B: Sink<N>> Sink<N> for (&mut A, &mut B) {
     }
 
     #[inline]
-    fn push(
-        &mut self,
-        s: &eft_core::Sample<N>,
-        ag: f64,
-        x_exp: &[f64; N],
-        v_exp: &[f64; N],
-    ) -> Result<(), LabError> {
-        self.0.push(s, ag, x_exp, v_exp)?;
-        self.1.push(s, ag, x_exp, v_exp)
+    fn push(&mut self, t: &Tick<'_, N>) -> Result<(), LabError> {
+        self.0.push(t)?;
+        self.1.push(t)
     }
 
     fn finish(&mut self) -> Result<(), LabError> {
@@ -561,13 +557,8 @@ impl<const N: usize> Sink<N> for Signals {
     }
 
     #[inline]
-    fn push(
-        &mut self,
-        s: &eft_core::Sample<N>,
-        ag: f64,
-        x_exp: &[f64; N],
-        v_exp: &[f64; N],
-    ) -> Result<(), LabError> {
+    fn push(&mut self, t: &Tick<'_, N>) -> Result<(), LabError> {
+        let (s, ag, x_exp, v_exp) = (t.s, t.ag, t.x_exp, t.v_exp);
         self.time.push(s.time);
         self.ground_accel.push(ag);
         self.tripped.push(s.tripped);
@@ -636,13 +627,8 @@ impl<const N: usize> Sink<N> for SummarySink {
     }
 
     #[inline]
-    fn push(
-        &mut self,
-        s: &eft_core::Sample<N>,
-        _ag: f64,
-        x_exp: &[f64; N],
-        _v: &[f64; N],
-    ) -> Result<(), LabError> {
+    fn push(&mut self, t: &Tick<'_, N>) -> Result<(), LabError> {
+        let (s, x_exp) = (t.s, t.x_exp);
         // The first tripped sample and every one after it count as after the trip, as
         // `actuator_summaries` cuts at the first tripped sample.
         self.tripped |= s.tripped;
@@ -711,7 +697,12 @@ fn run_loop<const N: usize, S: eft_core::PropagatorStore<N>>(
     for _ in 0..steps {
         let s = sim.step().map_err(LabError::core)?;
         let (x_exp, v_exp, _) = truth.next_sample();
-        sink.push(&s, core_record.at(s.time), &x_exp, &v_exp)?;
+        sink.push(&Tick {
+            s: &s,
+            ag: core_record.at(s.time),
+            x_exp: &x_exp,
+            v_exp: &v_exp,
+        })?;
     }
     sink.finish()?;
     Ok(Looped {
@@ -796,13 +787,7 @@ impl<const N: usize> Sink<N> for NoTap {
     }
 
     #[inline(always)]
-    fn push(
-        &mut self,
-        _: &eft_core::Sample<N>,
-        _: f64,
-        _: &[f64; N],
-        _: &[f64; N],
-    ) -> Result<(), LabError> {
+    fn push(&mut self, _: &Tick<'_, N>) -> Result<(), LabError> {
         Ok(())
     }
 }

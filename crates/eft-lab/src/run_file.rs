@@ -24,7 +24,7 @@ use std::time::{Duration, Instant};
 use crate::error::LabError;
 use crate::mcap_float::nanos;
 use crate::mcap_out::{McapOptions, McapStats, RunFile, RunHead, check_options};
-use crate::run::{RunSummary, Sink, Variant};
+use crate::run::{RunSummary, Sink, Tick, Variant};
 use crate::sample_loop::sample_fields;
 use eft_io::output::AtomicFile;
 use eft_io::record::Record;
@@ -179,13 +179,8 @@ impl<const N: usize> Sink<N> for Rows<'_> {
     }
 
     #[inline]
-    fn push(
-        &mut self,
-        s: &eft_core::Sample<N>,
-        ag: f64,
-        x_exp: &[f64; N],
-        v_exp: &[f64; N],
-    ) -> Result<(), LabError> {
+    fn push(&mut self, t: &Tick<'_, N>) -> Result<(), LabError> {
+        let (s, ag, x_exp, v_exp) = (t.s, t.ag, t.x_exp, t.v_exp);
         let keep = self.k % self.decimate == 0;
         self.k += 1;
         if !keep {

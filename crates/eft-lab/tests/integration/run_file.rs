@@ -11,32 +11,7 @@ use eft_lab::mcap_out::{McapOptions, McapRun, write_into};
 use eft_lab::run::{Variant, comparison_set, run};
 use eft_lab::run_file::{BATCH_ROWS, run_into};
 
-use crate::stream::two_mass_nonlinear;
-
-fn elcentro(to: f64) -> Record {
-    let path = std::path::Path::new(env!("CARGO_MANIFEST_DIR")).join("../../records/elcentro.csv");
-    eft_io::record::read(path, &Default::default())
-        .unwrap()
-        .segment(0.0, to)
-        .unwrap()
-}
-
-/// (topic, sequence, log_time, publish_time, payload) of every message, in file order.
-fn messages(bytes: &[u8]) -> Vec<(String, u32, u64, u64, Vec<u8>)> {
-    mcap::MessageStream::new(bytes)
-        .unwrap()
-        .map(|m| {
-            let m = m.unwrap();
-            (
-                m.channel.topic.clone(),
-                m.sequence,
-                m.log_time,
-                m.publish_time,
-                m.data.to_vec(),
-            )
-        })
-        .collect()
-}
+use crate::stream::{elcentro, messages, two_mass_nonlinear};
 
 fn check_same_as_stored(rec: &Record, variants: &[Variant], options: &McapOptions) {
     let dir = tempfile::tempdir().unwrap();

@@ -8,7 +8,7 @@ use eft_lab::mcap_out::{McapOptions, write_run};
 use eft_lab::run::run;
 use eft_lab::stream::{VARIANT, run_to_mcap};
 
-fn elcentro(to: f64) -> Record {
+pub(crate) fn elcentro(to: f64) -> Record {
     let path = std::path::Path::new(env!("CARGO_MANIFEST_DIR")).join("../../records/elcentro.csv");
     read(path, &ReadOptions::default())
         .unwrap()
@@ -17,7 +17,7 @@ fn elcentro(to: f64) -> Record {
 }
 
 /// (topic, sequence, log_time, publish_time, payload) of every message, in file order.
-fn messages(bytes: &[u8]) -> Vec<(String, u32, u64, u64, Vec<u8>)> {
+pub(crate) fn messages(bytes: &[u8]) -> Vec<(String, u32, u64, u64, Vec<u8>)> {
     mcap::MessageStream::new(bytes)
         .unwrap()
         .map(|m| {
