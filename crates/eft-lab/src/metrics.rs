@@ -194,8 +194,8 @@ fn fft_correlation(m: &[f64], t: &[f64], max_lag: usize) -> Vec<(i64, f64)> {
             }
             fft.process_with_scratch(z, scratch);
             // M_k = (Z_k + conj Z_{len-k}) / 2 and T_k = (Z_k - conj Z_{len-k}) / 2i; the
-            // cross spectrum M_k conj(T_k), conjugated for the inverse below, is added for
-            // k and len - k together.
+            // cross spectrum M_k conj(T_k), conjugated for the inverse below, is added to
+            // the blocks' sum bin by bin.
             let cross = |zk: Complex64, zn: Complex64| {
                 let mk = (zk + zn.conj()) * 0.5;
                 let tk = (zk - zn.conj()) * Complex64::new(0.0, -0.5);
