@@ -590,7 +590,7 @@ type TrackedSignals = [Vec<f64>; 4];
 
 /// What [`run_summary`] keeps: the tracked signals up to a trip, running peaks before and
 /// after it.
-pub(crate) struct SummarySink {
+struct SummarySink {
     tracked: Vec<TrackedSignals>,
     peaks: Vec<Peaks>,
     post: Vec<PostTripPeaks>,
