@@ -170,7 +170,7 @@ def main() -> int:
 
         def generic() -> None:
             with open(path, "rb") as f:
-                for _, _, m in make_reader(f).iter_messages(topics=["/run"]):
+                for _, _, m in make_reader(f).iter_messages(topics=["/runs"]):
                     struct.unpack_from("<15f", m.data, 4)
 
         describe("eft.read_mcap, 10 s run", sample(lambda: eft.read_mcap(path), args.repeat), "ms", 1e3)

@@ -9,10 +9,12 @@ channel's ros2msg schema text (the top-level definition, then each nested one af
 `====` line and `MSG: name`; fixed arrays `Type[N] name` without a length prefix), and
 checks:
 
-* schema `eft/msg/Period`, encoding `ros2msg`, message encoding `cdr`, CDR_LE header
+* schema `eft/msg/Runs`, encoding `ros2msg`, message encoding `cdr`, CDR_LE header
   `00 01 00 00`, payload length 4 + size n, every field `float32` or `float64` (one type
   per file, the `precision` of `eft.output`);
-* the topics are `/{variant}`, one per `eft.config`;
+* the topics are `/runs`, `/runs_2`, ...; each channel's `variants` metadata (a JSON list)
+  names its runs, whose fields (the channel's `fields` metadata) are the schema's top-level
+  fields in that order; every `eft.config` variant is on exactly one topic;
 * `log_time` strictly increases on each topic, `publish_time == log_time`, and (when the
   `eft.output` metadata gives the decimation K) the sequence of the k-th message is k K;
 * every value is finite;
@@ -34,8 +36,8 @@ from collections import defaultdict
 
 from mcap.reader import make_reader
 
-TOPIC_RE = re.compile(r"^/(?P<variant>[^/\s]+)$")
-SCHEMA = "eft/msg/Period"
+TOPIC_RE = re.compile(r"^/runs(_[1-9][0-9]*)?$")
+SCHEMA = "eft/msg/Runs"
 FLOATS = {"float32": ("f", 4, "f32"), "float64": ("d", 8, "f64")}
 ARRAY_RE = re.compile(r"^(?P<type>[\w/]+)\[(?P<n>\d+)\]$")
 
@@ -72,6 +74,9 @@ def flatten(defs, name=None, prefix=""):
         if typ in FLOATS:
             out.append((prefix + field, typ))
             continue
+        if typ in defs:
+            out.extend(flatten(defs, typ, f"{prefix}{field}."))
+            continue
         m = ARRAY_RE.match(typ)
         if not m or m.group("type") not in defs:
             raise ValueError(f"field {field!r} has type {typ!r}: not a float nor a fixed array of a nested definition")
@@ -83,13 +88,15 @@ def flatten(defs, name=None, prefix=""):
 
 
 def parse_fields(text):
-    """(field paths, struct code, value size, precision name) of an eft period schema."""
-    fields = flatten(definitions(text))
+    """(field paths, struct code, value size, precision name, top-level field names) of an
+    eft runs schema."""
+    defs = definitions(text)
+    fields = flatten(defs)
     types = {t for _, t in fields}
     if len(types) != 1:
         raise ValueError(f"mixed float types {sorted(types)}")
     code, size, name = FLOATS[types.pop()]
-    return [p for p, _ in fields], code, size, name
+    return [p for p, _ in fields], code, size, name, [f for _, f in defs[None]]
 
 
 class Checker:
@@ -100,6 +107,7 @@ class Checker:
         self.counts = defaultdict(int)
         self.last_time = {}
         self.fields_of = {}  # schema id -> field list, or None if unusable
+        self.variants = {}  # topic -> its runs' variant names
         self.meta = defaultdict(list)
         self.summary = None
 
@@ -118,7 +126,8 @@ class Checker:
         for schema, channel, message in reader.iter_messages(log_time_order=False):
             self.message(schema, channel, message, output)
 
-    def schema_fields(self, schema, topic):
+    def schema_fields(self, schema, channel):
+        topic = channel.topic
         if schema.id in self.fields_of:
             return self.fields_of[schema.id]
         if schema.encoding != "ros2msg":
@@ -132,6 +141,17 @@ class Checker:
             self.fail(f"unexpected topic {topic!r}")
         if schema.name != SCHEMA:
             self.fail(f"{topic}: schema {schema.name!r}, want {SCHEMA!r}")
+        try:
+            variants = json.loads(channel.metadata.get("variants", ""))
+            names = json.loads(channel.metadata.get("fields", ""))
+        except ValueError as e:
+            self.fail(f"{topic}: variants or fields metadata is not JSON: {e}")
+            variants, names = [], []
+        if fields is not None and names != fields[4]:
+            self.fail(f"{topic}: fields metadata {names}, schema's top-level fields {fields[4]}")
+        if len(variants) != len(names) or len(set(variants)) != len(variants):
+            self.fail(f"{topic}: variants {variants} do not name its {len(names)} fields once each")
+        self.variants[topic] = variants
         self.fields_of[schema.id] = fields
         return fields
 
@@ -142,10 +162,10 @@ class Checker:
         if schema is None:
             self.fail(f"{topic}: no schema")
             return
-        parsed = self.schema_fields(schema, topic)
+        parsed = self.schema_fields(schema, channel)
         if parsed is None:
             return
-        fields, code, size, precision = parsed
+        fields, code, size, precision, _ = parsed
         if output.get("precision", precision) != precision:
             self.fail(f"{topic}: schema is {precision}, eft.output says {output['precision']}")
         if channel.message_encoding != "cdr":
@@ -173,7 +193,10 @@ class Checker:
 
     def finish(self, expect):
         counts = self.counts
-        per_variant = {m.group("variant") for m in map(TOPIC_RE.match, counts) if m}
+        named = [v for t in sorted(self.variants) for v in self.variants[t]]
+        per_variant = set(named)
+        if len(named) != len(per_variant):
+            self.fail(f"a variant is on two topics: {named}")
         if not per_variant:
             self.fail("no variant topics")
         if self.summary is not None and self.summary.statistics is not None:

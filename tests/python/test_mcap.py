@@ -1,7 +1,7 @@
 """The MCAP files the `eft` binary and the eft package write, read with the `mcap` Python
 package and decoded with mcap-ros2-support (the same ros2msg/CDR rules Foxglove applies):
-one `/{variant}` topic of `eft/msg/Period` messages (float32 by default, nested
-`actuator[i]` and `mass[i]` arrays), lz4 chunks."""
+one `/runs` topic of `eft/msg/Runs` messages per time grid, an `eft/Period` field per
+variant (float32 by default, nested `actuator[i]` and `mass[i]` arrays), lz4 chunks."""
 
 import json
 import math
@@ -40,7 +40,7 @@ def default_run(tmp_path_factory):
 def test_the_checker_accepts_the_default_run(default_run):
     path, summary = default_run
     steps = summary["runs"][0]["steps"]
-    expect = [f"/{v}={steps}" for v in ("no-correction", "linear", "best")]
+    expect = [f"/runs={steps}"]
     r = subprocess.run(
         [sys.executable, str(CHECK), str(path), *sum((["--expect", e] for e in expect), [])],
         capture_output=True,
@@ -49,7 +49,7 @@ def test_the_checker_accepts_the_default_run(default_run):
     )
     assert r.returncode == 0, r.stderr
     counts = json.loads(r.stdout)
-    assert len(counts) == 3 and all(c == steps for c in counts.values())
+    assert counts == {"/runs": steps}
 
 
 def decoded(path):
@@ -68,15 +68,18 @@ def test_ros2_decoding_gives_the_summary_numbers(default_run):
     seen = 0
     for schema, channel, message, msg in decoded(path):
         assert schema.encoding == "ros2msg" and channel.message_encoding == "cdr"
-        if channel.topic == "/best":
-            assert schema.name == "eft/msg/Period"
-            # log_time is the simulation time in ns, sample k at k / rate, rounded half
-            # away from zero (Python's round() would round half to even).
-            assert message.log_time == math.floor(message.sequence / RATE * 1e9 + 0.5)
-            assert len(msg.actuator) == 1 and len(msg.mass) == 1
-            peak_force = max(peak_force, abs(msg.actuator[0].force))
-            peak_x_expected = max(peak_x_expected, abs(msg.mass[0].x_expected))
-            seen += 1
+        assert channel.topic == "/runs" and schema.name == "eft/msg/Runs"
+        assert json.loads(channel.metadata["variants"]) == ["no-correction", "linear", "best"]
+        # log_time is the simulation time in ns, sample k at k / rate, rounded half away
+        # from zero (Python's round() would round half to even).
+        assert message.log_time == math.floor(message.sequence / RATE * 1e9 + 0.5)
+        # The three runs share the record: one ground acceleration in every field.
+        assert msg.no_correction.ground_accel == msg.linear.ground_accel == msg.best.ground_accel
+        best_msg = msg.best
+        assert len(best_msg.actuator) == 1 and len(best_msg.mass) == 1
+        peak_force = max(peak_force, abs(best_msg.actuator[0].force))
+        peak_x_expected = max(peak_x_expected, abs(best_msg.mass[0].x_expected))
+        seen += 1
     assert seen == best["steps"]
     # float32 rounding is monotonic, so the peak of the stored values is the summary's
     # peak rounded to float32, to the bit.
@@ -109,7 +112,7 @@ def test_decimate_keeps_every_kth_sample(tmp_path):
     for _, channel, message, _ in decoded(tmp_path / "d.mcap"):
         counts[channel.topic] = counts.get(channel.topic, 0) + 1
         assert message.sequence % 10 == 0
-    assert counts == {"/run": math.ceil(n / 10)}
+    assert counts == {"/runs": math.ceil(n / 10)}
 
 
 def test_batch_writes_one_readable_mcap_per_run(tmp_path):
@@ -121,8 +124,9 @@ def test_batch_writes_one_readable_mcap_per_run(tmp_path):
     files = sorted((tmp_path / "out" / "runs").glob("*.mcap"))
     assert [f.name for f in files] == ["run0.mcap", "run1.mcap"]
     for f in files:
-        topics = {channel.topic for _, channel, _, _ in decoded(f)}
-        assert topics == {f"/{f.stem}"}
+        channels = {channel.topic: channel for _, channel, _, _ in decoded(f)}
+        assert list(channels) == ["/runs"]
+        assert json.loads(channels["/runs"].metadata["variants"]) == [f.stem]
 
 
 ACTUATOR = ["force_cmd", "command_volts", "correction_volts", "feedback_volts", "drive_volts", "spool", "flow", "pressure", "force"]
@@ -163,12 +167,13 @@ def test_every_signal_of_eft_run_decodes_with_mcap_ros2(tmp_path, precision, com
     path = tmp_path / "two.mcap"
     stats = res.to_mcap(path, precision=precision, compression=compression)
     n = len(res.time)
-    assert stats["messages"] == {"/two": n}
+    assert stats["messages"] == {"/runs": n}
     cast = (lambda a: np.asarray(a, dtype=np.float32).astype(np.float64)) if precision == "f32" else np.asarray
     got = {"ground_accel": []}
     k = 0
-    for schema, channel, message, msg in decoded(path):
-        assert channel.topic == "/two" and message.sequence == k
+    for schema, channel, message, runs in decoded(path):
+        assert channel.topic == "/runs" and message.sequence == k
+        msg = runs.two
         assert len(msg.actuator) == 2 and len(msg.mass) == 2
         got["ground_accel"].append(msg.ground_accel)
         for i in range(2):

@@ -98,14 +98,15 @@ def test_mcap_from_python_reads_back_with_the_mcap_reader(tmp_path):
     res = eft.run(rec, eft.Config(), variant="py")
     stats = res.to_mcap(tmp_path / "py.mcap", decimate=4)
     n = len(res.time[::4])
-    assert stats["messages"] == {"/py": n}
+    assert stats["messages"] == {"/runs": n}
     force, x_exp, meta = [], [], {}
     with open(tmp_path / "py.mcap", "rb") as f:
         reader = make_reader(f)
         for schema, channel, message in reader.iter_messages():
-            assert message.data[:4] == b"\x00\x01\x00\x00" and channel.topic == "/py"
-            # One mass, f32: ground_accel, the 9 actuator fields, the 5 mass fields.
-            assert schema.data.decode().startswith("float32 ground_accel\n")
+            assert message.data[:4] == b"\x00\x01\x00\x00" and channel.topic == "/runs"
+            # One run of one mass, f32: ground_accel, the 9 actuator fields, the 5 mass fields.
+            assert schema.data.decode().startswith("eft/Period py\n")
+            assert "\nMSG: eft/Period\nfloat32 ground_accel\n" in schema.data.decode()
             values = struct.unpack("<15f", message.data[4:])
             force.append(values[1 + 8])
             x_exp.append(values[1 + 9 + 3])
@@ -120,7 +121,7 @@ def test_mcap_from_python_reads_back_with_the_mcap_reader(tmp_path):
         res.to_mcap(tmp_path / "py.mcap")
     results = eft.compare(rec)
     stats = eft.write_mcap(tmp_path / "all.mcap", results, decimate=8)
-    assert sorted(stats["messages"]) == sorted(f"/{v}" for v in ("no-correction", "linear", "best"))
+    assert stats["messages"] == {"/runs": len(results[0].time[::8])}
 
 
 def test_tracking_metrics_stop_at_the_trip_and_post_trip_peaks_are_apart():

@@ -130,9 +130,10 @@ def test_read_mcap_gives_back_every_signal_config_and_summary(res, rec, tmp_path
 
     with open(path4, "rb") as f:
         forces = []
-        for schema, channel, message in make_reader(f).iter_messages(topics=["/run"]):
-            # One mass: ground_accel, then the actuator's 9 fields (force last).
-            assert schema.data.decode().split("\n")[:2] == ["float32 ground_accel", "eft/Actuator[1] actuator"]
+        for schema, channel, message in make_reader(f).iter_messages(topics=["/runs"]):
+            # One run of one mass: ground_accel, then the actuator's 9 fields (force last).
+            assert schema.data.decode().split("\n")[:1] == ["eft/Period run"]
+            assert "MSG: eft/Period\nfloat32 ground_accel\neft/Actuator[1] actuator\n" in schema.data.decode()
             forces.append(struct.unpack_from("<f", message.data, 4 + 4 * 9)[0])
     assert np.array_equal(np.array(forces), d["force"])
 

@@ -212,6 +212,11 @@ pub struct WideType {
 }
 
 impl WideType {
+    /// The name a field of another message refers to it by, `package/Type`.
+    pub fn reference(&self) -> String {
+        self.name.replacen("/msg/", "/", 1)
+    }
+
     /// The `ros2msg` schema text for arrays of `n` elements: this definition, then each
     /// nested one after [`SEPARATOR`] and `MSG: {name}`.
     pub fn schema_text(&self, n: usize, precision: Precision) -> String {
@@ -369,12 +374,16 @@ impl<'a> FloatWriter<'a> {
             .map_err(|e| mcap_error(self.path, e))
     }
 
-    /// Add the schema of `t` with arrays of `n`; returns its id.
-    pub fn add_schema(&mut self, t: &WideType, n: usize) -> Result<u16, LabError> {
-        let text = t.schema_text(n, self.precision);
+    /// Add the `ros2msg` schema `name` defined by `text`; returns its id.
+    pub fn add_schema(&mut self, name: &str, text: &str) -> Result<u16, LabError> {
         self.w
-            .add_schema(t.name, SCHEMA_ENCODING, text.as_bytes())
+            .add_schema(name, SCHEMA_ENCODING, text.as_bytes())
             .map_err(|e| mcap_error(self.path, e))
+    }
+
+    /// The precision every value is written at.
+    pub fn precision(&self) -> Precision {
+        self.precision
     }
 
     /// Add a channel `topic` of `schema` with `metadata`; returns its id.

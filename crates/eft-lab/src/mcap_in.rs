@@ -1,7 +1,8 @@
 //! Reading back an MCAP file written by [`mcap_out`](crate::mcap_out): the metadata
 //! records (record provenance, each variant's configuration and summary) and every
-//! signal, decoded from the `eft/msg/Period` CDR messages at the precision their schema
-//! names (`float32` values widen exactly to f64).
+//! signal, decoded from the `eft/msg/Runs` CDR messages at the precision their schema
+//! names (`float32` values widen exactly to f64). Files of the previous layout (`period`:
+//! one `eft/msg/Period` topic per run, eft before stop 25) read the same way.
 
 use std::collections::BTreeMap;
 use std::path::Path;
@@ -10,8 +11,8 @@ use mcap::records::{Record as McapRecord, op};
 
 use crate::config::LabConfig;
 use crate::error::LabError;
-use crate::mcap_float::{Precision, decode};
-use crate::mcap_out::{ACTUATOR, MASS, PERIOD};
+use crate::mcap_float::{CDR_LE_HEADER, Precision, decode};
+use crate::mcap_out::{ACTUATOR, MASS, PERIOD, RUNS};
 use crate::run::{ActuatorSignals, MassSignals, RunSummary, Signals};
 
 /// One variant (run) read back from an MCAP file.
@@ -59,10 +60,10 @@ pub fn read(path: &Path) -> Result<StoredFile, LabError> {
 /// [`read`] on the bytes of a file; `path` names it in errors.
 pub fn parse(bytes: &[u8], path: &Path) -> Result<StoredFile, LabError> {
     let mcap_err = |e: mcap::McapError| bad(path, format!("not a readable MCAP file: {e}"));
-    // schema id -> (name, precision named by its first field, if a period schema)
+    // schema id -> (name, precision named by its first float field, if an eft schema)
     let mut schemas: BTreeMap<u16, (String, Option<Precision>)> = BTreeMap::new();
-    // channel id -> (variant, masses, precision) of a period channel
-    let mut channels: BTreeMap<u16, (String, usize, Precision)> = BTreeMap::new();
+    // channel id -> the runs its messages hold, in order
+    let mut channels: BTreeMap<u16, Channel> = BTreeMap::new();
     let mut narrow = false;
     let mut record = None;
     let mut output = BTreeMap::new();
@@ -108,20 +109,22 @@ pub fn parse(bytes: &[u8], path: &Path) -> Result<StoredFile, LabError> {
         }
         match mcap::parse_record(opcode, body).map_err(mcap_err)? {
             McapRecord::Schema { header, data: text } => {
-                let precision = (header.name == PERIOD.name)
-                    .then(|| match text.split(|&b| b == b' ').next() {
-                        Some(b"float32") => Some(Precision::F32),
-                        Some(b"float64") => Some(Precision::F64),
-                        _ => None,
+                let ours = header.name == RUNS || header.name == PERIOD.name;
+                let precision = ours
+                    .then(|| {
+                        text.split(|&b| b == b'\n').find_map(|line| {
+                            match line.split(|&b| b == b' ').next() {
+                                Some(b"float32") => Some(Precision::F32),
+                                Some(b"float64") => Some(Precision::F64),
+                                _ => None,
+                            }
+                        })
                     })
                     .flatten();
-                if header.name == PERIOD.name && precision.is_none() {
+                if ours && precision.is_none() {
                     return Err(bad(
                         path,
-                        format!(
-                            "schema {} does not start with a float32 or float64 field",
-                            PERIOD.name
-                        ),
+                        format!("schema {} has no float32 or float64 field", header.name),
                     ));
                 }
                 if header.name == ACTUATOR.name || header.name == MASS.name {
@@ -130,10 +133,9 @@ pub fn parse(bytes: &[u8], path: &Path) -> Result<StoredFile, LabError> {
                 schemas.insert(header.id, (header.name, precision));
             }
             McapRecord::Channel(c) => {
-                let Some((_, Some(precision))) = schemas.get(&c.schema_id) else {
+                let Some((name, Some(precision))) = schemas.get(&c.schema_id) else {
                     continue;
                 };
-                let variant = c.metadata.get("variant").cloned().unwrap_or_default();
                 let masses = c
                     .metadata
                     .get("masses")
@@ -144,7 +146,31 @@ pub fn parse(bytes: &[u8], path: &Path) -> Result<StoredFile, LabError> {
                             format!("channel {} has no masses count in its metadata", c.topic),
                         )
                     })?;
-                channels.insert(c.id, (variant, masses, *precision));
+                let variants = if name == RUNS {
+                    c.metadata
+                        .get("variants")
+                        .and_then(|v| serde_json::from_str::<Vec<String>>(v).ok())
+                        .ok_or_else(|| {
+                            bad(
+                                path,
+                                format!(
+                                    "channel {} has no JSON list of variants in its metadata",
+                                    c.topic
+                                ),
+                            )
+                        })?
+                } else {
+                    vec![c.metadata.get("variant").cloned().unwrap_or_default()]
+                };
+                channels.insert(
+                    c.id,
+                    Channel {
+                        topic: c.topic.clone(),
+                        variants,
+                        masses,
+                        precision: *precision,
+                    },
+                );
             }
             McapRecord::Metadata(m) => match m.name.as_str() {
                 "eft.record" => record = Some(m.metadata),
@@ -162,29 +188,37 @@ pub fn parse(bytes: &[u8], path: &Path) -> Result<StoredFile, LabError> {
                 _ => {}
             },
             McapRecord::Message { header, data: body } => {
-                let Some((variant, n, precision)) = channels.get(&header.channel_id) else {
+                let Some(c) = channels.get(&header.channel_id) else {
                     continue;
                 };
-                let count = PERIOD.values(*n);
-                let values = decode(&body, *precision, count).ok_or_else(|| {
-                    bad(
-                        path,
-                        format!(
-                            "a {} message of /{variant} (sequence {}) has {} bytes, expected \
-                             {} starting 00 01 00 00",
-                            PERIOD.name,
-                            header.sequence,
-                            body.len(),
-                            PERIOD.payload_len(*n, *precision)
-                        ),
-                    )
-                })?;
-                let entry = data
-                    .entry(variant.clone())
-                    .or_insert_with(|| (Vec::new(), vec![Vec::new(); count]));
-                entry.0.push(header.log_time);
-                for (col, v) in entry.1.iter_mut().zip(values) {
-                    col.push(v);
+                let count = PERIOD.values(c.masses);
+                let values =
+                    decode(&body, c.precision, count * c.variants.len()).ok_or_else(|| {
+                        bad(
+                            path,
+                            format!(
+                                "a message of {} (sequence {}) has {} bytes, expected {} \
+                                 starting 00 01 00 00 ({} runs of {} masses)",
+                                c.topic,
+                                header.sequence,
+                                body.len(),
+                                CDR_LE_HEADER.len()
+                                    + c.variants.len()
+                                        * (PERIOD.payload_len(c.masses, c.precision)
+                                            - CDR_LE_HEADER.len()),
+                                c.variants.len(),
+                                c.masses
+                            ),
+                        )
+                    })?;
+                for (variant, run) in c.variants.iter().zip(values.chunks_exact(count)) {
+                    let entry = data
+                        .entry(variant.clone())
+                        .or_insert_with(|| (Vec::new(), vec![Vec::new(); count]));
+                    entry.0.push(header.log_time);
+                    for (col, &v) in entry.1.iter_mut().zip(run) {
+                        col.push(v);
+                    }
                 }
             }
             _ => {}
@@ -196,7 +230,7 @@ pub fn parse(bytes: &[u8], path: &Path) -> Result<StoredFile, LabError> {
             path,
             format!(
                 "has one topic per actuator and mass, the layout of an older eft; this eft \
-                 reads {} messages (write the file again with this eft)",
+                 reads {RUNS} and {} messages (write the file again with this eft)",
                 PERIOD.name
             ),
         ));
@@ -239,22 +273,29 @@ pub fn parse(bytes: &[u8], path: &Path) -> Result<StoredFile, LabError> {
         }
         // The writer's own rounding of a sample time to nanoseconds.
         .map(|t| (t.time_s * 1e9).round() as u64);
-        let precision = channels
-            .values()
-            .find(|(v, _, _)| *v == name)
-            .map(|(_, masses, p)| (*masses, *p));
-        let Some((masses, precision)) = precision else {
-            return Err(bad(path, format!("no {} channel for /{name}", PERIOD.name)));
+        let channel = channels.values().find(|c| c.variants.contains(&name));
+        let Some(channel) = channel else {
+            return Err(bad(
+                path,
+                format!("no {RUNS} channel holds variant {name:?}"),
+            ));
         };
+        let (masses, precision) = (channel.masses, channel.precision);
         if masses != n {
             return Err(bad(
                 path,
-                format!("/{name} has {masses} masses, its summary {n}"),
+                format!(
+                    "{name:?} on {} has {masses} masses, its summary {n}",
+                    channel.topic
+                ),
             ));
         }
-        let (t, columns) = data
-            .remove(&name)
-            .ok_or_else(|| bad(path, format!("no messages on /{name}")))?;
+        let (t, columns) = data.remove(&name).ok_or_else(|| {
+            bad(
+                path,
+                format!("no messages of variant {name:?} on {}", channel.topic),
+            )
+        })?;
         let time: Vec<f64> = t.iter().map(|ns| *ns as f64 * 1e-9).collect();
         let tripped = t
             .iter()
@@ -389,6 +430,15 @@ impl Prefixes<'_> {
         }
         self.skip(n)
     }
+}
+
+/// A channel of eft messages: its topic, the runs each message holds (one for the
+/// `period` layout), their mass count and precision.
+struct Channel {
+    topic: String,
+    variants: Vec<String>,
+    masses: usize,
+    precision: Precision,
 }
 
 /// A variant's `eft.summary` as stored.

@@ -7,10 +7,20 @@
 //!
 //! # Topics
 //!
-//! One topic per run, `/{variant}` ([`RunSummary::variant`](crate::run::RunSummary::variant)),
-//! schema [`PERIOD`] (`eft/msg/Period`), one message per kept controller period:
+//! The runs sharing one time grid (the same mass count and controller rate, so the same
+//! periods: every run of a comparison set at one rate) share one topic, `/runs`, of
+//! schema [`RUNS`] (`eft/msg/Runs`): one message per kept controller period holding a
+//! [`PERIOD`] (`eft/msg/Period`) field per run, named by [`field_name`] of its variant
+//! ([`RunSummary::variant`](crate::run::RunSummary::variant)). Runs on other grids (another
+//! rate beside 4096 Hz, another mass count) get further topics `/runs_2`, `/runs_3`, ... in
+//! the order of their first run. The default comparison set's schema:
 //!
 //! ```text
+//! eft/Period no_correction
+//! eft/Period linear
+//! eft/Period best
+//! ================================================================================
+//! MSG: eft/Period
 //! float32 ground_accel
 //! eft/Actuator[N] actuator
 //! eft/Mass[N] mass
@@ -24,32 +34,31 @@
 //! ... (the fields of MASS)
 //! ```
 //!
-//! `N` is the run's mass (and actuator) count; `float64` in place of `float32` with
-//! [`Precision::F64`]. Foxglove plot paths are `/{variant}.ground_accel`,
-//! `/{variant}.actuator[0].force`, `/{variant}.mass[0].x`. Each channel's metadata holds
-//! `units` (`"ground_accel m/s^2, actuator[].force_cmd N, ..."`), `variant`, `masses`
-//! (`N`) and `precision` (`f32` or `f64`).
+//! `N` is the runs' mass (and actuator) count; `float64` in place of `float32` with
+//! [`Precision::F64`]. Foxglove plot paths are `/runs.linear.ground_accel`,
+//! `/runs.linear.actuator[0].force`, `/runs.best.mass[0].x`. Each channel's metadata holds
+//! `variants` and `fields` (JSON arrays of the variant names and their field names, in
+//! message order), `units` (of a [`PERIOD`]: `"ground_accel m/s^2, actuator[].force_cmd N,
+//! ..."`), `masses` (`N`), `rate_hz` and `precision` (`f32` or `f64`).
 //!
-//! Why this layout (measured in benches/README.md, "MCAP size and write time"): the
-//! default comparison set's 43 `float64` signals in 7 narrow topics (one message per
-//! topic and period, 894 k messages) were ~100 bytes per message, most of it the 31-byte
-//! message record and the 16-byte message index entry each message costs outside the
-//! chunks. One wide message per run and period holds the same signals in 383 k messages;
-//! `float32` halves the payload (round to nearest, 24-bit significand: relative error
-//! below 6e-8, far below any sensor's) and lz4 chunks (the default) compress the rest to
-//! 29.3 MB, zstd chunks (the `zstd` cargo feature) to 25.7 MB. The float mantissas hardly
-//! compress (zstd level 19 saved 3 % more than level 1), and the 6.1 MB of
-//! message indexes are required (Foxglove's indexed reader refuses a chunk without them),
-//! so the message count bounds the size. [`Precision::F64`] keeps the run's values bit
+//! Why this layout (measured in benches/README.md, "MCAP size and write time" and "Stop
+//! 25"): every message costs a 31-byte message record in its chunk and a 16-byte message
+//! index entry outside the chunks, which no codec compresses, and the float mantissas hardly
+//! compress (zstd level 19 saved 3 % more than level 1). The default comparison set's 43
+//! `float64` signals in 7 narrow topics per run (894 k messages) were 89.6 MB; one message
+//! per run and period (383 k) in `float32` with lz4 chunks 29.3 MB; one message per period
+//! for the three runs (128 k) 24.3 MB. The message indexes stay (Foxglove's indexed reader
+//! refuses a chunk without them). `float32` rounds to nearest (24-bit significand: relative
+//! error below 6e-8, far below any sensor's); [`Precision::F64`] keeps the run's values bit
 //! for bit.
 //!
 //! # Messages
 //!
-//! The CDR payload is the header [`CDR_LE_HEADER`] then the values: `ground_accel`, the
-//! actuators' fields (actuator 0's [`ACTUATOR`] fields, then actuator 1's, ...), the
-//! masses' fields. `log_time` = `publish_time` = the period's simulation time in integer
-//! nanoseconds, `round(t * 1e9)`; `sequence` is the period index in the run (before
-//! decimation, wrapping past `u32::MAX`).
+//! The CDR payload is the header [`CDR_LE_HEADER`] then each run's values in the topic's
+//! order: its `ground_accel`, its actuators' fields (actuator 0's [`ACTUATOR`] fields, then
+//! actuator 1's, ...), its masses' fields. `log_time` = `publish_time` = the period's
+//! simulation time in integer nanoseconds, `round(t * 1e9)`; `sequence` is the period index
+//! in the run (before decimation, wrapping past `u32::MAX`).
 //!
 //! # Metadata records
 //!
@@ -59,7 +68,7 @@
 //! * `eft.config`, one per variant: `variant` and `toml`, the full configuration.
 //! * `eft.summary`, one per variant: `variant` and `json`, the [`RunSummary`] as JSON.
 //! * `eft.output`: `decimate`, `precision` (`f32`/`f64`), `compression`
-//!   (`lz4`/`zstd`/`none`), `compression_level`, `layout` (`period`), `writer`, and
+//!   (`lz4`/`zstd`/`none`), `compression_level`, `layout` (`runs`), `writer`, and
 //!   `streamed` for a [`crate::stream`] file.
 //!
 //! Numbers are written with Rust's shortest round-trip formatting, so they parse back to
@@ -84,7 +93,7 @@ use crate::config::LabConfig;
 use crate::error::LabError;
 pub use crate::mcap_float::{
     CDR_LE_HEADER, CHUNK_SIZE, Compression, Encoding, MESSAGE_ENCODING, MessageType, Precision,
-    SCHEMA_ENCODING, WideType,
+    SCHEMA_ENCODING, SEPARATOR, WideType,
 };
 use crate::mcap_float::{FloatWriter, nanos};
 use crate::run::RunOutput;
@@ -118,7 +127,7 @@ pub const MASS: MessageType = MessageType {
     ],
 };
 
-/// `eft/msg/Period`: one controller period of a run, the ground acceleration and every
+/// `eft/msg/Period`: one controller period of one run, the ground acceleration and every
 /// actuator's and mass's signals.
 pub const PERIOD: WideType = WideType {
     name: "eft/msg/Period",
@@ -126,12 +135,54 @@ pub const PERIOD: WideType = WideType {
     arrays: &[("actuator", ACTUATOR), ("mass", MASS)],
 };
 
-/// The `layout` value of `eft.output`: one [`PERIOD`] message per run and kept period.
-pub const LAYOUT: &str = "period";
+/// `eft/msg/Runs`: one controller period of every run on one time grid, a [`PERIOD`]
+/// field per run (the schema is written per topic, as its fields name the runs).
+pub const RUNS: &str = "eft/msg/Runs";
 
-/// Topic of the run `variant`.
-pub fn topic(variant: &str) -> String {
-    format!("/{variant}")
+/// The `layout` value of `eft.output`: one [`RUNS`] message per time grid and kept period.
+pub const LAYOUT: &str = "runs";
+
+/// Topic of the runs on the file's `group`-th time grid (from 0): `/runs`, then `/runs_2`,
+/// `/runs_3`, ...
+pub fn topic(group: usize) -> String {
+    match group {
+        0 => "/runs".to_string(),
+        g => format!("/runs_{}", g + 1),
+    }
+}
+
+/// The `ros2msg` field name of `variant` in a [`RUNS`] message: lower case, each run of
+/// other characters than ASCII letters and digits one `_`, none leading or trailing, `v`
+/// before a leading digit (`"no-correction"` gives `no_correction`, `"90gpm"` `v90gpm`).
+/// Two variants of one topic with the same name get `_2`, `_3`, ... on the later ones.
+pub fn field_name(variant: &str) -> String {
+    let mut s = String::with_capacity(variant.len() + 1);
+    for c in variant.chars() {
+        if c.is_ascii_alphanumeric() {
+            s.push(c.to_ascii_lowercase());
+        } else if !s.is_empty() && !s.ends_with('_') {
+            s.push('_');
+        }
+    }
+    while s.ends_with('_') {
+        s.pop();
+    }
+    if !s.starts_with(|c: char| c.is_ascii_lowercase()) {
+        s.insert(0, 'v');
+    }
+    s
+}
+
+/// The schema text of a [`RUNS`] message with one [`PERIOD`] field per name in `fields`,
+/// `n` masses each.
+fn runs_schema(fields: &[String], n: usize, precision: Precision) -> String {
+    let period = PERIOD.reference();
+    let mut s: String = fields.iter().map(|f| format!("{period} {f}\n")).collect();
+    s.push_str(&format!(
+        "{SEPARATOR}\nMSG: {period}\n{}",
+        PERIOD.schema_text(n, precision)
+    ));
+    s
 }
 
 /// How to write an MCAP file.
@@ -203,7 +254,7 @@ pub fn check_variant(name: &str) -> Result<(), LabError> {
     Ok(())
 }
 
-/// Writes several runs of `record` (a comparison set) to `path`, one topic per run.
+/// Writes several runs of `record` (a comparison set) to `path`, one topic per time grid.
 pub fn write(
     path: impl AsRef<Path>,
     record: &Record,
@@ -234,6 +285,7 @@ pub fn write_into(
             variant: &r.output.summary.variant,
             config: r.config,
             masses: r.output.signals.masses.len(),
+            rate_hz: r.output.summary.rate_hz,
         })
         .collect();
     let summaries = runs
@@ -241,9 +293,9 @@ pub fn write_into(
         .map(|r| serde_json::to_string(&r.output.summary).map_err(LabError::internal))
         .collect::<Result<Vec<_>, _>>()?;
     let mut file = RunFile::open(out, record, &heads, &summaries, options, &[])?;
-    // Messages in log-time order across the runs, so each chunk spans a short time.
+    // Messages in log-time order across the runs (ties in run order, so a topic's runs
+    // come in its field order), so each chunk spans a short time.
     let mut next = vec![0usize; runs.len()];
-    let mut counts = vec![0u64; runs.len()];
     loop {
         let mut best: Option<(usize, u64)> = None;
         for (i, run) in runs.iter().enumerate() {
@@ -267,15 +319,9 @@ pub fn write_into(
             |f, j| actuator_columns(&a[j])[f][k],
             |f, j| mass_columns(&m[j])[f][k],
         )?;
-        counts[i] += 1;
         next[i] = k.saturating_add(options.decimate);
     }
-    let (bytes, chunks) = file.finish()?;
-    let messages = runs
-        .iter()
-        .zip(counts)
-        .map(|(r, c)| (topic(&r.output.summary.variant), c))
-        .collect();
+    let (bytes, chunks, messages) = file.finish()?;
     Ok(stats(path, bytes, messages, chunks))
 }
 
@@ -404,27 +450,56 @@ fn mass_columns(m: &crate::run::MassSignals) -> [&[f64]; 5] {
 
 /// What [`RunFile::open`] needs of one run before its signals.
 pub(crate) struct RunHead<'a> {
-    /// Variant name, the topic.
+    /// Variant name, its field in its topic's messages.
     pub(crate) variant: &'a str,
     /// Its configuration, written as `eft.config`.
     pub(crate) config: &'a LabConfig,
     /// Its mass (and actuator) count, the arrays' length.
     pub(crate) masses: usize,
+    /// Its controller rate (Hz): with the mass count, which topic it shares.
+    pub(crate) rate_hz: f64,
+}
+
+/// One run's place in its topic's messages.
+struct Member {
+    /// Its topic, an index into `RunFile::topics`.
+    topic: usize,
+    /// Its place among the topic's runs.
+    slot: usize,
+    /// Where its values start in the topic's row, and how many.
+    offset: usize,
+    len: usize,
+    masses: usize,
+    variant: String,
+}
+
+/// One topic being written: the runs of one time grid, one message per period once every
+/// run has given its values.
+struct Topic {
+    channel: u16,
+    name: String,
+    runs: usize,
+    /// The period being assembled: its values, the runs given so far, its index and time.
+    row: Vec<f64>,
+    given: usize,
+    k: usize,
+    log_time: u64,
+    messages: u64,
 }
 
 /// An eft MCAP file being written, whole ([`write`]) or period by period
-/// ([`crate::stream`]): one implementation, so both files have the same layout.
+/// ([`crate::stream`], [`crate::run_file`]): one implementation, so every file has the
+/// same layout.
 pub(crate) struct RunFile<'a> {
     w: FloatWriter<'a>,
-    /// (channel, masses, variant) per run.
-    channels: Vec<(u16, usize, String)>,
-    row: Vec<f64>,
+    members: Vec<Member>,
+    topics: Vec<Topic>,
 }
 
 impl<'a> RunFile<'a> {
     /// Start the file: `eft.record`, one `eft.config` per run, the `summaries` JSON given
-    /// (one per run, or none to write them later), `eft.output` (with `extra` pairs), the
-    /// schemas and one channel per run.
+    /// (one per run, or none to write them later), `eft.output` (with `extra` pairs), and a
+    /// schema and channel per time grid.
     pub(crate) fn open(
         out: &'a eft_io::output::AtomicFile,
         record: &Record,
@@ -467,39 +542,83 @@ impl<'a> RunFile<'a> {
         ];
         output.extend(extra.iter().cloned());
         w.metadata("eft.output", &output)?;
-        let mut schemas: BTreeMap<usize, u16> = BTreeMap::new();
-        let mut channels = Vec::with_capacity(heads.len());
-        for head in heads {
-            let schema = match schemas.get(&head.masses) {
-                Some(&id) => id,
-                None => {
-                    let id = w.add_schema(&PERIOD, head.masses)?;
-                    schemas.insert(head.masses, id);
-                    id
+        // The time grids in the order of their first run, and each run's place on one.
+        let mut grids: Vec<(usize, u64, Vec<usize>)> = Vec::new();
+        for (i, head) in heads.iter().enumerate() {
+            let key = (head.masses, head.rate_hz.to_bits());
+            match grids.iter_mut().find(|(n, r, _)| (*n, *r) == key) {
+                Some(grid) => grid.2.push(i),
+                None => grids.push((key.0, key.1, vec![i])),
+            }
+        }
+        let mut members: Vec<Option<Member>> = heads.iter().map(|_| None).collect();
+        let mut topics = Vec::with_capacity(grids.len());
+        for (g, (n, rate, runs)) in grids.into_iter().enumerate() {
+            let mut fields: Vec<String> = Vec::with_capacity(runs.len());
+            for &i in &runs {
+                let base = field_name(heads[i].variant);
+                let mut name = base.clone();
+                let mut copy = 1;
+                while fields.contains(&name) {
+                    copy += 1;
+                    name = format!("{base}_{copy}");
                 }
-            };
+                fields.push(name);
+            }
+            let text = runs_schema(&fields, n, encoding.precision);
+            let schema = w.add_schema(RUNS, &text)?;
+            let json = |v: Vec<&str>| serde_json::to_string(&v).map_err(LabError::internal);
             let meta = BTreeMap::from([
+                (
+                    "variants".to_string(),
+                    json(runs.iter().map(|&i| heads[i].variant).collect())?,
+                ),
+                (
+                    "fields".to_string(),
+                    json(fields.iter().map(String::as_str).collect())?,
+                ),
                 ("units".to_string(), PERIOD.units()),
-                ("variant".to_string(), head.variant.to_string()),
-                ("masses".to_string(), head.masses.to_string()),
+                ("masses".to_string(), n.to_string()),
+                ("rate_hz".to_string(), f64::from_bits(rate).to_string()),
                 (
                     "precision".to_string(),
                     encoding.precision.name().to_string(),
                 ),
             ]);
-            let channel = w.add_channel(schema, &topic(head.variant), &meta)?;
-            channels.push((channel, head.masses, head.variant.to_string()));
+            let name = topic(g);
+            let channel = w.add_channel(schema, &name, &meta)?;
+            let len = PERIOD.values(n);
+            for (slot, &i) in runs.iter().enumerate() {
+                members[i] = Some(Member {
+                    topic: g,
+                    slot,
+                    offset: slot * len,
+                    len,
+                    masses: n,
+                    variant: heads[i].variant.to_string(),
+                });
+            }
+            topics.push(Topic {
+                channel,
+                name,
+                runs: runs.len(),
+                row: vec![0.0; runs.len() * len],
+                given: 0,
+                k: 0,
+                log_time: 0,
+                messages: 0,
+            });
         }
         Ok(RunFile {
             w,
-            channels,
-            row: Vec::new(),
+            members: members.into_iter().flatten().collect(),
+            topics,
         })
     }
 
     /// The `eft.summary` of run `run`, its summary as `json`, written after its messages.
     pub(crate) fn summary(&mut self, run: usize, json: String) -> Result<(), LabError> {
-        let variant = self.channels[run].2.clone();
+        let variant = self.members[run].variant.clone();
         self.w
             .metadata("eft.summary", &[("variant", variant), ("json", json)])
     }
@@ -515,24 +634,28 @@ impl<'a> RunFile<'a> {
         actuator: impl Fn(usize, usize) -> f64,
         mass: impl Fn(usize, usize) -> f64,
     ) -> Result<(), LabError> {
-        let (channel, n, _) = self.channels[run];
-        let row = &mut self.row;
-        row.clear();
-        row.push(ground);
+        let n = self.members[run].masses;
+        let row = self.slot(run, k, log_time)?;
+        let mut values = row.iter_mut();
+        let mut put = |v: f64| {
+            if let Some(out) = values.next() {
+                *out = v;
+            }
+        };
+        put(ground);
         for i in 0..n {
-            row.extend((0..ACTUATOR.fields.len()).map(|f| actuator(f, i)));
+            (0..ACTUATOR.fields.len()).for_each(|f| put(actuator(f, i)));
         }
         for i in 0..n {
-            row.extend((0..MASS.fields.len()).map(|f| mass(f, i)));
+            (0..MASS.fields.len()).for_each(|f| put(mass(f, i)));
         }
-        self.w
-            .message(channel, k as u32, log_time, self.row.iter().copied())
+        self.given(run)
     }
 
     /// Values one [`period_row`](Self::period_row) of run `run` holds: the ground
     /// acceleration, the actuators' fields, the masses' fields.
     pub(crate) fn row_len(&self, run: usize) -> usize {
-        PERIOD.values(self.channels[run].1)
+        self.members[run].len
     }
 
     /// [`period`](Self::period) from the row of values in message order (its length is
@@ -544,16 +667,46 @@ impl<'a> RunFile<'a> {
         log_time: u64,
         values: &[f64],
     ) -> Result<(), LabError> {
-        if values.len() != self.row_len(run) {
+        let (len, n) = (self.members[run].len, self.members[run].masses);
+        if values.len() != len {
             return Err(LabError::internal(format!(
-                "a period row of {} values for a run of {} masses",
+                "a period row of {} values for a run of {n} masses",
                 values.len(),
-                self.channels[run].1
             )));
         }
-        let channel = self.channels[run].0;
+        self.slot(run, k, log_time)?.copy_from_slice(values);
+        self.given(run)
+    }
+
+    /// Run `run`'s place in its topic's row for period `k` at `log_time`, checked to be the
+    /// next one the topic waits for (its runs come in field order, each period in turn).
+    fn slot(&mut self, run: usize, k: usize, log_time: u64) -> Result<&mut [f64], LabError> {
+        let m = &self.members[run];
+        let t = &mut self.topics[m.topic];
+        if t.given == 0 {
+            (t.k, t.log_time) = (k, log_time);
+        }
+        if m.slot != t.given || (t.k, t.log_time) != (k, log_time) {
+            return Err(LabError::internal(format!(
+                "run {:?} gave period {k} at {log_time} ns while {} waited for its run {} at \
+                 period {} ({} ns): the runs of one topic must share their periods",
+                m.variant, t.name, t.given, t.k, t.log_time
+            )));
+        }
+        Ok(&mut t.row[m.offset..m.offset + m.len])
+    }
+
+    /// Run `run` has given its values: write the topic's message once all its runs have.
+    fn given(&mut self, run: usize) -> Result<(), LabError> {
+        let t = &mut self.topics[self.members[run].topic];
+        t.given += 1;
+        if t.given < t.runs {
+            return Ok(());
+        }
+        t.given = 0;
+        t.messages += 1;
         self.w
-            .message(channel, k as u32, log_time, values.iter().copied())
+            .message(t.channel, t.k as u32, t.log_time, t.row.iter().copied())
     }
 
     /// Messages written so far.
@@ -561,9 +714,23 @@ impl<'a> RunFile<'a> {
         self.w.messages()
     }
 
-    /// Write the summary section and flush; returns the file size and the chunk count.
-    pub(crate) fn finish(self) -> Result<(u64, u32), LabError> {
-        self.w.finish()
+    /// Write the summary section and flush; returns the file size, the chunk count and the
+    /// messages per topic. A topic with a period some of its runs never gave is an error.
+    pub(crate) fn finish(self) -> Result<(u64, u32, BTreeMap<String, u64>), LabError> {
+        if let Some(t) = self.topics.iter().find(|t| t.given != 0) {
+            return Err(LabError::internal(format!(
+                "{}: period {} has {} of its {} runs; the runs of one topic must share their \
+                 periods",
+                t.name, t.k, t.given, t.runs
+            )));
+        }
+        let messages = self
+            .topics
+            .iter()
+            .map(|t| (t.name.clone(), t.messages))
+            .collect();
+        let (bytes, chunks) = self.w.finish()?;
+        Ok((bytes, chunks, messages))
     }
 }
 

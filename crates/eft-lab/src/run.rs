@@ -215,7 +215,7 @@ pub struct RunOutput {
 /// One named configuration of a comparison set.
 #[derive(Clone, Debug, PartialEq)]
 pub struct Variant {
-    /// Name (also the MCAP topic prefix).
+    /// Name (also its field in the MCAP messages).
     pub name: String,
     /// Its configuration.
     pub config: LabConfig,

@@ -67,6 +67,7 @@ pub fn run_into(
             variant: &v.name,
             config: &v.config,
             masses: v.config.masses(),
+            rate_hz: v.config.controller.rate_hz,
         })
         .collect();
     let mut file = RunFile::open(out, record, &heads, &[], options, &[])?;
@@ -110,20 +111,23 @@ pub fn run_into(
             .collect();
         Ok::<_, LabError>((merged, results))
     })?;
-    // The writer's error first: the runs it stopped only report that it stopped.
+    // A run's own error first: the runs sharing its topic then wait for it in vain, which
+    // the writer reports. Then the writer's: the runs it stopped only report that.
+    let mut results = results;
+    if let Some(i) = results
+        .iter()
+        .position(|r| r.as_ref().is_err_and(|e| !is_writer_stopped(e)))
+    {
+        return Err(results.swap_remove(i).err().unwrap_or_else(writer_stopped));
+    }
     let merged = merged?;
     let summaries = results.into_iter().collect::<Result<Vec<_>, _>>()?;
     let t0 = Instant::now();
     for (i, s) in summaries.iter().enumerate() {
         file.summary(i, serde_json::to_string(s).map_err(LabError::internal)?)?;
     }
-    let (bytes, chunks) = file.finish()?;
+    let (bytes, chunks, messages) = file.finish()?;
     let end = Instant::now();
-    let messages = variants
-        .iter()
-        .zip(&merged.counts)
-        .map(|(v, &c)| (crate::mcap_out::topic(&v.name), c))
-        .collect();
     Ok(Written {
         summaries,
         stats: crate::mcap_out::stats(out.path(), bytes, messages, chunks),
@@ -160,14 +164,23 @@ struct Rows<'a> {
     ended: &'a std::sync::Mutex<Option<Instant>>,
 }
 
+/// What a run reports when the writer stopped taking its rows.
+const WRITER_STOPPED: &str = "the MCAP writer stopped before the run ended";
+
+fn writer_stopped() -> LabError {
+    LabError::internal(WRITER_STOPPED)
+}
+
+fn is_writer_stopped(e: &LabError) -> bool {
+    matches!(e, LabError::Internal(m) if m == WRITER_STOPPED)
+}
+
 impl Rows<'_> {
     fn send(&mut self) -> Result<(), LabError> {
         let full = std::mem::replace(&mut self.batch, Vec::with_capacity(BATCH_ROWS * self.width));
         match &self.tx {
             Some(tx) if tx.send(full).is_ok() => Ok(()),
-            _ => Err(LabError::internal(
-                "the MCAP writer stopped before the run ended",
-            )),
+            _ => Err(writer_stopped()),
         }
     }
 }
@@ -253,7 +266,6 @@ impl Queue {
 
 /// What [`merge`] wrote.
 struct Merged {
-    counts: Vec<u64>,
     busy: Duration,
     /// When the last row was written.
     drained: Instant,
@@ -268,7 +280,6 @@ fn merge(
     let start = Instant::now();
     let mut waited = Duration::ZERO;
     let mut next = vec![0usize; queues.len()];
-    let mut counts = vec![0u64; queues.len()];
     loop {
         let mut best: Option<(usize, u64)> = None;
         for (i, q) in queues.iter_mut().enumerate() {
@@ -289,12 +300,10 @@ fn merge(
         let row = &q.batch[q.at + 1..q.at + q.width];
         file.period_row(i, next[i], log_time, row)?;
         q.at += q.width;
-        counts[i] += 1;
         next[i] = next[i].saturating_add(decimate);
     }
     let drained = Instant::now();
     Ok(Merged {
-        counts,
         busy: (drained - start).saturating_sub(waited),
         drained,
     })

@@ -26,13 +26,13 @@ use crate::run::TripSummary;
 use crate::sample_loop::sample_fields;
 use eft_io::record::Record;
 
-/// The variant name (topic prefix) of a streamed run.
+/// The variant name (its field in the MCAP messages) of a streamed run.
 pub const VARIANT: &str = "run";
 
 /// What a streamed run keeps: running peaks per actuator and mass, and the trip.
 #[derive(Clone, Debug, PartialEq, Serialize, Deserialize)]
 pub struct StreamSummary {
-    /// Variant name, [`VARIANT`] (the topic prefix).
+    /// Variant name, [`VARIANT`] (its field in the MCAP messages).
     pub variant: String,
     /// Controller periods simulated.
     pub steps: usize,
@@ -171,6 +171,7 @@ impl<'a> Stream<'a> {
             variant: VARIANT,
             config,
             masses: n,
+            rate_hz: rate,
         };
         let file = RunFile::open(
             out,
@@ -246,7 +247,7 @@ impl<'a> Stream<'a> {
         self.summary.interlock = trip;
         let json = serde_json::to_string(&self.summary).map_err(LabError::internal)?;
         self.file.summary(0, json)?;
-        let (bytes, _) = self.file.finish()?;
+        let (bytes, _, _) = self.file.finish()?;
         Ok((self.summary, bytes))
     }
 }

@@ -138,7 +138,7 @@ fn metrics_dict<'py>(py: Python<'py>, s: &RunSummary) -> PyResult<Bound<'py, PyD
 
 #[pymethods]
 impl PyRunResult {
-    /// Variant name (the MCAP topic prefix).
+    /// Variant name (its field in the MCAP messages).
     #[getter]
     fn variant(&self) -> &str {
         &self.summary.variant
@@ -527,7 +527,7 @@ fn run(
     raise_on_trip: bool,
 ) -> PyResult<PyRunResult> {
     guard(|| {
-        // The variant is a topic prefix in `to_mcap`: refused here, not there.
+        // The variant names an MCAP field in `to_mcap`: refused here, not there.
         eft_lab::mcap_out::check_variant(variant).map_err(lab_err)?;
         let cfg = config.map(|c| c.inner.clone()).unwrap_or_default();
         let rec = record.inner.clone();
@@ -646,7 +646,7 @@ fn table(record: PyRef<'_, PyRecord>, results: Vec<PyRef<'_, PyRunResult>>) -> P
 }
 
 /// Write several runs of one record (e.g. a comparison set) to one MCAP file, one topic
-/// per variant, as `eft run --out` does (`precision` and `compression` as `to_mcap`).
+/// per time grid with a field per variant, as `eft run --out` does (`precision` and `compression` as `to_mcap`).
 /// Returns the writer's statistics.
 #[pyfunction]
 #[pyo3(signature = (path, results, *, decimate=1, overwrite=false, precision="f32", compression="lz4"))]

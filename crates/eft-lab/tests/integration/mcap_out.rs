@@ -155,77 +155,75 @@ fn check_file(
     decimate: usize,
     precision: Precision,
 ) -> BTreeMap<String, u64> {
-    // Topics, schemas, encodings, channel metadata.
+    // One topic (every run here has one mass at one rate), its schema, encoding, metadata.
     let summary = mcap::Summary::read(bytes).unwrap().unwrap();
-    let mut channels: Vec<_> = summary.channels.values().cloned().collect();
-    channels.sort_by_key(|c| c.id);
-    let expected_topics: Vec<String> = outs
+    let channels: Vec<_> = summary.channels.values().cloned().collect();
+    assert_eq!(channels.len(), 1, "one topic for runs on one time grid");
+    let c = &channels[0];
+    assert_eq!(c.topic, "/runs");
+    let variants: Vec<&str> = outs
         .iter()
-        .map(|(_, o)| format!("/{}", o.summary.variant))
+        .map(|(_, o)| o.summary.variant.as_str())
         .collect();
-    let topics: Vec<String> = channels.iter().map(|c| c.topic.clone()).collect();
-    assert_eq!(topics, expected_topics);
-    let (text, size, name) = match precision {
+    // The ROS 2 field names: lower case, `_` for anything else, as the module documents.
+    let fields: Vec<String> = variants.iter().map(|v| v.replace('-', "_")).collect();
+    let (period, size, name) = match precision {
         Precision::F32 => (PERIOD_TEXT_F32.to_string(), 4, "f32"),
         Precision::F64 => (PERIOD_TEXT_F32.replace("float32", "float64"), 8, "f64"),
     };
-    for c in &channels {
-        assert_eq!(c.message_encoding, "cdr", "{}", c.topic);
-        let schema = c.schema.as_ref().expect("schema");
-        assert_eq!(schema.encoding, "ros2msg", "{}", c.topic);
-        assert_eq!(schema.name, "eft/msg/Period", "{}", c.topic);
-        assert_eq!(std::str::from_utf8(&schema.data).unwrap(), text);
-        assert_eq!(c.metadata.get("units").map(String::as_str), Some(UNITS));
-        assert_eq!(c.metadata["variant"], c.topic[1..]);
-        assert_eq!(c.metadata["masses"], "1");
-        assert_eq!(c.metadata["precision"], name);
-    }
-    assert_eq!(summary.schemas.len(), 1, "one schema per mass count");
+    let mut text: String = fields.iter().map(|f| format!("eft/Period {f}\n")).collect();
+    text.push_str(&format!("{}\nMSG: eft/Period\n{period}", "=".repeat(80)));
+    assert_eq!(c.message_encoding, "cdr");
+    let schema = c.schema.as_ref().expect("schema");
+    assert_eq!(schema.encoding, "ros2msg");
+    assert_eq!(schema.name, "eft/msg/Runs");
+    assert_eq!(std::str::from_utf8(&schema.data).unwrap(), text);
+    assert_eq!(c.metadata.get("units").map(String::as_str), Some(UNITS));
+    assert_eq!(
+        serde_json::from_str::<Vec<String>>(&c.metadata["variants"]).unwrap(),
+        variants
+    );
+    assert_eq!(
+        serde_json::from_str::<Vec<String>>(&c.metadata["fields"]).unwrap(),
+        fields
+    );
+    assert_eq!(c.metadata["masses"], "1");
+    assert_eq!(c.metadata["rate_hz"], "4096");
+    assert_eq!(c.metadata["precision"], name);
+    assert_eq!(summary.schemas.len(), 1);
 
-    // Messages: counts, times, sequence, values bit for bit, time order in the file.
-    let mut counts: BTreeMap<String, u64> = BTreeMap::new();
+    // Messages: counts, times, sequence, every run's values bit for bit in order, time
+    // order in the file.
+    let mut k_msg = 0usize;
     let mut last_time = 0u64;
     for m in mcap::MessageStream::new(bytes).expect("stream") {
         let m = m.expect("message");
-        let topic = &m.channel.topic;
-        let out = outs
-            .iter()
-            .find(|(_, o)| o.summary.variant == topic[1..])
-            .expect("a run's topic")
-            .1;
-        let k_msg = counts.entry(topic.clone()).or_default();
-        let k = *k_msg as usize * decimate;
-        *k_msg += 1;
-        assert_eq!(m.sequence as usize, k, "{topic} sequence");
-        let dt = out.signals.dt;
-        assert_eq!(m.log_time, ns(k as f64 * dt), "{topic} log_time at {k}");
-        assert_eq!(m.log_time, ns(out.signals.time[k]), "{topic} time at {k}");
+        let k = k_msg * decimate;
+        k_msg += 1;
+        assert_eq!(m.sequence as usize, k, "sequence");
+        let dt = outs[0].1.signals.dt;
+        assert_eq!(m.log_time, ns(k as f64 * dt), "log_time at {k}");
         assert_eq!(m.publish_time, m.log_time);
-        assert!(
-            m.log_time >= last_time,
-            "file not in time order at {topic} {k}"
-        );
+        assert!(m.log_time >= last_time, "file not in time order at {k}");
         last_time = m.log_time;
-        let cols = columns(out);
-        assert_eq!(cols.len(), 15, "1 + 9 + 5 values for one mass");
-        let got = decode(&m.data, cols.len(), size);
-        for (j, c) in cols.iter().enumerate() {
-            assert_eq!(
-                got[j].to_bits(),
-                stored(c[k], precision).to_bits(),
-                "{topic} field {j} at {k}"
-            );
+        let got = decode(&m.data, 15 * outs.len(), size);
+        for (r, (_, out)) in outs.iter().enumerate() {
+            assert_eq!(m.log_time, ns(out.signals.time[k]), "time at {k}");
+            let cols = columns(out);
+            assert_eq!(cols.len(), 15, "1 + 9 + 5 values for one mass");
+            for (j, col) in cols.iter().enumerate() {
+                assert_eq!(
+                    got[15 * r + j].to_bits(),
+                    stored(col[k], precision).to_bits(),
+                    "{} field {j} at {k}",
+                    variants[r]
+                );
+            }
         }
     }
-    for (_, out) in outs {
-        let t = format!("/{}", out.summary.variant);
-        let n = out.signals.time.len();
-        assert_eq!(
-            counts.get(&t).copied(),
-            Some(n.div_ceil(decimate) as u64),
-            "{t}"
-        );
-    }
+    let n = outs[0].1.signals.time.len();
+    assert_eq!(k_msg, n.div_ceil(decimate), "messages");
+    let counts = BTreeMap::from([("/runs".to_string(), k_msg as u64)]);
 
     // Metadata records.
     let meta = metadata(bytes);
@@ -282,7 +280,7 @@ fn check_file(
     assert_eq!(output.len(), 1);
     assert_eq!(output[0]["decimate"], decimate.to_string());
     assert_eq!(output[0]["precision"], name);
-    assert_eq!(output[0]["layout"], "period");
+    assert_eq!(output[0]["layout"], "runs");
     counts
 }
 
@@ -338,7 +336,7 @@ fn kept_path(name: &str) -> PathBuf {
 }
 
 /// The default file: every signal of the comparison set, f32, lz4 chunks, one message
-/// per variant and period, each chunk with its message indexes.
+/// per period for the three variants, each chunk with its message indexes.
 #[test]
 fn comparison_set_default_file_holds_every_signal_as_f32() {
     let f = fixture();
@@ -359,9 +357,9 @@ fn comparison_set_default_file_holds_every_signal_as_f32() {
         .collect();
     let counts = check_file(&bytes, f, &outs, 1, Precision::F32);
     check_stats(&stats, &bytes, &counts);
-    assert_eq!(counts.len(), 3, "one topic per variant");
+    assert_eq!(counts.len(), 1, "one topic for the three variants");
     let periods = f.outputs[0].signals.time.len() as u64;
-    assert_eq!(stats.total_messages, 3 * periods, "variants x kept periods");
+    assert_eq!(stats.total_messages, periods, "one message per kept period");
     let summary = mcap::Summary::read(&bytes).unwrap().unwrap();
     assert!(summary.chunk_indexes.len() > 1);
     for c in &summary.chunk_indexes {
@@ -395,7 +393,7 @@ fn decimate_10_gives_a_tenth_of_the_messages() {
     let counts = check_file(&bytes, f, &[(cfg, out)], 10, Precision::F32);
     check_stats(&stats, &bytes, &counts);
     let n = out.signals.time.len() as u64;
-    assert_eq!(counts["/best"], n.div_ceil(10));
+    assert_eq!(counts["/runs"], n.div_ceil(10));
     assert_eq!(entries(dir.path()), ["best.mcap"]);
     std::fs::copy(&path, kept_path("elcentro-best-decimate10.mcap")).unwrap();
 }
@@ -604,4 +602,199 @@ fn f64_files_round_trip_bit_for_bit_with_each_codec() {
             std::fs::copy(&path, kept_path("elcentro-comparison-f64-decimate4.mcap")).unwrap();
         }
     }
+}
+
+#[test]
+fn variant_names_become_ros2_field_names() {
+    use eft_lab::mcap_out::field_name;
+    for (variant, field) in [
+        ("no-correction", "no_correction"),
+        ("linear", "linear"),
+        ("Best.Of-3", "best_of_3"),
+        ("90gpm", "v90gpm"),
+        ("--a__b--", "a_b"),
+        ("Ünïcode", "n_code"),
+        ("___", "v"),
+    ] {
+        assert_eq!(field_name(variant), field, "{variant:?}");
+    }
+}
+
+/// `signals` as a file at `precision` stores them, column by column.
+fn stored_columns(out: &RunOutput, precision: Precision) -> Vec<Vec<u64>> {
+    columns(out)
+        .iter()
+        .map(|c| c.iter().map(|&v| stored(v, precision).to_bits()).collect())
+        .collect()
+}
+
+/// Runs on three time grids: one topic per grid in the order of its first run, a later
+/// run of the first grid in that grid's messages, two variants whose field names clash
+/// told apart, and every value read back by `mcap_in` as the run's own rounded to f32.
+#[test]
+fn runs_on_other_grids_get_topics_of_their_own() {
+    let f = fixture();
+    let mut slow = LabConfig::default();
+    slow.controller.rate_hz = 1024.0;
+    let two = crate::stream::two_mass_nonlinear(1e9);
+    let extra = [
+        ("Slow.1024", slow),
+        ("2-mass", two),
+        ("no_correction", LabConfig::default()),
+    ];
+    let extra_out: Vec<RunOutput> = extra
+        .iter()
+        .map(|(name, cfg)| run(&f.record, cfg, name).expect("run"))
+        .collect();
+    let outs: Vec<(&LabConfig, &RunOutput)> = vec![
+        (&f.variants[0].config, &f.outputs[0]),
+        (&extra[0].1, &extra_out[0]),
+        (&extra[1].1, &extra_out[1]),
+        (&extra[2].1, &extra_out[2]),
+        (&f.variants[2].config, &f.outputs[2]),
+    ];
+    let runs: Vec<McapRun<'_>> = outs
+        .iter()
+        .map(|&(config, output)| McapRun { config, output })
+        .collect();
+    let dir = tempfile::tempdir().unwrap();
+    let path = dir.path().join("grids.mcap");
+    let stats = write(&path, &f.record, &runs, &McapOptions::default()).expect("write");
+    let bytes = std::fs::read(&path).unwrap();
+
+    let summary = mcap::Summary::read(&bytes).unwrap().unwrap();
+    let mut channels: Vec<_> = summary.channels.values().cloned().collect();
+    channels.sort_by_key(|c| c.topic.clone());
+    let list = |c: &mcap::Channel, key: &str| -> Vec<String> {
+        serde_json::from_str(&c.metadata[key]).unwrap()
+    };
+    let want = [
+        (
+            "/runs",
+            vec!["no-correction", "no_correction", "best"],
+            vec!["no_correction", "no_correction_2", "best"],
+            "1",
+            "4096",
+        ),
+        ("/runs_2", vec!["Slow.1024"], vec!["slow_1024"], "1", "1024"),
+        ("/runs_3", vec!["2-mass"], vec!["v2_mass"], "2", "4096"),
+    ];
+    assert_eq!(channels.len(), want.len());
+    for (c, (topic, variants, fields, masses, rate)) in channels.iter().zip(&want) {
+        assert_eq!(c.topic, *topic);
+        assert_eq!(list(c, "variants"), *variants, "{topic}");
+        assert_eq!(list(c, "fields"), *fields, "{topic}");
+        assert_eq!(c.metadata["masses"], *masses, "{topic}");
+        assert_eq!(c.metadata["rate_hz"], *rate, "{topic}");
+        let text = std::str::from_utf8(&c.schema.as_ref().unwrap().data).unwrap();
+        let heads: Vec<String> = fields.iter().map(|f| format!("eft/Period {f}")).collect();
+        assert_eq!(text.lines().take(fields.len()).collect::<Vec<_>>(), heads);
+        assert!(text.contains(&format!("eft/Actuator[{masses}] actuator\n")));
+        let n = outs
+            .iter()
+            .find(|(_, o)| o.summary.variant == variants[0])
+            .unwrap()
+            .1
+            .signals
+            .time
+            .len();
+        assert_eq!(stats.messages[*topic], n as u64, "{topic}");
+    }
+
+    let back = eft_lab::mcap_in::parse(&bytes, &path).expect("read back");
+    assert_eq!(back.runs.len(), outs.len());
+    for (r, (_, out)) in back.runs.iter().zip(&outs) {
+        assert_eq!(r.name, out.summary.variant);
+        let times = |t: &[f64]| t.iter().map(|&t| ns(t)).collect::<Vec<_>>();
+        assert!(
+            times(&r.signals.time) == times(&out.signals.time),
+            "{} times",
+            r.name
+        );
+        let got = columns_of(&r.signals);
+        assert!(
+            got == stored_columns(out, Precision::F32),
+            "{} values",
+            r.name
+        );
+    }
+}
+
+fn columns_of(s: &eft_lab::run::Signals) -> Vec<Vec<u64>> {
+    let mut v: Vec<&[f64]> = vec![&s.ground_accel];
+    for a in &s.actuators {
+        v.extend([
+            &a.force_cmd[..],
+            &a.command_volts,
+            &a.correction_volts,
+            &a.feedback_volts,
+            &a.drive_volts,
+            &a.spool,
+            &a.flow,
+            &a.pressure,
+            &a.force,
+        ]);
+    }
+    for m in &s.masses {
+        v.extend([&m.x[..], &m.v, &m.a, &m.x_expected, &m.v_expected]);
+    }
+    v.iter()
+        .map(|c| c.iter().map(|x| x.to_bits()).collect())
+        .collect()
+}
+
+/// A file of the previous layout (`period`: one `eft/msg/Period` topic per run, its
+/// variant in the channel's metadata), made here from a one-run file of this layout (the
+/// payload of a one-run message is the same in both), reads back to the same runs.
+#[test]
+fn files_of_the_period_layout_still_read() {
+    let f = fixture();
+    let (cfg, out) = (&f.variants[1].config, &f.outputs[1]);
+    let dir = tempfile::tempdir().unwrap();
+    let path = dir.path().join("new.mcap");
+    let options = McapOptions {
+        decimate: 8,
+        ..Default::default()
+    };
+    write_run(&path, &f.record, cfg, out, &options).expect("write");
+    let bytes = std::fs::read(&path).unwrap();
+
+    let mut old = Vec::new();
+    {
+        let mut w = mcap::Writer::new(std::io::Cursor::new(&mut old)).unwrap();
+        for (name, metadata) in metadata(&bytes) {
+            w.write_metadata(&mcap::records::Metadata { name, metadata })
+                .unwrap();
+        }
+        let schema = w
+            .add_schema("eft/msg/Period", "ros2msg", PERIOD_TEXT_F32.as_bytes())
+            .unwrap();
+        let meta = BTreeMap::from([
+            ("variant".to_string(), "linear".to_string()),
+            ("masses".to_string(), "1".to_string()),
+        ]);
+        let channel = w.add_channel(schema, "/linear", "cdr", &meta).unwrap();
+        for m in mcap::MessageStream::new(&bytes).unwrap() {
+            let m = m.unwrap();
+            let header = mcap::records::MessageHeader {
+                channel_id: channel,
+                sequence: m.sequence,
+                log_time: m.log_time,
+                publish_time: m.publish_time,
+            };
+            w.write_to_known_channel(&header, &m.data).unwrap();
+        }
+        w.finish().unwrap();
+    }
+    let a = eft_lab::mcap_in::parse(&bytes, &path).unwrap();
+    let b = eft_lab::mcap_in::parse(&old, Path::new("old.mcap")).unwrap();
+    assert_eq!(b.runs.len(), 1);
+    let (a, b) = (&a.runs[0], &b.runs[0]);
+    assert_eq!(b.name, "linear");
+    assert!(b.signals.time == a.signals.time, "times");
+    assert!(columns_of(&b.signals) == columns_of(&a.signals), "values");
+    assert_eq!(
+        serde_json::to_string(&b.summary).unwrap(),
+        serde_json::to_string(&a.summary).unwrap()
+    );
 }
