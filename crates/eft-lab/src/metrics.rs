@@ -331,6 +331,10 @@ pub fn band_amplitude_ratio(
 /// split into phases of this length.
 pub const BAND_FFT_POINTS: usize = 1 << 16;
 
+/// Phases [`band_spectra`] gathers in one pass over the signals (8 transforms' buffers,
+/// 8 MiB at [`BAND_FFT_POINTS`]): a 64-byte cache line holds 8 samples.
+pub const BAND_PHASE_GROUP: usize = 8;
+
 /// `(sum |M_k|^2, sum |T_k|^2)` over the bins `lo..=hi` (at most `len / 2`) of the DFTs of
 /// `m` and `t` zero-padded to `len` points (a power of two).
 ///
@@ -347,30 +351,45 @@ fn band_spectra(m: &[f64], t: &[f64], len: usize, lo: usize, hi: usize) -> (f64,
     let fft = plan(points);
     let mut xm = vec![zero; hi + 1 - lo];
     let mut xt = xm.clone();
-    with_buffers(points, fft.get_inplace_scratch_len(), |z, scratch| {
-        for r in 0..phases {
-            for (q, zq) in z.iter_mut().enumerate() {
-                let i = q * phases + r;
-                *zq = Complex64::new(
-                    m.get(i).copied().unwrap_or(0.0),
-                    t.get(i).copied().unwrap_or(0.0),
-                );
+    // Phases are gathered BAND_PHASE_GROUP at a time: phase r's samples are D apart, so
+    // gathering one phase loads a cache line per sample and uses one of its 8 samples;
+    // the group's phases share those lines. Each phase's transform and its sums are the
+    // same, in the same order, as one phase at a time, so the result is bit for bit.
+    let group = phases.min(BAND_PHASE_GROUP);
+    with_buffers(
+        group * points,
+        fft.get_inplace_scratch_len(),
+        |z, scratch| {
+            for r0 in (0..phases).step_by(group) {
+                for q in 0..points {
+                    let base = q * phases + r0;
+                    for j in 0..group {
+                        let i = base + j;
+                        z[j * points + q] = Complex64::new(
+                            m.get(i).copied().unwrap_or(0.0),
+                            t.get(i).copied().unwrap_or(0.0),
+                        );
+                    }
+                }
+                for (j, z) in z.chunks_exact_mut(points).enumerate() {
+                    let r = r0 + j;
+                    fft.process_with_scratch(z, scratch);
+                    // For real m and t: M = (Z_j + conj Z_{P-j}) / 2, T = (Z_j - conj Z_{P-j}) / 2i.
+                    for (b, k) in (lo..=hi).enumerate() {
+                        let j = k % points;
+                        let (zj, zn) = (z[j], z[(points - j) % points].conj());
+                        // r k < len^2 / 2 stays exact in u64 for any record; reduced mod len
+                        // before the angle, so the twiddle is as accurate as sin_cos.
+                        let turn = ((r as u64 * k as u64) % len as u64) as f64 / len as f64;
+                        let (sin, cos) = (-2.0 * std::f64::consts::PI * turn).sin_cos();
+                        let w = Complex64::new(cos, sin);
+                        xm[b] += w * ((zj + zn) * 0.5);
+                        xt[b] += w * ((zj - zn) * Complex64::new(0.0, -0.5));
+                    }
+                }
             }
-            fft.process_with_scratch(z, scratch);
-            // For real m and t: M = (Z_j + conj Z_{P-j}) / 2, T = (Z_j - conj Z_{P-j}) / 2i.
-            for (b, k) in (lo..=hi).enumerate() {
-                let j = k % points;
-                let (zj, zn) = (z[j], z[(points - j) % points].conj());
-                // r k < len^2 / 2 stays exact in u64 for any record; reduced mod len
-                // before the angle, so the twiddle is as accurate as sin_cos.
-                let turn = ((r as u64 * k as u64) % len as u64) as f64 / len as f64;
-                let (sin, cos) = (-2.0 * std::f64::consts::PI * turn).sin_cos();
-                let w = Complex64::new(cos, sin);
-                xm[b] += w * ((zj + zn) * 0.5);
-                xt[b] += w * ((zj - zn) * Complex64::new(0.0, -0.5));
-            }
-        }
-    });
+        },
+    );
     let energy = |x: &[Complex64]| x.iter().map(|v| v.norm_sqr()).sum::<f64>();
     (energy(&xm), energy(&xt))
 }

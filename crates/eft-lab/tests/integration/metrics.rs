@@ -151,10 +151,24 @@ fn the_band_ratio_is_the_ratio_of_the_band_amplitudes() {
 
 #[test]
 fn a_long_record_takes_phases_and_gives_the_band_ratio_of_the_definition() {
-    // 200,000 samples at 1024 Hz pad to 262,144 points: four phases of BAND_FFT_POINTS.
-    // Two tones and a chirp-like sum, against the bins summed directly.
+    // 200,000 samples at 1024 Hz pad to 262,144 points: four phases of BAND_FFT_POINTS,
+    // gathered in one group.
     assert_eq!(262_144 / eft_lab::metrics::BAND_FFT_POINTS, 4);
-    let (n, dt) = (200_000usize, 1.0 / 1024.0);
+    check_band_ratio(200_000, 1.0 / 1024.0, 5.8, 6.4);
+}
+
+#[test]
+fn a_longer_record_takes_several_groups_of_phases_and_gives_the_same_definition() {
+    // 1,100,000 samples at 4096 Hz pad to 2^21 points: 32 phases, gathered in 4 groups of
+    // BAND_PHASE_GROUP. A narrow band keeps the direct sums short.
+    let phases = (1usize << 21) / eft_lab::metrics::BAND_FFT_POINTS;
+    assert_eq!(phases / eft_lab::metrics::BAND_PHASE_GROUP, 4);
+    check_band_ratio(1_100_000, 1.0 / 4096.0, 6.0, 6.02);
+}
+
+/// Two tones and a chirp-like sum of `n` samples at `dt`, and a scaled copy with a tone
+/// added: `band_amplitude_ratio` over `[f_lo, f_hi]` against the bins summed directly.
+fn check_band_ratio(n: usize, dt: f64, f_lo: f64, f_hi: f64) {
     let tau = std::f64::consts::TAU;
     let target: Vec<f64> = (0..n)
         .map(|i| {
@@ -167,10 +181,11 @@ fn a_long_record_takes_phases_and_gives_the_band_ratio_of_the_definition() {
         .enumerate()
         .map(|(i, v)| 0.7 * v + 0.2 * (tau * 5.9 * i as f64 * dt).sin())
         .collect();
-    let got = band_amplitude_ratio(&measured, &target, dt, 5.8, 6.4);
+    let got = band_amplitude_ratio(&measured, &target, dt, f_lo, f_hi);
     let len = n.next_power_of_two();
     let df = 1.0 / (len as f64 * dt);
-    let (lo, hi) = ((5.8 / df).ceil() as usize, (6.4 / df).floor() as usize);
+    let (lo, hi) = ((f_lo / df).ceil() as usize, (f_hi / df).floor() as usize);
+    assert!(hi >= lo, "an empty band");
     let want = band_energy(&measured, len, lo, hi) / band_energy(&target, len, lo, hi);
     assert!((got - want).abs() <= 1e-10 * want, "{got} vs {want}");
 }
