@@ -85,7 +85,11 @@ fn runs(f: &Fixture) -> Vec<McapRun<'_>> {
 /// The columns a period message of `out` carries, in the spec's order: the ground
 /// acceleration, each actuator's fields, each mass's fields.
 fn columns(out: &RunOutput) -> Vec<&[f64]> {
-    let s = &out.signals;
+    signal_columns(&out.signals)
+}
+
+/// [`columns`] of any signals (a run's, or a file's read back).
+fn signal_columns(s: &eft_lab::run::Signals) -> Vec<&[f64]> {
     let mut v: Vec<&[f64]> = vec![&s.ground_accel];
     for a in &s.actuators {
         v.extend([
@@ -720,25 +724,10 @@ fn runs_on_other_grids_get_topics_of_their_own() {
     }
 }
 
+/// Every column of `s` in message order, as bits.
 fn columns_of(s: &eft_lab::run::Signals) -> Vec<Vec<u64>> {
-    let mut v: Vec<&[f64]> = vec![&s.ground_accel];
-    for a in &s.actuators {
-        v.extend([
-            &a.force_cmd[..],
-            &a.command_volts,
-            &a.correction_volts,
-            &a.feedback_volts,
-            &a.drive_volts,
-            &a.spool,
-            &a.flow,
-            &a.pressure,
-            &a.force,
-        ]);
-    }
-    for m in &s.masses {
-        v.extend([&m.x[..], &m.v, &m.a, &m.x_expected, &m.v_expected]);
-    }
-    v.iter()
+    signal_columns(s)
+        .iter()
         .map(|c| c.iter().map(|x| x.to_bits()).collect())
         .collect()
 }
