@@ -15,6 +15,42 @@ pub const RK4_STABLE_RADIUS: f64 = 2.6;
 /// 5 % margin for the power-iteration estimate of the fastest eigenvalue.
 pub const RK4_CHECK_RADIUS: f64 = RK4_STABLE_RADIUS / 1.05;
 
+/// Tolerance of [`merged_substeps`]: the most the RK4 amplification of the fastest mode in
+/// the tracking range may differ from the exact `e^(lambda T)` over one controller period T,
+/// relative to the mode (a 1e-9 share of the mode each period; El Centro's response moves
+/// by 3e-8 of its peak when the paper's nonlinear test merges its four substeps into one,
+/// benches/README.md, "Stop 25").
+pub const MERGED_SUBSTEP_TOLERANCE: f64 = 1e-9;
+
+/// Bound on `|e^z - R(z)|` for one RK4 step, `R(z) = 1 + z + z^2/2 + z^3/6 + z^4/24` its
+/// stability polynomial and `|z| = r`: the exponential's series from `z^5` on, which is at
+/// most `r^5 / 120 e^r`.
+pub fn rk4_step_error_bound(r: f64) -> f64 {
+    let r = r.abs();
+    r * r * r * r * r / 120.0 * crate::math::exp(r)
+}
+
+/// The fewest RK4 substeps `m`, a divisor of `substeps`, with which a controller period
+/// `period` under held volts is integrated both stably and accurately: the fastest
+/// eigenvalue anywhere in the model's range (`fastest`, the stability check's) stays within
+/// [`RK4_CHECK_RADIUS`], and the fastest eigenvalue of the Jacobian at rest (`tracking`,
+/// the power iteration's) is propagated to within [`MERGED_SUBSTEP_TOLERANCE`] over the
+/// period (`m` steps of [`rk4_step_error_bound`]). `substeps` when no fewer qualify.
+pub fn merged_substeps(substeps: usize, period: f64, fastest: f64, tracking: f64) -> usize {
+    for m in 1..substeps {
+        if substeps % m != 0 {
+            continue;
+        }
+        let h = period / m as f64;
+        if fastest * h <= RK4_CHECK_RADIUS
+            && m as f64 * rk4_step_error_bound(tracking * h) <= MERGED_SUBSTEP_TOLERANCE
+        {
+            return m;
+        }
+    }
+    substeps
+}
+
 /// What drives the plant over one substep: held volts and the command at both ends
 /// (linear in between).
 #[derive(Clone, Copy, Debug, PartialEq)]

@@ -18,7 +18,7 @@ use crate::error::{Error, Field};
 use crate::hydraulics::{Actuator, FLOW_ROOT_REGULARISATION, FlowLaw, Hydraulics, Valve};
 use crate::integrate::{
     Derivative, HeldPropagator, Propagator, RK4_CHECK_RADIUS, StepInputs, fastest_eigenvalue,
-    rk4_step_with,
+    merged_substeps, rk4_step_with,
 };
 use crate::interlock::{Limits, Shutdown, Trip};
 use crate::math::sqrt;
@@ -62,7 +62,11 @@ pub struct Clock {
 /// How the plant is advanced over a substep.
 #[derive(Clone, Copy, Debug, PartialEq, Eq)]
 pub enum Integrator {
-    /// The precomputed propagator for linear models with few masses, RK4 otherwise.
+    /// The precomputed propagator for linear models with few masses, RK4 otherwise. Under
+    /// digital timing without an inner force loop, that RK4 may take fewer substeps than
+    /// [`Clock::substeps`] while the volts are held: the fewest that divide it and keep the
+    /// step stable and accurate ([`crate::integrate::merged_substeps`]; see
+    /// [`Simulation::held_substeps`]).
     Auto,
     /// RK4 evaluating the derivative four times per substep.
     Rk4,
@@ -585,6 +589,9 @@ pub struct Simulation<const N: usize, C, S = Dense<N>> {
     period: f64,
     substep: f64,
     substeps: usize,
+    /// RK4 substeps per period while the volts are held and no interlock has tripped
+    /// (digital timing, no inner loop): `substeps`, or fewer under [`Integrator::Auto`].
+    held_substeps: usize,
     sensors: [[Sensor; 4]; N],
     /// Actuators whose four sampled channels are all perfect (gain 1, no noise, ADC or
     /// delay): their readings are the true values, bit for bit, without the channel work.
@@ -702,7 +709,8 @@ impl<const N: usize, C: Command<N>, S: PropagatorStore<N>> Simulation<N, C, S> {
                 model.derivative_dyn(s, h, c, false, o);
             };
         config.shutdown.validate()?;
-        let fastest = fastest_eigenvalue(&deriv).max(worst_flow_eigenvalue(&config.plant));
+        let tracking = fastest_eigenvalue(&deriv);
+        let fastest = tracking.max(worst_flow_eigenvalue(&config.plant));
         if fastest * substep > RK4_CHECK_RADIUS {
             return Err(Error::UnstableStep {
                 substep,
@@ -738,6 +746,17 @@ impl<const N: usize, C: Command<N>, S: PropagatorStore<N>> Simulation<N, C, S> {
                 }
             }
         }));
+        // RK4 under held volts: as few substeps as stay stable and accurate (Auto only; a
+        // tripped loop keeps the configured substep, which the relief rate was capped for).
+        let held_substeps = if config.integrator == Integrator::Auto
+            && !use_propagator
+            && clock.timing == Timing::Digital
+            && inner == 1
+        {
+            merged_substeps(clock.substeps, period, fastest, tracking)
+        } else {
+            clock.substeps
+        };
         let mut sensors = [[Sensor::new(SensorParams::IDEAL, 0); 4]; N];
         for (i, row) in sensors.iter_mut().enumerate() {
             let set = &config.sensors[i];
@@ -760,6 +779,7 @@ impl<const N: usize, C: Command<N>, S: PropagatorStore<N>> Simulation<N, C, S> {
             period,
             substep,
             substeps: clock.substeps,
+            held_substeps,
             sensors,
             ideal_sensors: config.sensors.map(|set| {
                 [set.force, set.displacement, set.velocity, set.acceleration]
@@ -805,6 +825,14 @@ impl<const N: usize, C: Command<N>, S: PropagatorStore<N>> Simulation<N, C, S> {
     /// The RK4 substep (s).
     pub fn substep(&self) -> f64 {
         self.substep
+    }
+
+    /// RK4 substeps per controller period while the volts are held and no interlock has
+    /// tripped: [`Clock::substeps`], or fewer where [`Integrator::Auto`] merged them
+    /// (digital timing, RK4; [`crate::integrate::merged_substeps`]). Their length is the
+    /// period over this count.
+    pub fn held_substeps(&self) -> usize {
+        self.held_substeps
     }
 
     /// Whether the precomputed propagator advances the plant.
@@ -1136,12 +1164,16 @@ impl<const N: usize, C: Command<N>, S: PropagatorStore<N>> Simulation<N, C, S> {
             }
         }
         let (ls, lf) = (self.model.k.linear_structure, self.model.k.linear_flow);
-        let n = self.substeps;
+        let (n, h) = if safe || self.held_substeps == self.substeps {
+            (self.substeps, self.substep)
+        } else {
+            (self.held_substeps, self.period / self.held_substeps as f64)
+        };
         dispatch!(
             Mode::of(self.model.timing, safe),
             ls,
             lf,
-            self.rk4_period(t, cmd, held, n)
+            self.rk4_period(t, cmd, held, n, h)
         )
     }
 
@@ -1163,11 +1195,17 @@ impl<const N: usize, C: Command<N>, S: PropagatorStore<N>> Simulation<N, C, S> {
         let t = self.time();
         let none = CommandSample::ZERO;
         let (ls, lf) = (self.model.k.linear_structure, self.model.k.linear_flow);
-        dispatch!(Mode::Held, ls, lf, self.rk4_period(t, none, held, substeps))
+        let h = self.substep;
+        dispatch!(
+            Mode::Held,
+            ls,
+            lf,
+            self.rk4_period(t, none, held, substeps, h)
+        )
     }
 
-    /// RK4 over `n` substeps in drive mode `M`; the command is sampled at every substep end
-    /// only where the derivative reads it (analog mode).
+    /// RK4 over `n` substeps of length `h` in drive mode `M`; the command is sampled at
+    /// every substep end only where the derivative reads it (analog mode).
     #[inline(always)]
     fn rk4_period<M: DriveMode, const LS: bool, const LF: bool>(
         &mut self,
@@ -1175,15 +1213,14 @@ impl<const N: usize, C: Command<N>, S: PropagatorStore<N>> Simulation<N, C, S> {
         cmd: CommandSample<N>,
         held: &[f64; N],
         n: usize,
+        h: f64,
     ) {
         let Simulation {
             model,
             command,
             state,
-            substep,
             ..
         } = self;
-        let h = *substep;
         let deriv = Stage::<N, M, LS, LF> {
             model,
             held,

@@ -255,3 +255,113 @@ fn propagator_equals_plain_rk4_to_rounding() {
         }
     }
 }
+
+/// |e^z - R(z)| of one RK4 step at z = (re, im): the exponential less [`rk4_gain`]'s
+/// polynomial, summed independently of the bound under test.
+fn rk4_error(re: f64, im: f64) -> f64 {
+    let (mut pr, mut pi) = (1.0, 0.0);
+    let (mut er, mut ei) = (0.0, 0.0); // the series from z^5 on
+    for k in 1..=40 {
+        let (nr, ni) = (pr * re - pi * im, pr * im + pi * re);
+        pr = nr / k as f64;
+        pi = ni / k as f64;
+        if k >= 5 {
+            er += pr;
+            ei += pi;
+        }
+    }
+    er.hypot(ei)
+}
+
+#[test]
+fn the_rk4_step_error_bound_holds_around_the_origin() {
+    use eft_core::integrate::rk4_step_error_bound;
+    for r in [1e-3, 0.01, 0.05, 0.1, 0.3, 1.0, 2.0] {
+        for i in 0..=64 {
+            let th = std::f64::consts::PI * i as f64 / 32.0;
+            let err = rk4_error(r * th.cos(), r * th.sin());
+            assert!(
+                err <= rk4_step_error_bound(r) * (1.0 + 1e-9),
+                "r {r} angle {th}"
+            );
+        }
+        // Tight on the positive real axis, within its e^r factor everywhere.
+        assert!(rk4_error(r, 0.0) >= rk4_step_error_bound(r) * (-r).exp() * 0.99);
+    }
+}
+
+#[test]
+fn auto_merges_held_substeps_only_where_stable_and_accurate() {
+    use eft_core::integrate::{MERGED_SUBSTEP_TOLERANCE, merged_substeps, rk4_step_error_bound};
+    let a = [0.0; 4];
+    let cmd = GroundMotion::new(
+        Record {
+            dt: 0.02,
+            samples: &a,
+        },
+        [7940.0],
+    )
+    .unwrap();
+    let paper = |timing, integrator| {
+        let mut c = Config::paper(Valve::gpm90(FlowLaw::Nonlinear), Correction::Nonlinear);
+        c.clock.timing = timing;
+        c.integrator = integrator;
+        Simulation::new(&c, cmd).unwrap()
+    };
+    // The paper's nonlinear test: its four substeps merge into one.
+    let sim = paper(Timing::Digital, Integrator::Auto);
+    let period = sim.period();
+    assert_eq!(sim.held_substeps(), 1);
+    assert!(sim.fastest_eigenvalue() * period <= RK4_CHECK_RADIUS);
+    // Plain RK4 asked for, or the volts not held over the period: as configured.
+    assert_eq!(paper(Timing::Digital, Integrator::Rk4).held_substeps(), 4);
+    assert_eq!(paper(Timing::Mixed, Integrator::Auto).held_substeps(), 4);
+    assert_eq!(paper(Timing::Analog, Integrator::Auto).held_substeps(), 4);
+    // The choice: the first divisor both bounds admit, else the configured count.
+    let (fastest, tracking) = (2700.0, 146.0);
+    assert_eq!(merged_substeps(4, period, fastest, tracking), 1);
+    assert_eq!(merged_substeps(6, period, 1.2e4, tracking), 2);
+    assert_eq!(merged_substeps(4, period, 4e4, tracking), 4);
+    // A tracking mode too fast for the tolerance at one substep but not at two.
+    let fast = (0..2000)
+        .map(|k| 100.0 * 1.01_f64.powi(k))
+        .find(|&l| rk4_step_error_bound(l * period) > MERGED_SUBSTEP_TOLERANCE)
+        .unwrap();
+    assert_eq!(merged_substeps(4, period, fast, fast), 2);
+    assert_eq!(merged_substeps(4, period, f64::NAN, tracking), 4);
+}
+
+#[test]
+fn merged_substeps_track_a_converged_el_centro_run() {
+    // The reference: plain RK4 at 16 substeps per period (converged to 1e-10 of the peak),
+    // not the merged path's own earlier output.
+    let (dt, a) = common::elcentro();
+    let record = Record { dt, samples: &a };
+    let steps = 10 * 4096;
+    let run = |integrator, substeps| {
+        let mut c = Config::paper(Valve::gpm90(FlowLaw::Nonlinear), Correction::Nonlinear);
+        c.controllers[0].prediction = eft_core::Prediction::Model;
+        c.controllers[0].feedforward = true;
+        c.integrator = integrator;
+        c.clock.substeps = substeps;
+        let cmd = GroundMotion::new(record, [7940.0]).unwrap();
+        common::run(&c, cmd, steps)
+            .iter()
+            .map(|s| s.x[0])
+            .collect::<Vec<_>>()
+    };
+    let reference = run(Integrator::Rk4, 16);
+    let merged = run(Integrator::Auto, 4);
+    let peak = |x: &[f64]| x.iter().fold(0.0_f64, |m, v| m.max(v.abs()));
+    let worst = merged
+        .iter()
+        .zip(&reference)
+        .fold(0.0_f64, |m, (a, b)| m.max((a - b).abs()));
+    assert!(peak(&reference) > 1e-3);
+    assert!((peak(&merged) - peak(&reference)).abs() <= 1e-6 * peak(&reference));
+    assert!(
+        worst <= 1e-6 * peak(&reference),
+        "{}",
+        worst / peak(&reference)
+    );
+}
