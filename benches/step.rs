@@ -1,4 +1,6 @@
-//! Cost of one controller period of the closed loop (4 RK4 substeps unless named), of a
+//! Cost of one controller period of the closed loop (4 RK4 substeps unless named; the
+//! nonlinear-flow SDOF under `Integrator::Auto` takes the one merged substep
+//! `Simulation::held_substeps` reports), of a
 //! whole El Centro run, and allocations per step (divan's allocation profiler: must read 0).
 //!
 //! The per-period benchmarks drive the loop with the El Centro record (tiled, so a long
@@ -137,12 +139,23 @@ fn sdof_linear_flow_digital_rk4(b: Bencher, corr: Correction) {
     );
 }
 
-/// Nonlinear flow (RK4 proper).
+/// Nonlinear flow (RK4 proper): `Integrator::Auto` merges the period's four substeps into
+/// one (`eft_core::integrate::merged_substeps`).
 #[divan::bench(args = [Correction::None, Correction::Linear, Correction::Nonlinear])]
 fn sdof_nonlinear_flow_digital(b: Bencher, corr: Correction) {
     bench_steps(
         b,
         sdof(FlowLaw::Nonlinear, corr, Timing::Digital, Integrator::Auto),
+    );
+}
+
+/// The same with plain RK4 at the configured four substeps (`Integrator::Rk4` never merges
+/// them): the step against the same floor without the merge.
+#[divan::bench(args = [Correction::Nonlinear])]
+fn sdof_nonlinear_flow_digital_rk4(b: Bencher, corr: Correction) {
+    bench_steps(
+        b,
+        sdof(FlowLaw::Nonlinear, corr, Timing::Digital, Integrator::Rk4),
     );
 }
 
@@ -454,7 +467,8 @@ fn sdof_linear_flow_floor(b: Bencher, floor: LinearFloor) {
 
 /// Floor of `sdof_nonlinear_flow_digital`: four bare RK4 substeps of the nonlinear-flow
 /// ODE (eq. 13's root in every stage), no controller, sensors, command interpolation or
-/// checks.
+/// checks. Kept at four although `Integrator::Auto` now takes one merged substep there: it
+/// is the floor of the step as configured, and of `sdof_nonlinear_flow_digital_rk4`.
 #[divan::bench]
 fn sdof_nonlinear_flow_floor(b: Bencher) {
     bench_rk4_floor::<true>(b);
