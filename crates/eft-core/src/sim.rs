@@ -48,7 +48,8 @@ pub struct Clock {
     pub timing: Timing,
     /// Controller rate (Hz); in analog mode, the output and interlock-check rate.
     pub rate: f64,
-    /// RK4 substeps per controller period.
+    /// RK4 substeps per controller period ([`Integrator::Auto`] may take fewer while the
+    /// volts are held: [`Simulation::held_substeps`]).
     pub substeps: usize,
     /// Computation delay in controller periods (digital and mixed), at most 64.
     pub delay: usize,
@@ -63,10 +64,10 @@ pub struct Clock {
 #[derive(Clone, Copy, Debug, PartialEq, Eq)]
 pub enum Integrator {
     /// The precomputed propagator for linear models with few masses, RK4 otherwise. Under
-    /// digital timing without an inner force loop, that RK4 may take fewer substeps than
-    /// [`Clock::substeps`] while the volts are held: the fewest that divide it and keep the
-    /// step stable and accurate ([`crate::integrate::merged_substeps`]; see
-    /// [`Simulation::held_substeps`]).
+    /// digital timing without an inner force loop, with linear stories, that RK4 may take
+    /// fewer substeps than [`Clock::substeps`] while the volts are held: the fewest that
+    /// divide it and keep the step stable and accurate
+    /// ([`crate::integrate::merged_substeps`]; see [`Simulation::held_substeps`]).
     Auto,
     /// RK4 evaluating the derivative four times per substep.
     Rk4,
@@ -748,10 +749,12 @@ impl<const N: usize, C: Command<N>, S: PropagatorStore<N>> Simulation<N, C, S> {
         }));
         // RK4 under held volts: as few substeps as stay stable and accurate (Auto only; a
         // tripped loop keeps the configured substep, which the relief rate was capped for).
+        // Not for hysteretic stories, whose yielding the Jacobian at rest does not bound.
         let held_substeps = if config.integrator == Integrator::Auto
             && !use_propagator
             && clock.timing == Timing::Digital
             && inner == 1
+            && config.plant.structure.is_linear()
         {
             merged_substeps(clock.substeps, period, fastest, tracking)
         } else {
@@ -829,8 +832,8 @@ impl<const N: usize, C: Command<N>, S: PropagatorStore<N>> Simulation<N, C, S> {
 
     /// RK4 substeps per controller period while the volts are held and no interlock has
     /// tripped: [`Clock::substeps`], or fewer where [`Integrator::Auto`] merged them
-    /// (digital timing, RK4; [`crate::integrate::merged_substeps`]). Their length is the
-    /// period over this count.
+    /// (digital timing, RK4, linear stories; [`crate::integrate::merged_substeps`]). Their
+    /// length is the period over this count.
     pub fn held_substeps(&self) -> usize {
         self.held_substeps
     }

@@ -317,6 +317,15 @@ fn auto_merges_held_substeps_only_where_stable_and_accurate() {
     assert_eq!(paper(Timing::Digital, Integrator::Rk4).held_substeps(), 4);
     assert_eq!(paper(Timing::Mixed, Integrator::Auto).held_substeps(), 4);
     assert_eq!(paper(Timing::Analog, Integrator::Auto).held_substeps(), 4);
+    let mut hysteretic = Config::paper(Valve::gpm90(FlowLaw::Nonlinear), Correction::Nonlinear);
+    hysteretic.plant.structure.stories[0].law = eft_core::StoryLaw::Bilinear {
+        post_yield_ratio: 0.1,
+        yield_drift: 2e-3,
+    };
+    assert_eq!(
+        Simulation::new(&hysteretic, cmd).unwrap().held_substeps(),
+        4
+    );
     // The choice: the first divisor both bounds admit, else the configured count.
     let (fastest, tracking) = (2700.0, 146.0);
     assert_eq!(merged_substeps(4, period, fastest, tracking), 1);
