@@ -593,6 +593,8 @@ pub struct Simulation<const N: usize, C, S = Dense<N>> {
     /// RK4 substeps per period while the volts are held and no interlock has tripped
     /// (digital timing, no inner loop): `substeps`, or fewer under [`Integrator::Auto`].
     held_substeps: usize,
+    /// Their length, `period / held_substeps` (computed once, off the step path).
+    held_substep: f64,
     sensors: [[Sensor; 4]; N],
     /// Actuators whose four sampled channels are all perfect (gain 1, no noise, ADC or
     /// delay): their readings are the true values, bit for bit, without the channel work.
@@ -783,6 +785,7 @@ impl<const N: usize, C: Command<N>, S: PropagatorStore<N>> Simulation<N, C, S> {
             substep,
             substeps: clock.substeps,
             held_substeps,
+            held_substep: period / held_substeps as f64,
             sensors,
             ideal_sensors: config.sensors.map(|set| {
                 [set.force, set.displacement, set.velocity, set.acceleration]
@@ -1170,7 +1173,7 @@ impl<const N: usize, C: Command<N>, S: PropagatorStore<N>> Simulation<N, C, S> {
         let (n, h) = if safe || self.held_substeps == self.substeps {
             (self.substeps, self.substep)
         } else {
-            (self.held_substeps, self.period / self.held_substeps as f64)
+            (self.held_substeps, self.held_substep)
         };
         dispatch!(
             Mode::of(self.model.timing, safe),
