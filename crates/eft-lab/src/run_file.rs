@@ -114,11 +114,11 @@ pub fn run_into(
     // A run's own error first: the runs sharing its topic then wait for it in vain, which
     // the writer reports. Then the writer's: the runs it stopped only report that.
     let mut results = results;
-    if let Some(i) = results
+    let own = results
         .iter()
-        .position(|r| r.as_ref().is_err_and(|e| !is_writer_stopped(e)))
-    {
-        return Err(results.swap_remove(i).err().unwrap_or_else(writer_stopped));
+        .position(|r| r.as_ref().is_err_and(|e| !is_writer_stopped(e)));
+    if let Some(Err(e)) = own.map(|i| results.swap_remove(i)) {
+        return Err(e);
     }
     let merged = merged?;
     let summaries = results.into_iter().collect::<Result<Vec<_>, _>>()?;
