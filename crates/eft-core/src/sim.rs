@@ -1170,7 +1170,8 @@ impl<const N: usize, C: Command<N>, S: PropagatorStore<N>> Simulation<N, C, S> {
             }
         }
         let (ls, lf) = (self.model.k.linear_structure, self.model.k.linear_flow);
-        let (n, h) = if safe || self.held_substeps == self.substeps {
+        // Unmerged, `held_substep` is `substep` bit for bit (the same division).
+        let (n, h) = if safe {
             (self.substeps, self.substep)
         } else {
             (self.held_substeps, self.held_substep)
