@@ -203,9 +203,7 @@ pub fn parse(bytes: &[u8], path: &Path) -> Result<StoredFile, LabError> {
                                 header.sequence,
                                 body.len(),
                                 CDR_LE_HEADER.len()
-                                    + c.variants.len()
-                                        * (PERIOD.payload_len(c.masses, c.precision)
-                                            - CDR_LE_HEADER.len()),
+                                    + c.variants.len() * count * c.precision.bytes(),
                                 c.variants.len(),
                                 c.masses
                             ),
