@@ -187,7 +187,7 @@ impl MessageType {
     /// The name a definition refers to it by: `package/Type` ([`MessageType::name`]
     /// without its `msg/`).
     pub fn reference(&self) -> String {
-        self.name.replacen("/msg/", "/", 1)
+        reference(self.name)
     }
 
     /// The definition: one `{float32|float64} {field}` line per field.
@@ -197,6 +197,12 @@ impl MessageType {
             .map(|(f, _)| format!("{} {f}\n", precision.ros_type()))
             .collect()
     }
+}
+
+/// The name a field of another message refers to the type `name` (`package/msg/Type`)
+/// by: `package/Type`.
+fn reference(name: &str) -> String {
+    name.replacen("/msg/", "/", 1)
 }
 
 /// A wide message type: float scalars, then fixed-size arrays (all of one length `n`) of
@@ -214,7 +220,7 @@ pub struct WideType {
 impl WideType {
     /// The name a field of another message refers to it by, `package/Type`.
     pub fn reference(&self) -> String {
-        self.name.replacen("/msg/", "/", 1)
+        reference(self.name)
     }
 
     /// The `ros2msg` schema text for arrays of `n` elements: this definition, then each
