@@ -14,14 +14,50 @@ pub struct Tracking {
     pub peak_error_pct: f64,
 }
 
+/// A target signal the metrics read sample by sample: stored (`[f64]`), or computed from
+/// its index (`crate::run`'s force command, which a run then need not store).
+pub trait Samples: Sync {
+    /// Number of samples.
+    fn len(&self) -> usize;
+
+    /// Sample `i`, for `i < self.len()`.
+    fn at(&self, i: usize) -> f64;
+
+    /// Whether there is no sample.
+    fn is_empty(&self) -> bool {
+        self.len() == 0
+    }
+}
+
+impl Samples for [f64] {
+    fn len(&self) -> usize {
+        <[f64]>::len(self)
+    }
+
+    #[inline]
+    fn at(&self, i: usize) -> f64 {
+        self[i]
+    }
+}
+
 /// All three tracking metrics of `measured` against `target`, sampled at `dt`, searching
 /// lags up to `max_lag_s` either way.
 pub fn tracking(measured: &[f64], target: &[f64], dt: f64, max_lag_s: f64) -> Tracking {
+    tracking_of(measured, target, dt, max_lag_s)
+}
+
+/// [`tracking`] of any target: the same sums, in the same order, as of its samples stored.
+pub fn tracking_of<T: Samples + ?Sized>(
+    measured: &[f64],
+    target: &T,
+    dt: f64,
+    max_lag_s: f64,
+) -> Tracking {
     let max_lag = (max_lag_s / dt).round() as usize;
     Tracking {
-        delay_ms: delay_samples(measured, target, max_lag) as f64 * dt * 1e3,
-        normalised_error_pct: normalised_error(measured, target),
-        peak_error_pct: peak_error(measured, target),
+        delay_ms: delay_samples_of(measured, target, max_lag) as f64 * dt * 1e3,
+        normalised_error_pct: normalised_error_of(measured, target),
+        peak_error_pct: peak_error_of(measured, target),
     }
 }
 
@@ -61,22 +97,28 @@ impl RthsCriteria {
     }
 }
 
-fn std_dev(x: impl Iterator<Item = f64> + Clone) -> f64 {
-    let n = x.clone().count() as f64;
-    if n == 0.0 {
+/// The standard deviation of the `n` values of `x` (two passes: the mean, then the
+/// squares about it).
+fn std_dev(n: usize, x: impl Iterator<Item = f64> + Clone) -> f64 {
+    if n == 0 {
         return 0.0;
     }
+    let n = n as f64;
     let mean = x.clone().sum::<f64>() / n;
     (x.map(|v| (v - mean) * (v - mean)).sum::<f64>() / n).sqrt()
 }
 
 /// Normalised error 100 std(m - t) / std(t) (%); NaN when the target is constant.
 pub fn normalised_error(measured: &[f64], target: &[f64]) -> f64 {
+    normalised_error_of(measured, target)
+}
+
+fn normalised_error_of<T: Samples + ?Sized>(measured: &[f64], target: &T) -> f64 {
     let n = measured.len().min(target.len());
-    let e = (0..n).map(|i| measured[i] - target[i]);
-    let s = std_dev(target[..n].iter().copied());
+    let e = (0..n).map(|i| measured[i] - target.at(i));
+    let s = std_dev(n, (0..n).map(|i| target.at(i)));
     if s > 0.0 {
-        100.0 * std_dev(e) / s
+        100.0 * std_dev(n, e) / s
     } else {
         f64::NAN
     }
@@ -84,11 +126,15 @@ pub fn normalised_error(measured: &[f64], target: &[f64]) -> f64 {
 
 /// Peak error 100 max|m - t| / max|t| (%); NaN when the target is zero.
 pub fn peak_error(measured: &[f64], target: &[f64]) -> f64 {
+    peak_error_of(measured, target)
+}
+
+fn peak_error_of<T: Samples + ?Sized>(measured: &[f64], target: &T) -> f64 {
     let n = measured.len().min(target.len());
     let e = (0..n)
-        .map(|i| (measured[i] - target[i]).abs())
+        .map(|i| (measured[i] - target.at(i)).abs())
         .fold(0.0, f64::max);
-    let t = target[..n].iter().map(|v| v.abs()).fold(0.0, f64::max);
+    let t = (0..n).map(|i| target.at(i).abs()).fold(0.0, f64::max);
     if t > 0.0 { 100.0 * e / t } else { f64::NAN }
 }
 
@@ -98,8 +144,12 @@ pub fn peak_error(measured: &[f64], target: &[f64]) -> f64 {
 /// lags whose FFT value is within rounding of the best are then summed directly, so the
 /// answer is the direct scan's, bit for bit, on every machine.
 pub fn delay_samples(measured: &[f64], target: &[f64], max_lag: usize) -> i64 {
+    delay_samples_of(measured, target, max_lag)
+}
+
+fn delay_samples_of<T: Samples + ?Sized>(measured: &[f64], target: &T, max_lag: usize) -> i64 {
     let n = measured.len().min(target.len());
-    let (m, t) = (&measured[..n], &target[..n]);
+    let (m, t) = (&measured[..n], &Prefix { of: target, n });
     let max_lag = max_lag.min(n.saturating_sub(1)) as i64;
     let lags = -max_lag..=max_lag;
     // Below about a million multiply-adds the direct scan is as fast as planning an FFT.
@@ -113,7 +163,6 @@ pub fn delay_samples(measured: &[f64], target: &[f64], max_lag: usize) -> i64 {
         .fold(f64::NEG_INFINITY, f64::max);
     // The FFT's rounding is a few ulps of |m| |t|; anything within 1e-9 of that of the best
     // is a candidate, summed exactly.
-    let norm = |v: &[f64]| v.iter().map(|x| x * x).sum::<f64>().sqrt();
     let slack = 1e-9 * norm(m) * norm(t);
     let candidates = fft_corr
         .iter()
@@ -122,19 +171,47 @@ pub fn delay_samples(measured: &[f64], target: &[f64], max_lag: usize) -> i64 {
     best_lag(candidates)
 }
 
-/// `sum m[i + lag] t[i]`, summed directly in index order.
-fn correlation(m: &[f64], t: &[f64], lag: i64) -> f64 {
+/// The Euclidean norm of `v`'s samples, summed in index order.
+fn norm<T: Samples + ?Sized>(v: &T) -> f64 {
+    (0..v.len())
+        .map(|i| {
+            let x = v.at(i);
+            x * x
+        })
+        .sum::<f64>()
+        .sqrt()
+}
+
+/// The first `n` samples of a target.
+struct Prefix<'a, T: ?Sized> {
+    of: &'a T,
+    n: usize,
+}
+
+impl<T: Samples + ?Sized> Samples for Prefix<'_, T> {
+    fn len(&self) -> usize {
+        self.n
+    }
+
+    #[inline]
+    fn at(&self, i: usize) -> f64 {
+        self.of.at(i)
+    }
+}
+
+/// `sum m[i + lag] t[i]` over `m`'s length (`t` as long), summed directly in index order.
+fn correlation<T: Samples + ?Sized>(m: &[f64], t: &T, lag: i64) -> f64 {
     let n = m.len();
     let mut c = 0.0;
     if lag >= 0 {
         let l = lag as usize;
         for i in 0..n.saturating_sub(l) {
-            c += m[i + l] * t[i];
+            c += m[i + l] * t.at(i);
         }
     } else {
         let l = (-lag) as usize;
         for i in 0..n.saturating_sub(l) {
-            c += m[i] * t[i + l];
+            c += m[i] * t.at(i + l);
         }
     }
     c
@@ -164,7 +241,7 @@ fn best_lag(scan: impl Iterator<Item = (i64, f64)>) -> i64 {
 /// plan on the conjugate (`ifft(x) = conj(fft(conj x)) / len`). The rounding differs from
 /// one whole transform, but [`delay_samples`] re-sums its candidates directly, so the lag
 /// it returns does not depend on it.
-fn fft_correlation(m: &[f64], t: &[f64], max_lag: usize) -> Vec<(i64, f64)> {
+fn fft_correlation<T: Samples + ?Sized>(m: &[f64], t: &T, max_lag: usize) -> Vec<(i64, f64)> {
     use rustfft::num_complex::Complex64;
     use std::cell::RefCell;
     thread_local! {
@@ -189,8 +266,8 @@ fn fft_correlation(m: &[f64], t: &[f64], max_lag: usize) -> Vec<(i64, f64)> {
             for (zj, &v) in z[skip..].iter_mut().zip(&m[m_from..m_to]) {
                 zj.re = v;
             }
-            for (zj, &v) in z.iter_mut().zip(&t[start..(start + block).min(n)]) {
-                zj.im = v;
+            for (zj, i) in z.iter_mut().zip(start..(start + block).min(n)) {
+                zj.im = t.at(i);
             }
             fft.process_with_scratch(z, scratch);
             // M_k = (Z_k + conj Z_{len-k}) / 2 and T_k = (Z_k - conj Z_{len-k}) / 2i; the
@@ -314,6 +391,17 @@ pub fn band_amplitude_ratio(
     f_lo: f64,
     f_hi: f64,
 ) -> f64 {
+    band_amplitude_ratio_of(measured, target, dt, f_lo, f_hi)
+}
+
+/// [`band_amplitude_ratio`] of any target: the same sums as of its samples stored.
+pub fn band_amplitude_ratio_of<T: Samples + ?Sized>(
+    measured: &[f64],
+    target: &T,
+    dt: f64,
+    f_lo: f64,
+    f_hi: f64,
+) -> f64 {
     let n = measured.len().min(target.len());
     if n < 2 {
         return f64::NAN;
@@ -323,7 +411,7 @@ pub fn band_amplitude_ratio(
     let (k0, k1) = ((f_lo / df).ceil() as usize, (f_hi / df).floor() as usize);
     let lo = k0.max(1);
     let hi = k1.max(lo).min(len / 2);
-    let (em, et) = band_spectra(&measured[..n], &target[..n], len, lo, hi);
+    let (em, et) = band_spectra(&measured[..n], &Prefix { of: target, n }, len, lo, hi);
     if et > 0.0 { (em / et).sqrt() } else { f64::NAN }
 }
 
@@ -343,7 +431,13 @@ pub const BAND_PHASE_GROUP: usize = 8;
 /// the samples `r, r + D, r + 2D, ...`; both signals go through one complex FFT of
 /// `m + i t` per phase. The same sums as one transform of `len` points, to rounding, in
 /// one transform's memory of `P` points and `len log2 P` work.
-fn band_spectra(m: &[f64], t: &[f64], len: usize, lo: usize, hi: usize) -> (f64, f64) {
+fn band_spectra<T: Samples + ?Sized>(
+    m: &[f64],
+    t: &T,
+    len: usize,
+    lo: usize,
+    hi: usize,
+) -> (f64, f64) {
     use rustfft::num_complex::Complex64;
     let zero = Complex64::new(0.0, 0.0);
     let points = len.min(BAND_FFT_POINTS);
@@ -367,7 +461,7 @@ fn band_spectra(m: &[f64], t: &[f64], len: usize, lo: usize, hi: usize) -> (f64,
                         let i = base + j;
                         z[j * points + q] = Complex64::new(
                             m.get(i).copied().unwrap_or(0.0),
-                            t.get(i).copied().unwrap_or(0.0),
+                            if i < t.len() { t.at(i) } else { 0.0 },
                         );
                     }
                 }

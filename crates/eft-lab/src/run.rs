@@ -5,7 +5,7 @@ use serde::{Deserialize, Serialize};
 
 use crate::config::{LabConfig, PredictionChoice};
 use crate::error::LabError;
-use crate::metrics::{RthsCriteria, Tracking, band_amplitude_ratio, tracking};
+use crate::metrics::{RthsCriteria, Samples, Tracking, band_amplitude_ratio_of, tracking_of};
 use crate::setup::Setup;
 use eft_core::{Correction, Timing, VelocitySource};
 use eft_io::record::Record;
@@ -341,10 +341,11 @@ struct Peaks {
 }
 
 /// What the summary of one actuator reads: the tracked signals up to the trip, the peaks up
-/// to it and the peaks after it.
-struct Tracked<'a> {
+/// to it and the peaks after it. The force command is stored (`C = [f64]`) or recomputed
+/// ([`ForceCommand`]).
+struct Tracked<'a, C: Samples + ?Sized> {
     force: &'a [f64],
-    force_cmd: &'a [f64],
+    force_cmd: &'a C,
     x: &'a [f64],
     x_expected: &'a [f64],
     peaks: Peaks,
@@ -403,23 +404,23 @@ fn actuator_summaries<const N: usize>(
 }
 
 /// The summary of actuator `i` from what the run kept of it.
-fn actuator_summary<const N: usize>(
+fn actuator_summary<const N: usize, C: Samples + ?Sized>(
     cfg: &eft_core::Config<N>,
     i: usize,
-    t: &Tracked<'_>,
+    t: &Tracked<'_, C>,
     dt: f64,
     fn_hz: f64,
 ) -> ActuatorSummary {
     let act = &cfg.plant.actuators[i];
     let valve = &cfg.plant.valves[i];
-    let force = tracking(t.force, t.force_cmd, dt, 0.1);
-    let displacement = tracking(t.x, t.x_expected, dt, 0.1);
+    let force = tracking_of(t.force, t.force_cmd, dt, 0.1);
+    let displacement = tracking_of(t.x, t.x_expected, dt, 0.1);
     ActuatorSummary {
         force,
         displacement,
         rths_force: RthsCriteria::from_tracking(&force, dt),
         rths_displacement: RthsCriteria::from_tracking(&displacement, dt),
-        fourier_ratio_near_fn: band_amplitude_ratio(
+        fourier_ratio_near_fn: band_amplitude_ratio_of(
             t.force,
             t.force_cmd,
             dt,
@@ -496,9 +497,9 @@ pub fn run(record: &Record, config: &LabConfig, variant: &str) -> Result<RunOutp
 }
 
 /// [`run`]'s summary alone, bit for bit, for sweeps and studies that keep no signal: only
-/// what the metrics read (force, command, displacement and expected displacement per
-/// actuator, up to a trip) is stored, in buffers this thread keeps for its next run, and
-/// the peaks are kept running.
+/// what the metrics read (force, displacement and expected displacement per actuator, up
+/// to a trip; the force command is recomputed from the record) is stored, in buffers this
+/// thread keeps for its next run, and the peaks are kept running.
 pub fn run_summary(
     record: &Record,
     config: &LabConfig,
@@ -584,14 +585,114 @@ impl<const N: usize> Sink<N> for Signals {
     }
 }
 
-/// The four signals the metrics of one actuator read (force, command, x, expected x), up
-/// to a trip.
-type TrackedSignals = [Vec<f64>; 4];
+/// The signals a summary run stores of one actuator and its mass: force, displacement and
+/// expected displacement. The force command is not stored: it is the record's effective
+/// force, recomputed from the period's index ([`ForceCommand`]).
+type TrackedSignals = [Vec<f64>; 3];
+
+/// Where a summary run's expected displacement comes from.
+#[derive(Clone, Copy)]
+pub(crate) enum Expected<'a> {
+    /// The run keeps it, up to its trip.
+    Own,
+    /// The run keeps it over the whole run and lends it to the runs that borrow it.
+    Lend(&'a SharedExpected),
+    /// The run keeps none: a run of the same true structure on the same record and grid
+    /// lends it (the same stepper on the same inputs gives the same bits).
+    Borrow(&'a SharedExpected),
+}
+
+/// The expected displacement of each mass, as one run lends it to others.
+type LentExpected = std::sync::Arc<Vec<Vec<f64>>>;
+
+/// One run's expected displacement per mass, lent to the runs that share it (the variants
+/// of `eft run`'s comparison set): one copy in memory instead of one per run.
+#[derive(Default)]
+pub(crate) struct SharedExpected {
+    /// None until lent; then the signals, or None if the lending run failed first.
+    lent: std::sync::Mutex<Option<Option<LentExpected>>>,
+    ready: std::sync::Condvar,
+}
+
+/// What a borrowing run reports when the run that was to lend it the expected response
+/// failed (that run reports why).
+pub(crate) const LENDER_FAILED: &str = "the run sharing its expected response failed";
+
+impl SharedExpected {
+    fn lend(&self, x: Option<LentExpected>) {
+        let mut lent = self
+            .lent
+            .lock()
+            .unwrap_or_else(std::sync::PoisonError::into_inner);
+        if lent.is_none() {
+            *lent = Some(x);
+        }
+        self.ready.notify_all();
+    }
+
+    fn borrow(&self) -> Result<LentExpected, LabError> {
+        let lent = self
+            .lent
+            .lock()
+            .unwrap_or_else(std::sync::PoisonError::into_inner);
+        let lent = self
+            .ready
+            .wait_while(lent, |l| l.is_none())
+            .unwrap_or_else(std::sync::PoisonError::into_inner);
+        match &*lent {
+            Some(Some(x)) => Ok(x.clone()),
+            _ => Err(LabError::internal(LENDER_FAILED)),
+        }
+    }
+}
+
+/// Whether runs of `a` and `b` on one record have the same expected response: the same
+/// true structure (the specimen) integrated on the same grid (rate and substeps).
+pub(crate) fn shares_expected(a: &LabConfig, b: &LabConfig) -> bool {
+    a.specimen == b.specimen
+        && a.controller.rate_hz == b.controller.rate_hz
+        && a.controller.substeps == b.controller.substeps
+}
+
+/// Tells the borrowers a lending run ended without lending (an error, or a panic
+/// unwinding), so none waits for ever; a no-op once lent.
+struct LendOnDrop<'a>(Option<&'a SharedExpected>);
+
+impl Drop for LendOnDrop<'_> {
+    fn drop(&mut self) {
+        if let Some(shared) = self.0 {
+            shared.lend(None);
+        }
+    }
+}
+
+/// Actuator `i`'s force command as the core's [`eft_core::GroundMotion`] samples it at
+/// period `k`, `-m_i ag(k dt)`: the same operations on the same values, so the same bits
+/// as the stored command.
+struct ForceCommand<'a> {
+    record: eft_core::Record<'a>,
+    mass: f64,
+    period: f64,
+    len: usize,
+}
+
+impl Samples for ForceCommand<'_> {
+    fn len(&self) -> usize {
+        self.len
+    }
+
+    #[inline]
+    fn at(&self, k: usize) -> f64 {
+        -self.mass * self.record.at(k as f64 * self.period)
+    }
+}
 
 /// What [`run_summary`] keeps: the tracked signals up to a trip, running peaks before and
 /// after it.
 struct SummarySink {
     tracked: Vec<TrackedSignals>,
+    /// Whether the expected displacement is kept, and after a trip too (a lender's).
+    expected: (bool, bool),
     peaks: Vec<Peaks>,
     post: Vec<PostTripPeaks>,
     tripped: bool,
@@ -599,12 +700,18 @@ struct SummarySink {
 
 impl SummarySink {
     /// A sink for `n` actuators in `buffers` (cleared, their capacity kept), reserving
-    /// `periods` samples.
-    fn new(n: usize, periods: usize, mut buffers: Vec<TrackedSignals>) -> Self {
+    /// `periods` samples of the signals it keeps.
+    fn new(n: usize, periods: usize, mut buffers: Vec<TrackedSignals>, expected: Expected) -> Self {
+        let expected = match expected {
+            Expected::Own => (true, false),
+            Expected::Lend(_) => (true, true),
+            Expected::Borrow(_) => (false, false),
+        };
         buffers.resize_with(n, Default::default);
-        for v in buffers.iter_mut().flatten() {
-            v.clear();
-            v.reserve(periods);
+        let kept = if expected.0 { 3 } else { 2 };
+        for b in &mut buffers {
+            b.iter_mut().for_each(Vec::clear);
+            b[..kept].iter_mut().for_each(|v| v.reserve(periods));
         }
         let zero = PostTripPeaks {
             peak_force_n: 0.0,
@@ -614,6 +721,7 @@ impl SummarySink {
         };
         SummarySink {
             tracked: buffers,
+            expected,
             peaks: vec![Peaks::default(); n],
             post: vec![zero; n],
             tripped: false,
@@ -623,7 +731,7 @@ impl SummarySink {
 
 impl<const N: usize> Sink<N> for SummarySink {
     fn bytes_per_period(&self) -> f64 {
-        (8 * 4 * N) as f64
+        (8 * (2 + usize::from(self.expected.0)) * N) as f64
     }
 
     #[inline]
@@ -640,11 +748,12 @@ impl<const N: usize> Sink<N> for SummarySink {
                 p.peak_velocity_m_per_s = p.peak_velocity_m_per_s.max(s.v[i].abs());
                 p.peak_displacement_m = p.peak_displacement_m.max(s.x[i].abs());
             } else {
-                let [force, force_cmd, x, x_expected] = &mut self.tracked[i];
+                let [force, x, x_expected] = &mut self.tracked[i];
                 force.push(s.force[i]);
-                force_cmd.push(s.force_cmd[i]);
                 x.push(s.x[i]);
-                x_expected.push(x_exp[i]);
+                if self.expected.0 {
+                    x_expected.push(x_exp[i]);
+                }
                 let p = &mut self.peaks[i];
                 p.force = p.force.max(s.force[i].abs());
                 p.velocity = p.velocity.max(s.v[i].abs());
@@ -652,6 +761,9 @@ impl<const N: usize> Sink<N> for SummarySink {
                 p.spool = p.spool.max(s.spool[i].abs());
                 p.x = p.x.max(s.x[i].abs());
                 p.x_expected = p.x_expected.max(x_exp[i].abs());
+            }
+            if self.tripped && self.expected.1 {
+                self.tracked[i][2].push(x_exp[i]);
             }
         }
         Ok(())
@@ -775,7 +887,7 @@ fn summary_run_n<const N: usize, S: eft_core::PropagatorStore<N>>(
     config: &LabConfig,
     variant: &str,
 ) -> Result<RunSummary, LabError> {
-    summary_run_with::<N, S>(record, config, variant, &mut NoTap)
+    summary_run_with::<N, S>(record, config, variant, &mut NoTap, Expected::Own)
 }
 
 /// A second sink that keeps nothing.
@@ -793,29 +905,64 @@ impl<const N: usize> Sink<N> for NoTap {
 }
 
 /// [`run_summary`] of N masses with every sample also pushed into `tap` (the MCAP rows of
-/// `crate::run_file`), after the summary's sink has kept it.
+/// `crate::run_file`), after the summary's sink has kept it, its expected displacement
+/// kept, lent or borrowed as `expected` says.
 pub(crate) fn summary_run_with<const N: usize, S: eft_core::PropagatorStore<N>>(
     record: &Record,
     config: &LabConfig,
     variant: &str,
     tap: &mut impl Sink<N>,
+    expected: Expected<'_>,
 ) -> Result<RunSummary, LabError> {
     use std::cell::RefCell;
     thread_local! {
         /// The tracked signals of this thread's last summary run, reused by its next.
         static BUFFERS: RefCell<Vec<TrackedSignals>> = const { RefCell::new(Vec::new()) };
     }
+    let lender = LendOnDrop(match expected {
+        Expected::Lend(shared) => Some(shared),
+        _ => None,
+    });
     let setup = Setup::<N>::new(config, record)?;
     let (cfg, dt, steps) = (setup.config, setup.period, setup.periods);
+    let (core_record, command_masses) = (setup.record(), setup.command_masses);
     let buffers = BUFFERS.take();
-    let mut sink = SummarySink::new(N, steps, buffers);
+    let mut sink = SummarySink::new(N, steps, buffers, expected);
     let done = run_loop::<N, S>(config, setup, &mut (&mut sink, tap))?;
+    let lent = match expected {
+        Expected::Own => None,
+        Expected::Lend(shared) => {
+            let kept = sink.tracked.iter_mut().map(|t| std::mem::take(&mut t[2]));
+            let kept = std::sync::Arc::new(kept.collect::<Vec<_>>());
+            shared.lend(Some(kept.clone()));
+            Some(kept)
+        }
+        Expected::Borrow(shared) => {
+            let lent = shared.borrow()?;
+            if lent.len() != N || lent.iter().any(|x| x.len() < steps) {
+                return Err(LabError::internal(
+                    "an expected response lent by a run of another length or mass count",
+                ));
+            }
+            Some(lent)
+        }
+    };
+    drop(lender);
     let actuators = (0..N)
         .map(|i| {
-            let [force, force_cmd, x, x_expected] = &sink.tracked[i];
+            let [force, x, own_expected] = &sink.tracked[i];
+            // Every signal is kept up to the trip: `force`'s length (a lender's expected
+            // displacement runs on).
+            let len = force.len();
+            let x_expected = lent.as_ref().map_or(&own_expected[..], |l| &l[i][..len]);
             let t = Tracked {
                 force,
-                force_cmd,
+                force_cmd: &ForceCommand {
+                    record: core_record,
+                    mass: command_masses[i],
+                    period: dt,
+                    len,
+                },
                 x,
                 x_expected,
                 peaks: sink.peaks[i],

@@ -2,12 +2,14 @@
 //! comparison set) is simulated on a thread of its own while the calling thread writes
 //! their periods into the file, so no run's signals are held whole.
 //!
-//! A run keeps what its summary reads ([`crate::run::run_summary`]: four signals per
-//! actuator up to a trip, and running peaks) and hands each kept period to the writer as
-//! a row of values, [`BATCH_ROWS`] rows at a time through a queue of [`QUEUE`] batches, so
-//! memory grows with the record by 32 bytes a period and actuator (not about 190 with
-//! every signal kept, [`crate::run::run`]) and the file's compression overlaps the
-//! simulation instead of following it.
+//! A run keeps what its summary reads ([`crate::run::run_summary`]: force and displacement
+//! per actuator up to a trip, and running peaks; the first of the runs with one true
+//! structure also keeps the expected displacement for all of them) and hands each period
+//! to the writer as a row of values, [`BATCH_ROWS`] rows at a time through a queue of
+//! [`QUEUE`] batches, so memory grows with the record by 16 bytes a period and actuator,
+//! plus 8 for the shared expected displacement (not about 190 with every signal kept,
+//! [`crate::run::run`]), and the file's compression overlaps the simulation instead of
+//! following it.
 //!
 //! The file is the one [`crate::mcap_out::write_into`] writes from stored signals: the
 //! same messages in the same order (by log time, ties in variant order), so its bytes do
@@ -24,7 +26,9 @@ use std::time::{Duration, Instant};
 use crate::error::LabError;
 use crate::mcap_float::nanos;
 use crate::mcap_out::{McapOptions, McapStats, RunFile, RunHead, check_options};
-use crate::run::{RunSummary, Sink, Tick, Variant};
+use crate::run::{
+    Expected, LENDER_FAILED, RunSummary, SharedExpected, Sink, Tick, Variant, shares_expected,
+};
 use crate::sample_loop::sample_fields;
 use eft_io::output::AtomicFile;
 use eft_io::record::Record;
@@ -71,6 +75,19 @@ pub fn run_into(
         })
         .collect();
     let mut file = RunFile::open(out, record, &heads, &[], options, &[])?;
+    // The variants of one true structure on one grid (the whole comparison set) hold one
+    // expected displacement between them: the first keeps it for the others.
+    let shared: Vec<SharedExpected> = variants.iter().map(|_| SharedExpected::default()).collect();
+    let expected: Vec<Expected<'_>> = (0..variants.len())
+        .map(|i| {
+            let same = |j: &usize| shares_expected(&variants[i].config, &variants[*j].config);
+            match (0..i).find(same) {
+                Some(j) => Expected::Borrow(&shared[j]),
+                None if (i + 1..variants.len()).any(|j| same(&j)) => Expected::Lend(&shared[i]),
+                None => Expected::Own,
+            }
+        })
+        .collect();
     // When the last run's loop ended (each run's rows set it at their end).
     let last_period = std::sync::Mutex::new(None);
     let (merged, results) = std::thread::scope(|scope| {
@@ -88,10 +105,11 @@ pub fn run_into(
                 k: 0,
                 ended: &last_period,
             };
+            let expected = expected[i];
             handles.push(crate::stack::spawn_scoped(scope, "eft-run", move || {
                 crate::dispatch::with_masses!(
                     v.config.masses(),
-                    store run_n(record, &v.config, &v.name, rows)
+                    store run_n(record, &v.config, &v.name, rows, expected)
                 )
             })?);
             queues.push(Queue {
@@ -112,11 +130,12 @@ pub fn run_into(
         Ok::<_, LabError>((merged, results))
     })?;
     // A run's own error first: the runs sharing its topic then wait for it in vain, which
-    // the writer reports. Then the writer's: the runs it stopped only report that.
+    // the writer reports, and those borrowing its expected response report that. Then the
+    // writer's: the runs it stopped only report that.
     let mut results = results;
     let own = results
         .iter()
-        .position(|r| r.as_ref().is_err_and(|e| !is_writer_stopped(e)));
+        .position(|r| r.as_ref().is_err_and(|e| !is_consequence(e)));
     if let Some(Err(e)) = own.map(|i| results.swap_remove(i)) {
         return Err(e);
     }
@@ -147,8 +166,9 @@ fn run_n<const N: usize, S: eft_core::PropagatorStore<N>>(
     config: &crate::config::LabConfig,
     variant: &str,
     mut rows: Rows<'_>,
+    expected: Expected<'_>,
 ) -> Result<RunSummary, LabError> {
-    crate::run::summary_run_with::<N, S>(record, config, variant, &mut rows)
+    crate::run::summary_run_with::<N, S>(record, config, variant, &mut rows, expected)
 }
 
 /// The sink that hands a run's kept periods to the writer.
@@ -171,8 +191,9 @@ fn writer_stopped() -> LabError {
     LabError::internal(WRITER_STOPPED)
 }
 
-fn is_writer_stopped(e: &LabError) -> bool {
-    matches!(e, LabError::Internal(m) if m == WRITER_STOPPED)
+/// Whether `e` only reports another's failure: the writer's, or the lending run's.
+fn is_consequence(e: &LabError) -> bool {
+    matches!(e, LabError::Internal(m) if m == WRITER_STOPPED || m == LENDER_FAILED)
 }
 
 impl Rows<'_> {

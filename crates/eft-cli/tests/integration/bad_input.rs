@@ -1329,7 +1329,7 @@ fn r79_inputs_that_are_not_regular_files_or_not_text_are_refused() {
 
 #[test]
 fn r80_a_run_too_large_for_memory_is_refused_pointing_to_stream() {
-    // 1e8 Hz over El Centro: 3.1e9 periods, 99.8 GB of the summary's signals (was: growing
+    // 1e8 Hz over El Centro: 3.1e9 periods, 74.8 GB of the summary's signals (was: growing
     // without limit).
     let row = Row::new();
     let out = row.run(&elcentro(), &["--rate", "1e8"]);

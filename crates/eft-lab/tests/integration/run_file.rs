@@ -94,29 +94,56 @@ fn runs_of_other_rates_and_mass_counts_interleave_by_time_decimated() {
 }
 
 #[test]
+fn runs_that_trip_early_lend_and_borrow_the_whole_expected_response() {
+    // One specimen, so the first run keeps the expected displacement for the others; it
+    // trips in the first seconds and must keep it on for the two that trip later or not
+    // at all (premises asserted below).
+    let v = |name: &str, force_n: f64| Variant {
+        name: name.into(),
+        config: two_mass_nonlinear(force_n),
+    };
+    let variants = [v("early", 10e3), v("late", 12e3), v("never", 1e9)];
+    let rec = elcentro(6.0);
+    let trips: Vec<_> = variants
+        .iter()
+        .map(|v| {
+            let s = eft_lab::run::run_summary(&rec, &v.config, &v.name).unwrap();
+            s.interlock.map(|t| t.time_s)
+        })
+        .collect();
+    assert!(
+        matches!(trips[..], [Some(a), Some(b), None] if a < b),
+        "the premise: {trips:?}"
+    );
+    check_same_as_stored(&rec, &variants, &McapOptions::default());
+}
+
+#[test]
 fn a_run_that_fails_gives_its_own_error_and_leaves_no_file() {
     let mut bad = LabConfig::default();
     bad.controller.correction_gain = 20.0;
     bad.interlocks.enabled = false;
-    let variants = [
-        Variant {
-            name: "good".into(),
-            config: LabConfig::default(),
-        },
-        Variant {
-            name: "diverges".into(),
-            config: bad,
-        },
-    ];
-    let dir = tempfile::tempdir().unwrap();
-    let out = AtomicFile::create(&dir.path().join("run.mcap"), false).unwrap();
-    let e = run_into(&out, &elcentro(10.0), &variants, &McapOptions::default()).unwrap_err();
-    assert!(
-        matches!(e, LabError::Numerical(eft_core::Error::Diverged { .. })),
-        "{e}"
-    );
-    drop(out);
-    assert_eq!(std::fs::read_dir(dir.path()).unwrap().count(), 0);
+    let good = Variant {
+        name: "good".into(),
+        config: LabConfig::default(),
+    };
+    let diverges = Variant {
+        name: "diverges".into(),
+        config: bad,
+    };
+    // Second, it borrows the good run's expected response; first, it was to lend its own
+    // to the good run, which must not wait for it in vain.
+    for variants in [[good.clone(), diverges.clone()], [diverges, good]] {
+        let dir = tempfile::tempdir().unwrap();
+        let out = AtomicFile::create(&dir.path().join("run.mcap"), false).unwrap();
+        let e = run_into(&out, &elcentro(10.0), &variants, &McapOptions::default()).unwrap_err();
+        assert!(
+            matches!(e, LabError::Numerical(eft_core::Error::Diverged { .. })),
+            "{e}"
+        );
+        drop(out);
+        assert_eq!(std::fs::read_dir(dir.path()).unwrap().count(), 0);
+    }
 }
 
 #[test]
