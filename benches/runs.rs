@@ -49,8 +49,8 @@ fn elcentro_run(b: Bencher, rate: f64) {
 }
 
 /// One whole run as `eft run --single --no-mcap` and a batch row do it
-/// (`eft_lab::run::run_summary`): the same summary, bit for bit, keeping only the three
-/// signals its metrics read (the force command is recomputed). Counter: controller periods.
+/// (`eft_lab::run::run_summary`): the same summary, bit for bit, keeping only the four
+/// signals its metrics read. Counter: controller periods.
 #[divan::bench(args = [1024.0, 4096.0], sample_count = 10)]
 fn elcentro_run_summary(b: Bencher, rate: f64) {
     let (rec, cfg) = (elcentro(), config(rate));

@@ -341,11 +341,9 @@ struct Peaks {
 }
 
 /// What the summary of one actuator reads: the tracked signals up to the trip, the peaks up
-/// to it and the peaks after it. The force command is stored (`C = [f64]`) or recomputed
-/// ([`ForceCommand`]).
-struct Tracked<'a, C: Samples + ?Sized> {
+/// to it and the peaks after it.
+struct Tracked<'a> {
     force: &'a [f64],
-    force_cmd: &'a C,
     x: &'a [f64],
     x_expected: &'a [f64],
     peaks: Peaks,
@@ -378,7 +376,6 @@ fn actuator_summaries<const N: usize>(
         let (a, m) = (&sig.actuators[i], &sig.masses[i]);
         Tracked {
             force: upto(&a.force, cut),
-            force_cmd: upto(&a.force_cmd, cut),
             x: upto(&m.x, cut),
             x_expected: upto(&m.x_expected, cut),
             peaks: Peaks {
@@ -399,21 +396,32 @@ fn actuator_summaries<const N: usize>(
     });
     tracked
         .enumerate()
-        .map(|(i, t)| actuator_summary(cfg, i, &t, dt, fn_hz))
+        .map(|(i, t)| {
+            actuator_summary(
+                cfg,
+                i,
+                &t,
+                upto(&sig.actuators[i].force_cmd, cut),
+                dt,
+                fn_hz,
+            )
+        })
         .collect()
 }
 
-/// The summary of actuator `i` from what the run kept of it.
+/// The summary of actuator `i` from what the run kept of it and its force command, stored
+/// (`C = [f64]`) or recomputed ([`ForceCommand`]).
 fn actuator_summary<const N: usize, C: Samples + ?Sized>(
     cfg: &eft_core::Config<N>,
     i: usize,
-    t: &Tracked<'_, C>,
+    t: &Tracked<'_>,
+    force_cmd: &C,
     dt: f64,
     fn_hz: f64,
 ) -> ActuatorSummary {
     let act = &cfg.plant.actuators[i];
     let valve = &cfg.plant.valves[i];
-    let force = tracking_of(t.force, t.force_cmd, dt, 0.1);
+    let force = tracking_of(t.force, force_cmd, dt, 0.1);
     let displacement = tracking_of(t.x, t.x_expected, dt, 0.1);
     ActuatorSummary {
         force,
@@ -422,7 +430,7 @@ fn actuator_summary<const N: usize, C: Samples + ?Sized>(
         rths_displacement: RthsCriteria::from_tracking(&displacement, dt),
         fourier_ratio_near_fn: band_amplitude_ratio_of(
             t.force,
-            t.force_cmd,
+            force_cmd,
             dt,
             0.9 * fn_hz,
             1.1 * fn_hz,
@@ -497,9 +505,10 @@ pub fn run(record: &Record, config: &LabConfig, variant: &str) -> Result<RunOutp
 }
 
 /// [`run`]'s summary alone, bit for bit, for sweeps and studies that keep no signal: only
-/// what the metrics read (force, displacement and expected displacement per actuator, up
-/// to a trip; the force command is recomputed from the record) is stored, in buffers this
-/// thread keeps for its next run, and the peaks are kept running.
+/// what the metrics read (force, displacement, expected displacement and force command per
+/// actuator, up to a trip; the command of runs longer than [`STORED_COMMAND_PERIODS`] is
+/// recomputed from the record instead) is stored, in buffers this thread keeps for its
+/// next run, and the peaks are kept running.
 pub fn run_summary(
     record: &Record,
     config: &LabConfig,
@@ -585,10 +594,26 @@ impl<const N: usize> Sink<N> for Signals {
     }
 }
 
-/// The signals a summary run stores of one actuator and its mass: force, displacement and
-/// expected displacement. The force command is not stored: it is the record's effective
-/// force, recomputed from the period's index ([`ForceCommand`]).
-type TrackedSignals = [Vec<f64>; 3];
+/// The signals a summary run stores of one actuator and its mass: force, displacement,
+/// expected displacement and force command, the last two as [`Keeps`] says.
+type TrackedSignals = [Vec<f64>; 4];
+
+/// Most periods of a run whose force command a summary run stores: the metrics read the
+/// command ten times over, and recomputing it each time ([`ForceCommand`]) cost 0.47 k
+/// instructions a period (a fifth of a summary run, callgrind), so only longer runs do,
+/// to save 8 bytes a period and actuator. 2^22 periods: 17 minutes at 4096 Hz.
+pub const STORED_COMMAND_PERIODS: usize = 1 << 22;
+
+/// What a summary run's sink keeps besides force and displacement.
+#[derive(Clone, Copy)]
+struct Keeps {
+    /// The expected displacement up to the trip...
+    expected: bool,
+    /// ...and after it too (a lender's).
+    expected_after_trip: bool,
+    /// The force command (else recomputed).
+    command: bool,
+}
 
 /// Where a summary run's expected displacement comes from.
 #[derive(Clone, Copy)]
@@ -691,8 +716,7 @@ impl Samples for ForceCommand<'_> {
 /// after it.
 struct SummarySink {
     tracked: Vec<TrackedSignals>,
-    /// Whether the expected displacement is kept, and after a trip too (a lender's).
-    expected: (bool, bool),
+    keeps: Keeps,
     peaks: Vec<Peaks>,
     post: Vec<PostTripPeaks>,
     tripped: bool,
@@ -701,17 +725,20 @@ struct SummarySink {
 impl SummarySink {
     /// A sink for `n` actuators in `buffers` (cleared, their capacity kept), reserving
     /// `periods` samples of the signals it keeps.
-    fn new(n: usize, periods: usize, mut buffers: Vec<TrackedSignals>, expected: Expected) -> Self {
-        let expected = match expected {
-            Expected::Own => (true, false),
-            Expected::Lend(_) => (true, true),
-            Expected::Borrow(_) => (false, false),
-        };
+    fn new(n: usize, periods: usize, mut buffers: Vec<TrackedSignals>, keeps: Keeps) -> Self {
         buffers.resize_with(n, Default::default);
-        let kept = if expected.0 { 3 } else { 2 };
-        for b in &mut buffers {
-            b.iter_mut().for_each(Vec::clear);
-            b[..kept].iter_mut().for_each(|v| v.reserve(periods));
+        for [force, x, x_expected, force_cmd] in &mut buffers {
+            for (v, kept) in [
+                (force, true),
+                (x, true),
+                (x_expected, keeps.expected),
+                (force_cmd, keeps.command),
+            ] {
+                v.clear();
+                if kept {
+                    v.reserve(periods);
+                }
+            }
         }
         let zero = PostTripPeaks {
             peak_force_n: 0.0,
@@ -721,7 +748,7 @@ impl SummarySink {
         };
         SummarySink {
             tracked: buffers,
-            expected,
+            keeps,
             peaks: vec![Peaks::default(); n],
             post: vec![zero; n],
             tripped: false,
@@ -731,7 +758,8 @@ impl SummarySink {
 
 impl<const N: usize> Sink<N> for SummarySink {
     fn bytes_per_period(&self) -> f64 {
-        (8 * (2 + usize::from(self.expected.0)) * N) as f64
+        let k = self.keeps;
+        (8 * (2 + usize::from(k.expected) + usize::from(k.command)) * N) as f64
     }
 
     #[inline]
@@ -748,11 +776,14 @@ impl<const N: usize> Sink<N> for SummarySink {
                 p.peak_velocity_m_per_s = p.peak_velocity_m_per_s.max(s.v[i].abs());
                 p.peak_displacement_m = p.peak_displacement_m.max(s.x[i].abs());
             } else {
-                let [force, x, x_expected] = &mut self.tracked[i];
+                let [force, x, x_expected, force_cmd] = &mut self.tracked[i];
                 force.push(s.force[i]);
                 x.push(s.x[i]);
-                if self.expected.0 {
+                if self.keeps.expected {
                     x_expected.push(x_exp[i]);
+                }
+                if self.keeps.command {
+                    force_cmd.push(s.force_cmd[i]);
                 }
                 let p = &mut self.peaks[i];
                 p.force = p.force.max(s.force[i].abs());
@@ -762,7 +793,7 @@ impl<const N: usize> Sink<N> for SummarySink {
                 p.x = p.x.max(s.x[i].abs());
                 p.x_expected = p.x_expected.max(x_exp[i].abs());
             }
-            if self.tripped && self.expected.1 {
+            if self.tripped && self.keeps.expected_after_trip {
                 self.tracked[i][2].push(x_exp[i]);
             }
         }
@@ -890,6 +921,25 @@ fn summary_run_n<const N: usize, S: eft_core::PropagatorStore<N>>(
     summary_run_with::<N, S>(record, config, variant, &mut NoTap, Expected::Own)
 }
 
+/// [`summary_run_kept`] storing the force command of runs up to
+/// [`STORED_COMMAND_PERIODS`].
+pub(crate) fn summary_run_with<const N: usize, S: eft_core::PropagatorStore<N>>(
+    record: &Record,
+    config: &LabConfig,
+    variant: &str,
+    tap: &mut impl Sink<N>,
+    expected: Expected<'_>,
+) -> Result<RunSummary, LabError> {
+    summary_run_kept::<N, S>(
+        record,
+        config,
+        variant,
+        tap,
+        expected,
+        STORED_COMMAND_PERIODS,
+    )
+}
+
 /// A second sink that keeps nothing.
 struct NoTap;
 
@@ -906,13 +956,15 @@ impl<const N: usize> Sink<N> for NoTap {
 
 /// [`run_summary`] of N masses with every sample also pushed into `tap` (the MCAP rows of
 /// `crate::run_file`), after the summary's sink has kept it, its expected displacement
-/// kept, lent or borrowed as `expected` says.
-pub(crate) fn summary_run_with<const N: usize, S: eft_core::PropagatorStore<N>>(
+/// kept, lent or borrowed as `expected` says, its force command stored if the run has at
+/// most `stored_command_periods` periods.
+fn summary_run_kept<const N: usize, S: eft_core::PropagatorStore<N>>(
     record: &Record,
     config: &LabConfig,
     variant: &str,
     tap: &mut impl Sink<N>,
     expected: Expected<'_>,
+    stored_command_periods: usize,
 ) -> Result<RunSummary, LabError> {
     use std::cell::RefCell;
     thread_local! {
@@ -926,8 +978,13 @@ pub(crate) fn summary_run_with<const N: usize, S: eft_core::PropagatorStore<N>>(
     let setup = Setup::<N>::new(config, record)?;
     let (cfg, dt, steps) = (setup.config, setup.period, setup.periods);
     let (core_record, command_masses) = (setup.record(), setup.command_masses);
+    let keeps = Keeps {
+        expected: !matches!(expected, Expected::Borrow(_)),
+        expected_after_trip: matches!(expected, Expected::Lend(_)),
+        command: steps <= stored_command_periods,
+    };
     let buffers = BUFFERS.take();
-    let mut sink = SummarySink::new(N, steps, buffers, expected);
+    let mut sink = SummarySink::new(N, steps, buffers, keeps);
     let done = run_loop::<N, S>(config, setup, &mut (&mut sink, tap))?;
     let lent = match expected {
         Expected::Own => None,
@@ -950,25 +1007,29 @@ pub(crate) fn summary_run_with<const N: usize, S: eft_core::PropagatorStore<N>>(
     drop(lender);
     let actuators = (0..N)
         .map(|i| {
-            let [force, x, own_expected] = &sink.tracked[i];
+            let [force, x, own_expected, force_cmd] = &sink.tracked[i];
             // Every signal is kept up to the trip: `force`'s length (a lender's expected
             // displacement runs on).
             let len = force.len();
             let x_expected = lent.as_ref().map_or(&own_expected[..], |l| &l[i][..len]);
             let t = Tracked {
                 force,
-                force_cmd: &ForceCommand {
-                    record: core_record,
-                    mass: command_masses[i],
-                    period: dt,
-                    len,
-                },
                 x,
                 x_expected,
                 peaks: sink.peaks[i],
                 post_trip: sink.tripped.then_some(sink.post[i]),
             };
-            actuator_summary(&cfg, i, &t, dt, done.fn_hz)
+            if keeps.command {
+                actuator_summary(&cfg, i, &t, &force_cmd[..], dt, done.fn_hz)
+            } else {
+                let force_cmd = ForceCommand {
+                    record: core_record,
+                    mass: command_masses[i],
+                    period: dt,
+                    len,
+                };
+                actuator_summary(&cfg, i, &t, &force_cmd, dt, done.fn_hz)
+            }
         })
         .collect();
     let bytes: usize = sink
@@ -1006,5 +1067,43 @@ fn summary_from<const N: usize>(
         fastest_eigenvalue_per_s: done.fastest_eigenvalue,
         actuators,
         interlock: done.interlock.clone(),
+    }
+}
+
+#[cfg(test)]
+mod tests {
+    use super::*;
+
+    /// The force command recomputed from the record (the path of runs longer than
+    /// [`STORED_COMMAND_PERIODS`]) gives the summary of the command stored, bit for bit:
+    /// with the controller assuming other masses than the true ones, and with a trip.
+    #[test]
+    fn the_recomputed_force_command_gives_the_stored_ones_summary() {
+        let path = concat!(env!("CARGO_MANIFEST_DIR"), "/../../records/elcentro.csv");
+        let rec = eft_io::record::read(path, &Default::default()).unwrap();
+        let rec = rec.segment(0.0, 5.0).unwrap();
+        let mut mismatched = LabConfig::default();
+        mismatched.controller.assumed_mass_scale = 0.95;
+        let mut tripped = LabConfig::default();
+        tripped.interlocks.force_n = 20e3;
+        for (cfg, trips) in [(mismatched, false), (tripped, true)] {
+            let summary = |stored| {
+                summary_run_kept::<1, eft_core::Dense<1>>(
+                    &rec,
+                    &cfg,
+                    "v",
+                    &mut NoTap,
+                    Expected::Own,
+                    stored,
+                )
+                .unwrap()
+            };
+            let (stored, recomputed) = (summary(usize::MAX), summary(0));
+            assert_eq!(stored.interlock.is_some(), trips, "the premise");
+            assert_eq!(
+                serde_json::to_string(&recomputed).unwrap(),
+                serde_json::to_string(&stored).unwrap()
+            );
+        }
     }
 }

@@ -3,13 +3,14 @@
 //! their periods into the file, so no run's signals are held whole.
 //!
 //! A run keeps what its summary reads ([`crate::run::run_summary`]: force and displacement
-//! per actuator up to a trip, and running peaks; the first of the runs with one true
-//! structure also keeps the expected displacement for all of them) and hands each period
-//! to the writer as a row of values, [`BATCH_ROWS`] rows at a time through a queue of
-//! [`QUEUE`] batches, so memory grows with the record by 16 bytes a period and actuator,
-//! plus 8 for the shared expected displacement (not about 190 with every signal kept,
-//! [`crate::run::run`]), and the file's compression overlaps the simulation instead of
-//! following it.
+//! per actuator up to a trip, the force command unless the run is longer than
+//! [`crate::run::STORED_COMMAND_PERIODS`], and running peaks; the first of the runs with
+//! one true structure also keeps the expected displacement for all of them) and hands each
+//! period to the writer as a row of values, [`BATCH_ROWS`] rows at a time through a queue
+//! of [`QUEUE`] batches, so memory grows with the record by 16 or 24 bytes a period and
+//! actuator, plus 8 for the shared expected displacement (not about 190 with every signal
+//! kept, [`crate::run::run`]), and the file's compression overlaps the simulation instead
+//! of following it.
 //!
 //! The file is the one [`crate::mcap_out::write_into`] writes from stored signals: the
 //! same messages in the same order (by log time, ties in variant order), so its bytes do

@@ -3,8 +3,8 @@
 //!
 //! `eft run` without `--stream` ([`crate::run_file`]) also writes each period during the
 //! run, but keeps the signals its tracking metrics read over the whole run (force,
-//! displacement and expected displacement: 24 bytes per controller period and actuator,
-//! 354 MB for an hour at 4096 Hz). Here each
+//! displacement and expected displacement, and the command of shorter runs: 24 bytes per
+//! controller period and actuator, 354 MB for an hour at 4096 Hz). Here each
 //! controller period is written as soon as it is computed, the
 //! expected response is integrated alongside ([`eft_core::offline::ExpectedStepper`]), and
 //! the summary keeps only running peaks and the trip. The file is written by the same

@@ -1,5 +1,4 @@
-//! `run_summary` (the sweep path: only three tracked signals kept, the force command
-//! recomputed from the record, peaks folded as the
+//! `run_summary` (the sweep path: only the four tracked signals kept, peaks folded as the
 //! loop runs) against `run` (every signal stored, peaks and metrics over the stored
 //! vectors afterwards): two ways of computing the same summary, which must agree bit for
 //! bit, with and without an interlock trip, model mismatch or the controller's expected
