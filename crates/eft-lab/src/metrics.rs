@@ -54,10 +54,89 @@ pub fn tracking_of<T: Samples + ?Sized>(
     max_lag_s: f64,
 ) -> Tracking {
     let max_lag = (max_lag_s / dt).round() as usize;
+    let n = measured.len().min(target.len());
+    let (m, t) = (&measured[..n], &Prefix { of: target, n });
+    // The three metrics share their passes over the signals: a target computed per sample
+    // is then computed five times, not ten.
+    let pass = Pass::over(m, t);
     Tracking {
-        delay_ms: delay_samples_of(measured, target, max_lag) as f64 * dt * 1e3,
-        normalised_error_pct: normalised_error_of(measured, target),
-        peak_error_pct: peak_error_of(measured, target),
+        delay_ms: delay_from(m, t, &pass, max_lag) as f64 * dt * 1e3,
+        normalised_error_pct: pass.normalised_error(m, t),
+        peak_error_pct: pass.peak_error(),
+    }
+}
+
+/// The sums and peaks of one pass over a measured signal and its target of the same
+/// length, in index order (each as its own iterator sum would give it, bit for bit): what
+/// the tracking metrics read besides the squares about the means.
+struct Pass {
+    n: usize,
+    /// `sum t` and `sum (m - t)`.
+    t_sum: f64,
+    e_sum: f64,
+    /// `sum m^2` and `sum t^2`.
+    m_sq: f64,
+    t_sq: f64,
+    /// `max |m - t|` and `max |t|`, folded from 0.
+    e_peak: f64,
+    t_peak: f64,
+}
+
+impl Pass {
+    fn over<T: Samples + ?Sized>(m: &[f64], t: &T) -> Self {
+        // -0.0: the start of Rust's float sums, so an all-zero signal sums alike too.
+        let mut p = Pass {
+            n: m.len(),
+            t_sum: -0.0,
+            e_sum: -0.0,
+            m_sq: -0.0,
+            t_sq: -0.0,
+            e_peak: 0.0,
+            t_peak: 0.0,
+        };
+        for (i, &mi) in m.iter().enumerate() {
+            let ti = t.at(i);
+            let e = mi - ti;
+            p.t_sum += ti;
+            p.e_sum += e;
+            p.m_sq += mi * mi;
+            p.t_sq += ti * ti;
+            p.e_peak = p.e_peak.max(e.abs());
+            p.t_peak = p.t_peak.max(ti.abs());
+        }
+        p
+    }
+
+    /// 100 std(m - t) / std(t), each about its mean in a second pass; NaN for a constant
+    /// target.
+    fn normalised_error<T: Samples + ?Sized>(&self, m: &[f64], t: &T) -> f64 {
+        if self.n == 0 {
+            return f64::NAN;
+        }
+        let n = self.n as f64;
+        let (t_mean, e_mean) = (self.t_sum / n, self.e_sum / n);
+        let (mut t_var, mut e_var) = (-0.0, -0.0);
+        for (i, &mi) in m.iter().enumerate() {
+            let ti = t.at(i);
+            let (d_t, d_e) = (ti - t_mean, (mi - ti) - e_mean);
+            t_var += d_t * d_t;
+            e_var += d_e * d_e;
+        }
+        let s = (t_var / n).sqrt();
+        if s > 0.0 {
+            100.0 * (e_var / n).sqrt() / s
+        } else {
+            f64::NAN
+        }
+    }
+
+    /// 100 max|m - t| / max|t|; NaN for a zero target.
+    fn peak_error(&self) -> f64 {
+        if self.t_peak > 0.0 {
+            100.0 * self.e_peak / self.t_peak
+        } else {
+            f64::NAN
+        }
     }
 }
 
@@ -78,10 +157,12 @@ pub struct RthsCriteria {
 /// `max_lag_s` either way (the same lags as [`tracking`]).
 pub fn rths_criteria(measured: &[f64], target: &[f64], dt: f64, max_lag_s: f64) -> RthsCriteria {
     let max_lag = (max_lag_s / dt).round() as usize;
+    let (m, t) = common(measured, target);
+    let pass = Pass::over(m, t);
     RthsCriteria {
-        j1_s: delay_samples(measured, target, max_lag) as f64 * dt,
-        j2_pct: normalised_error(measured, target),
-        j3_pct: peak_error(measured, target),
+        j1_s: delay_from(m, t, &pass, max_lag) as f64 * dt,
+        j2_pct: pass.normalised_error(m, t),
+        j3_pct: pass.peak_error(),
     }
 }
 
@@ -97,45 +178,22 @@ impl RthsCriteria {
     }
 }
 
-/// The standard deviation of the `n` values of `x` (two passes: the mean, then the
-/// squares about it).
-fn std_dev(n: usize, x: impl Iterator<Item = f64> + Clone) -> f64 {
-    if n == 0 {
-        return 0.0;
-    }
-    let n = n as f64;
-    let mean = x.clone().sum::<f64>() / n;
-    (x.map(|v| (v - mean) * (v - mean)).sum::<f64>() / n).sqrt()
+/// The common length of `measured` and `target`, and both cut to it.
+fn common<'a>(measured: &'a [f64], target: &'a [f64]) -> (&'a [f64], &'a [f64]) {
+    let n = measured.len().min(target.len());
+    (&measured[..n], &target[..n])
 }
 
 /// Normalised error 100 std(m - t) / std(t) (%); NaN when the target is constant.
 pub fn normalised_error(measured: &[f64], target: &[f64]) -> f64 {
-    normalised_error_of(measured, target)
-}
-
-fn normalised_error_of<T: Samples + ?Sized>(measured: &[f64], target: &T) -> f64 {
-    let n = measured.len().min(target.len());
-    let e = (0..n).map(|i| measured[i] - target.at(i));
-    let s = std_dev(n, (0..n).map(|i| target.at(i)));
-    if s > 0.0 {
-        100.0 * std_dev(n, e) / s
-    } else {
-        f64::NAN
-    }
+    let (m, t) = common(measured, target);
+    Pass::over(m, t).normalised_error(m, t)
 }
 
 /// Peak error 100 max|m - t| / max|t| (%); NaN when the target is zero.
 pub fn peak_error(measured: &[f64], target: &[f64]) -> f64 {
-    peak_error_of(measured, target)
-}
-
-fn peak_error_of<T: Samples + ?Sized>(measured: &[f64], target: &T) -> f64 {
-    let n = measured.len().min(target.len());
-    let e = (0..n)
-        .map(|i| (measured[i] - target.at(i)).abs())
-        .fold(0.0, f64::max);
-    let t = (0..n).map(|i| target.at(i).abs()).fold(0.0, f64::max);
-    if t > 0.0 { 100.0 * e / t } else { f64::NAN }
+    let (m, t) = common(measured, target);
+    Pass::over(m, t).peak_error()
 }
 
 /// The lag in samples (`-max_lag..=max_lag`) maximising `sum m[i + lag] t[i]`.
@@ -144,12 +202,13 @@ fn peak_error_of<T: Samples + ?Sized>(measured: &[f64], target: &T) -> f64 {
 /// lags whose FFT value is within rounding of the best are then summed directly, so the
 /// answer is the direct scan's, bit for bit, on every machine.
 pub fn delay_samples(measured: &[f64], target: &[f64], max_lag: usize) -> i64 {
-    delay_samples_of(measured, target, max_lag)
+    let (m, t) = common(measured, target);
+    delay_from(m, t, &Pass::over(m, t), max_lag)
 }
 
-fn delay_samples_of<T: Samples + ?Sized>(measured: &[f64], target: &T, max_lag: usize) -> i64 {
-    let n = measured.len().min(target.len());
-    let (m, t) = (&measured[..n], &Prefix { of: target, n });
+/// [`delay_samples`] of `m` and `t` of one length, whose [`Pass`] is `pass`.
+fn delay_from<T: Samples + ?Sized>(m: &[f64], t: &T, pass: &Pass, max_lag: usize) -> i64 {
+    let n = m.len();
     let max_lag = max_lag.min(n.saturating_sub(1)) as i64;
     let lags = -max_lag..=max_lag;
     // Below about a million multiply-adds the direct scan is as fast as planning an FFT.
@@ -163,23 +222,12 @@ fn delay_samples_of<T: Samples + ?Sized>(measured: &[f64], target: &T, max_lag: 
         .fold(f64::NEG_INFINITY, f64::max);
     // The FFT's rounding is a few ulps of |m| |t|; anything within 1e-9 of that of the best
     // is a candidate, summed exactly.
-    let slack = 1e-9 * norm(m) * norm(t);
+    let slack = 1e-9 * pass.m_sq.sqrt() * pass.t_sq.sqrt();
     let candidates = fft_corr
         .iter()
         .filter(|&&(_, c)| c >= best - slack)
         .map(|&(lag, _)| (lag, correlation(m, t, lag)));
     best_lag(candidates)
-}
-
-/// The Euclidean norm of `v`'s samples, summed in index order.
-fn norm<T: Samples + ?Sized>(v: &T) -> f64 {
-    (0..v.len())
-        .map(|i| {
-            let x = v.at(i);
-            x * x
-        })
-        .sum::<f64>()
-        .sqrt()
 }
 
 /// The first `n` samples of a target.
