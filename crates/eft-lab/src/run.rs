@@ -691,14 +691,27 @@ impl Drop for LendOnDrop<'_> {
     }
 }
 
-/// Actuator `i`'s force command as the core's [`eft_core::GroundMotion`] samples it at
-/// period `k`, `-m_i ag(k dt)`: the same operations on the same values, so the same bits
-/// as the stored command.
-struct ForceCommand<'a> {
+/// One actuator's force command as the core's [`eft_core::GroundMotion`] samples it at
+/// period `k`, `-m_i ag(k dt)`, computed from `k`: the same operations on the same values,
+/// so the same bits as the stored command (what a summary run of a long record reads).
+pub struct ForceCommand<'a> {
     record: eft_core::Record<'a>,
     mass: f64,
     period: f64,
     len: usize,
+}
+
+impl<'a> ForceCommand<'a> {
+    /// Actuator `i`'s command over the first `len` periods of `setup`; None past its
+    /// actuators.
+    pub fn new<const N: usize>(setup: &Setup<'a, N>, i: usize, len: usize) -> Option<Self> {
+        Some(ForceCommand {
+            record: setup.record(),
+            mass: *setup.command_masses.get(i)?,
+            period: setup.period,
+            len,
+        })
+    }
 }
 
 impl Samples for ForceCommand<'_> {
@@ -921,25 +934,6 @@ fn summary_run_n<const N: usize, S: eft_core::PropagatorStore<N>>(
     summary_run_with::<N, S>(record, config, variant, &mut NoTap, Expected::Own)
 }
 
-/// [`summary_run_kept`] storing the force command of runs up to
-/// [`STORED_COMMAND_PERIODS`].
-pub(crate) fn summary_run_with<const N: usize, S: eft_core::PropagatorStore<N>>(
-    record: &Record,
-    config: &LabConfig,
-    variant: &str,
-    tap: &mut impl Sink<N>,
-    expected: Expected<'_>,
-) -> Result<RunSummary, LabError> {
-    summary_run_kept::<N, S>(
-        record,
-        config,
-        variant,
-        tap,
-        expected,
-        STORED_COMMAND_PERIODS,
-    )
-}
-
 /// A second sink that keeps nothing.
 struct NoTap;
 
@@ -957,14 +951,13 @@ impl<const N: usize> Sink<N> for NoTap {
 /// [`run_summary`] of N masses with every sample also pushed into `tap` (the MCAP rows of
 /// `crate::run_file`), after the summary's sink has kept it, its expected displacement
 /// kept, lent or borrowed as `expected` says, its force command stored if the run has at
-/// most `stored_command_periods` periods.
-fn summary_run_kept<const N: usize, S: eft_core::PropagatorStore<N>>(
+/// most [`STORED_COMMAND_PERIODS`] periods.
+pub(crate) fn summary_run_with<const N: usize, S: eft_core::PropagatorStore<N>>(
     record: &Record,
     config: &LabConfig,
     variant: &str,
     tap: &mut impl Sink<N>,
     expected: Expected<'_>,
-    stored_command_periods: usize,
 ) -> Result<RunSummary, LabError> {
     use std::cell::RefCell;
     thread_local! {
@@ -977,11 +970,14 @@ fn summary_run_kept<const N: usize, S: eft_core::PropagatorStore<N>>(
     });
     let setup = Setup::<N>::new(config, record)?;
     let (cfg, dt, steps) = (setup.config, setup.period, setup.periods);
-    let (core_record, command_masses) = (setup.record(), setup.command_masses);
+    // Its commands, for when they are not stored (built before the loop takes the setup).
+    let commands: Vec<_> = (0..N)
+        .filter_map(|i| ForceCommand::new(&setup, i, 0))
+        .collect();
     let keeps = Keeps {
         expected: !matches!(expected, Expected::Borrow(_)),
         expected_after_trip: matches!(expected, Expected::Lend(_)),
-        command: steps <= stored_command_periods,
+        command: steps <= STORED_COMMAND_PERIODS,
     };
     let buffers = BUFFERS.take();
     let mut sink = SummarySink::new(N, steps, buffers, keeps);
@@ -1022,12 +1018,7 @@ fn summary_run_kept<const N: usize, S: eft_core::PropagatorStore<N>>(
             if keeps.command {
                 actuator_summary(&cfg, i, &t, &force_cmd[..], dt, done.fn_hz)
             } else {
-                let force_cmd = ForceCommand {
-                    record: core_record,
-                    mass: command_masses[i],
-                    period: dt,
-                    len,
-                };
+                let force_cmd = ForceCommand { len, ..commands[i] };
                 actuator_summary(&cfg, i, &t, &force_cmd, dt, done.fn_hz)
             }
         })
@@ -1067,43 +1058,5 @@ fn summary_from<const N: usize>(
         fastest_eigenvalue_per_s: done.fastest_eigenvalue,
         actuators,
         interlock: done.interlock.clone(),
-    }
-}
-
-#[cfg(test)]
-mod tests {
-    use super::*;
-
-    /// The force command recomputed from the record (the path of runs longer than
-    /// [`STORED_COMMAND_PERIODS`]) gives the summary of the command stored, bit for bit:
-    /// with the controller assuming other masses than the true ones, and with a trip.
-    #[test]
-    fn the_recomputed_force_command_gives_the_stored_ones_summary() {
-        let path = concat!(env!("CARGO_MANIFEST_DIR"), "/../../records/elcentro.csv");
-        let rec = eft_io::record::read(path, &Default::default()).unwrap();
-        let rec = rec.segment(0.0, 5.0).unwrap();
-        let mut mismatched = LabConfig::default();
-        mismatched.controller.assumed_mass_scale = 0.95;
-        let mut tripped = LabConfig::default();
-        tripped.interlocks.force_n = 20e3;
-        for (cfg, trips) in [(mismatched, false), (tripped, true)] {
-            let summary = |stored| {
-                summary_run_kept::<1, eft_core::Dense<1>>(
-                    &rec,
-                    &cfg,
-                    "v",
-                    &mut NoTap,
-                    Expected::Own,
-                    stored,
-                )
-                .unwrap()
-            };
-            let (stored, recomputed) = (summary(usize::MAX), summary(0));
-            assert_eq!(stored.interlock.is_some(), trips, "the premise");
-            assert_eq!(
-                serde_json::to_string(&recomputed).unwrap(),
-                serde_json::to_string(&stored).unwrap()
-            );
-        }
     }
 }

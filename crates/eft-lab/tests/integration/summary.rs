@@ -2,11 +2,15 @@
 //! loop runs) against `run` (every signal stored, peaks and metrics over the stored
 //! vectors afterwards): two ways of computing the same summary, which must agree bit for
 //! bit, with and without an interlock trip, model mismatch or the controller's expected
-//! response.
+//! response; and the force command a long run recomputes against the stored one.
 
 use eft_io::record::{ReadOptions, Record, read};
 use eft_lab::config::LabConfig;
-use eft_lab::run::{run, run_summary};
+use eft_lab::metrics::{
+    Samples, Tracking, band_amplitude_ratio, band_amplitude_ratio_of, tracking, tracking_of,
+};
+use eft_lab::run::{ForceCommand, run, run_summary};
+use eft_lab::setup::Setup;
 
 fn elcentro(to: f64) -> Record {
     let path = std::path::Path::new(env!("CARGO_MANIFEST_DIR")).join("../../records/elcentro.csv");
@@ -52,4 +56,43 @@ fn a_mismatched_model_with_the_precorrected_velocity() {
     cfg.controller.assumed_stiffness_scale = 1.2;
     cfg.controller.assumed_mass_scale = 0.95;
     check(&cfg, 6.0);
+}
+
+/// The force command recomputed from the record (what a summary run longer than
+/// `STORED_COMMAND_PERIODS` reads instead of storing it) is the stored command bit for bit,
+/// and gives its metrics bit for bit: with the controller assuming other masses than the
+/// true ones, and on a tripped two-mass run.
+fn check_recomputed_command<const N: usize>(cfg: &LabConfig, to: f64) {
+    let rec = elcentro(to);
+    let out = run(&rec, cfg, "v").unwrap();
+    let setup = Setup::<N>::new(cfg, &rec).unwrap();
+    let dt = out.signals.dt;
+    for (i, a) in out.signals.actuators.iter().enumerate() {
+        let (stored, force) = (&a.force_cmd, &a.force);
+        let cmd = ForceCommand::new(&setup, i, stored.len()).unwrap();
+        assert_eq!(cmd.len(), stored.len());
+        for (k, v) in stored.iter().enumerate() {
+            assert_eq!(cmd.at(k).to_bits(), v.to_bits(), "actuator {i}, period {k}");
+        }
+        let bits =
+            |t: Tracking| [t.delay_ms, t.normalised_error_pct, t.peak_error_pct].map(f64::to_bits);
+        assert_eq!(
+            bits(tracking_of(force, &cmd, dt, 0.1)),
+            bits(tracking(force, stored, dt, 0.1))
+        );
+        let (lo, hi) = (5.0, 7.0);
+        assert_eq!(
+            band_amplitude_ratio_of(force, &cmd, dt, lo, hi).to_bits(),
+            band_amplitude_ratio(force, stored, dt, lo, hi).to_bits()
+        );
+    }
+    assert!(ForceCommand::new(&setup, N, 1).is_none());
+}
+
+#[test]
+fn the_force_command_recomputed_from_the_record_is_the_stored_one() {
+    let mut mismatched = LabConfig::default();
+    mismatched.controller.assumed_mass_scale = 0.95;
+    check_recomputed_command::<1>(&mismatched, 6.0);
+    check_recomputed_command::<2>(&crate::stream::two_mass_nonlinear(10e3), 6.0);
 }
