@@ -599,9 +599,9 @@ impl<const N: usize> Sink<N> for Signals {
 type TrackedSignals = [Vec<f64>; 4];
 
 /// Most periods of a run whose force command a summary run stores: the metrics read the
-/// command ten times over, and recomputing it each time ([`ForceCommand`]) cost 0.47 k
-/// instructions a period (a fifth of a summary run, callgrind), so only longer runs do,
-/// to save 8 bytes a period and actuator. 2^22 periods: 17 minutes at 4096 Hz.
+/// command five times over, and recomputing it ([`ForceCommand`], a record interpolation
+/// each time) is a tenth of a summary run (benches/README.md, "Stop 26"), so only longer
+/// runs do, to save 8 bytes a period and actuator. 2^22 periods: 17 minutes at 4096 Hz.
 pub const STORED_COMMAND_PERIODS: usize = 1 << 22;
 
 /// What a summary run's sink keeps besides force and displacement.
