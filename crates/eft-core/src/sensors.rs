@@ -137,8 +137,18 @@ impl DelayLine {
         if let Some(slot) = self.buf.get_mut(self.head) {
             *slot = x;
         }
-        let out_index = (self.head + CAP - self.delay) % CAP;
-        self.head = (self.head + 1) % CAP;
+        // Wrapped by a compare, not `%`: the head and the delay are both below `CAP`, and a
+        // division by 65 costs a dozen instructions per push.
+        let out_index = if self.head >= self.delay {
+            self.head - self.delay
+        } else {
+            self.head + CAP - self.delay
+        };
+        self.head = if self.head + 1 == CAP {
+            0
+        } else {
+            self.head + 1
+        };
         self.buf.get(out_index).copied().unwrap_or(0.0)
     }
 }
