@@ -1141,33 +1141,38 @@ impl<const N: usize, C: Command<N>, S: PropagatorStore<N>> Simulation<N, C, S> {
     }
 
     /// Integrate the plant over one controller period with `held` volts.
-    #[inline]
+    #[inline(always)]
     fn advance(&mut self, t: f64, cmd: CommandSample<N>, held: &[f64; N], safe: bool) {
+        // The composed map (digital and mixed timing, no inner loop) inline in the step;
+        // every other integration out of line.
+        match self.propagator.map() {
+            Some(LinearMap::Period(p)) if !safe && self.inner == 1 => {
+                p.apply(&mut self.state, held)
+            }
+            _ => self.advance_otherwise(t, cmd, held, safe),
+        }
+    }
+
+    /// [`Self::advance`] by the inner loop, the substep map or RK4.
+    #[inline(never)]
+    fn advance_otherwise(&mut self, t: f64, cmd: CommandSample<N>, held: &[f64; N], safe: bool) {
         if !safe && self.inner > 1 {
             self.advance_inner(held);
             return;
         }
-        if !safe {
-            match self.propagator.map() {
-                Some(LinearMap::Period(p)) => {
-                    p.apply(&mut self.state, held);
-                    return;
-                }
-                Some(LinearMap::Substep(p)) => {
-                    let mut inputs = StepInputs {
-                        held: *held,
-                        start: cmd,
-                        end: CommandSample::ZERO,
-                    };
-                    for j in 0..self.substeps {
-                        inputs.end = self.command.sample(t + (j + 1) as f64 * self.substep);
-                        p.apply(&mut self.state, &inputs);
-                        inputs.start = inputs.end;
-                    }
-                    return;
-                }
-                None => {}
+        // (A period map without an inner loop is `advance`'s own case.)
+        if let (false, Some(LinearMap::Substep(p))) = (safe, self.propagator.map()) {
+            let mut inputs = StepInputs {
+                held: *held,
+                start: cmd,
+                end: CommandSample::ZERO,
+            };
+            for j in 0..self.substeps {
+                inputs.end = self.command.sample(t + (j + 1) as f64 * self.substep);
+                p.apply(&mut self.state, &inputs);
+                inputs.start = inputs.end;
             }
+            return;
         }
         let (ls, lf) = (self.model.k.linear_structure, self.model.k.linear_flow);
         // Unmerged, `held_substep` is `substep` bit for bit (the same division).
