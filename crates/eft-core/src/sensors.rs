@@ -108,16 +108,21 @@ impl SensorParams {
 /// A fixed-capacity delay line of `delay` samples.
 #[derive(Clone, Copy, Debug, PartialEq)]
 pub struct DelayLine {
-    buf: [f64; DELAY_CAPACITY + 1],
+    /// A ring of the last `DELAY_CAPACITY` samples, indexed modulo its length by a mask.
+    buf: [f64; DELAY_CAPACITY],
     head: usize,
     delay: usize,
 }
+
+/// The ring's index mask: a power-of-two length wraps with `&` (no division, no compare).
+const RING_MASK: usize = DELAY_CAPACITY - 1;
+const _: () = assert!(DELAY_CAPACITY.is_power_of_two());
 
 impl DelayLine {
     /// A delay line of `delay` samples (clamped to the capacity), initially zero.
     pub const fn new(delay: usize) -> Self {
         DelayLine {
-            buf: [0.0; DELAY_CAPACITY + 1],
+            buf: [0.0; DELAY_CAPACITY],
             head: 0,
             delay: if delay > DELAY_CAPACITY {
                 DELAY_CAPACITY
@@ -130,26 +135,21 @@ impl DelayLine {
     /// Push `x` and return the value pushed `delay` samples ago.
     #[inline]
     pub fn push(&mut self, x: f64) -> f64 {
-        const CAP: usize = DELAY_CAPACITY + 1;
         if self.delay == 0 {
             return x;
         }
-        if let Some(slot) = self.buf.get_mut(self.head) {
+        // Read before writing, so a full delay of `DELAY_CAPACITY` reads the slot `x` is
+        // about to take. Masked indices are in range: neither access is checked.
+        let out = self
+            .buf
+            .get(self.head.wrapping_sub(self.delay) & RING_MASK)
+            .copied()
+            .unwrap_or(0.0);
+        if let Some(slot) = self.buf.get_mut(self.head & RING_MASK) {
             *slot = x;
         }
-        // Wrapped by a compare, not `%`: the head and the delay are both below `CAP`, and a
-        // division by 65 costs a dozen instructions per push.
-        let out_index = if self.head >= self.delay {
-            self.head - self.delay
-        } else {
-            self.head + CAP - self.delay
-        };
-        self.head = if self.head + 1 == CAP {
-            0
-        } else {
-            self.head + 1
-        };
-        self.buf.get(out_index).copied().unwrap_or(0.0)
+        self.head = (self.head + 1) & RING_MASK;
+        out
     }
 }
 
