@@ -96,11 +96,11 @@ impl<T> Signal<'_, T> {
         if u.is_nan() || u < 0.0 {
             return None;
         }
-        // Through i64, which x86-64 converts in one instruction (usize takes two and a
-        // select); saturating, so far beyond the end (u >= 2^63) reads as zero, and k + 1
-        // cannot overflow.
-        let k = u as i64 as usize;
-        Some((k, u - k as f64))
+        // Through i64 both ways, which x86-64 converts in one instruction each (usize takes
+        // a sequence); saturating, so far beyond the end (u >= 2^63) reads as zero, and
+        // k + 1 cannot overflow.
+        let k = u as i64;
+        Some((k as usize, u - k as f64))
     }
 }
 

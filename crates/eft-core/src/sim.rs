@@ -815,7 +815,9 @@ impl<const N: usize, C: Command<N>, S: PropagatorStore<N>> Simulation<N, C, S> {
 
     /// The current time (s): steps taken times the period.
     pub fn time(&self) -> f64 {
-        self.steps as f64 * self.period
+        // Through i64, one instruction on x86-64 (u64 takes a sequence): the same value for
+        // any count below 2^63 (70 million years at 4096 Hz).
+        self.steps as i64 as f64 * self.period
     }
 
     /// Controller periods taken so far.
