@@ -378,7 +378,8 @@ impl Controller {
     }
 
     /// Command and correction volts for correction velocity `v` (no state is touched).
-    #[inline]
+    // Always inline: called, it needs its input spilled to memory field by field.
+    #[inline(always)]
     pub fn reference_at(&self, inp: &ControllerInput, v: f64) -> (f64, f64) {
         let cf = self.params.cf;
         let jerk = self.jerk(inp);
@@ -424,7 +425,7 @@ impl Controller {
 
     /// The whole controller at one sample: command, correction and force loop. Advances
     /// the predictor.
-    #[inline]
+    #[inline(always)]
     pub fn update(&mut self, inp: &ControllerInput) -> ControllerOutput {
         let v = self.correction_velocity(inp);
         self.output_at(inp, v)
