@@ -118,24 +118,29 @@ impl Limits {
         Ok(())
     }
 
-    /// The first limit that `(force, x, v, alpha, p)` exceeds, with its value.
-    #[inline]
-    pub fn check(&self, force: f64, x: f64, v: f64, alpha: f64, p: f64) -> Option<(Limit, f64)> {
-        // Every limit at once, one branch for all five (`&`, not `&&`): a comparison with
-        // NaN is false, so a NaN is outside too. Where the velocity's `<=` differs from
-        // `over_velocity` (a NaN limit from a NaN `p`), `p` itself is outside.
+    /// Whether `(force, x, v, alpha, p)` is within every limit ([`Limits::check`] is
+    /// `None`), without a branch per limit: a comparison with NaN is false, so a NaN is
+    /// outside. Where the velocity's `<=` differs from [`Limits::check`]'s (a NaN limit
+    /// from a NaN `p`), `p` itself is outside.
+    #[inline(always)]
+    pub fn within(&self, force: f64, x: f64, v: f64, alpha: f64, p: f64) -> bool {
         let within = |value: f64, limit: f64| value.abs() <= limit;
         let velocity_within = if self.velocity_assist > 0.0 {
             v * v <= self.velocity * self.velocity * (1.0 + libm::fabs(p) * self.velocity_assist)
         } else {
             within(v, self.velocity)
         };
-        if within(force, self.force)
+        within(force, self.force)
             & within(x, self.stroke)
             & velocity_within
             & within(alpha, self.spool)
             & within(p, self.pressure)
-        {
+    }
+
+    /// The first limit that `(force, x, v, alpha, p)` exceeds, with its value.
+    #[inline]
+    pub fn check(&self, force: f64, x: f64, v: f64, alpha: f64, p: f64) -> Option<(Limit, f64)> {
+        if self.within(force, x, v, alpha, p) {
             None
         } else {
             self.first_exceeded(force, x, v, alpha, p)

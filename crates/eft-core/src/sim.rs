@@ -1037,8 +1037,8 @@ impl<const N: usize, C: Command<N>, S: PropagatorStore<N>> Simulation<N, C, S> {
             let (alpha, q) = self.model.k.hyd.valve(i, drive, s.p[i]);
             out.spool[i] = alpha;
             out.flow[i] = q;
-            self.check_interlock(i, t, force[i], &s, alpha);
         }
+        self.check_interlocks(t, &force, &s, &out.spool);
         let safe = self.trip.is_some();
         if let Some(trip) = self.trip {
             self.shut_down(trip, t, &s, &mut held, &mut out);
@@ -1057,13 +1057,29 @@ impl<const N: usize, C: Command<N>, S: PropagatorStore<N>> Simulation<N, C, S> {
         }
     }
 
-    /// Check actuator `i`'s interlock limits at the sample at `t` (state `s`, actuator force
-    /// `force`, spool opening `alpha`) and keep the first trip.
+    /// Check every actuator's interlock limits at the sample at `t` (state `s`, actuator
+    /// forces `force`, spool openings `alpha`) and keep the first trip: one pass without a
+    /// branch per actuator or limit, the trip itself sought only once one is outside.
     #[inline(always)]
-    fn check_interlock(&mut self, i: usize, t: f64, force: f64, s: &PlantState<N>, alpha: f64) {
-        if self.trip.is_none() {
-            let limits = &self.limits[i];
-            if let Some((limit, value)) = limits.check(force, s.x[i], s.v[i], alpha, s.p[i]) {
+    fn check_interlocks(&mut self, t: f64, force: &[f64; N], s: &PlantState<N>, alpha: &[f64; N]) {
+        if self.trip.is_some() {
+            return;
+        }
+        let mut within = true;
+        for i in 0..N {
+            within &= self.limits[i].within(force[i], s.x[i], s.v[i], alpha[i], s.p[i]);
+        }
+        if !within {
+            self.record_trip(t, force, s, alpha);
+        }
+    }
+
+    /// The trip of the first actuator outside its limits, in index order.
+    #[cold]
+    #[inline(never)]
+    fn record_trip(&mut self, t: f64, force: &[f64; N], s: &PlantState<N>, alpha: &[f64; N]) {
+        for (i, limits) in self.limits.iter().enumerate() {
+            if let Some((limit, value)) = limits.check(force[i], s.x[i], s.v[i], alpha[i], s.p[i]) {
                 self.trip = Some(Trip {
                     limit,
                     actuator: i,
@@ -1071,6 +1087,7 @@ impl<const N: usize, C: Command<N>, S: PropagatorStore<N>> Simulation<N, C, S> {
                     value,
                     threshold: limits.threshold(limit, s.p[i]),
                 });
+                return;
             }
         }
     }

@@ -218,8 +218,8 @@ impl<const N: usize, C: Command<N>, S: PropagatorStore<N>> Simulation<N, C, S> {
             let (alpha, q) = self.model.k.hyd.valve(i, drive, s.p[i]);
             out.spool[i] = alpha;
             out.flow[i] = q;
-            self.check_interlock(i, t, force[i], &s, alpha);
         }
+        self.check_interlocks(t, &force, &s, &out.spool);
         let safe = self.trip.is_some();
         if let Some(trip) = self.trip {
             self.shut_down(trip, t, &s, &mut held, &mut out);
