@@ -110,9 +110,16 @@ impl Record<'_> {
         self.check(|s| s.is_finite())
     }
 
+    /// Samples `k` and `k + 1`, zero past the end: one bounds check inside the record.
     #[inline]
-    fn get(&self, k: usize) -> f64 {
-        self.samples.get(k).copied().unwrap_or(0.0)
+    fn segment(&self, k: usize) -> (f64, f64) {
+        match self.samples.get(k..k + 2) {
+            Some(&[a, b]) => (a, b),
+            _ => {
+                let get = |j: usize| self.samples.get(j).copied().unwrap_or(0.0);
+                (get(k), get(k + 1))
+            }
+        }
     }
 
     /// Value at time `t` (s).
@@ -120,8 +127,8 @@ impl Record<'_> {
     pub fn at(&self, t: f64) -> f64 {
         match self.locate(t) {
             Some((k, frac)) => {
-                let a = self.get(k);
-                a + frac * (self.get(k + 1) - a)
+                let (a, b) = self.segment(k);
+                a + frac * (b - a)
             }
             None => 0.0,
         }
@@ -131,7 +138,10 @@ impl Record<'_> {
     #[inline]
     pub fn slope(&self, t: f64) -> f64 {
         match self.locate(t) {
-            Some((k, _)) => (self.get(k + 1) - self.get(k)) / self.dt,
+            Some((k, _)) => {
+                let (a, b) = self.segment(k);
+                (b - a) / self.dt
+            }
             None => 0.0,
         }
     }
