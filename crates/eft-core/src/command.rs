@@ -219,7 +219,9 @@ impl<'a, const N: usize> GroundMotion<'a, N> {
 }
 
 impl<const N: usize> Command<N> for GroundMotion<'_, N> {
-    #[inline]
+    // Always inline: the step takes three samples a period and uses few of their fields
+    // (a call returns all four arrays through memory).
+    #[inline(always)]
     fn sample(&self, t: f64) -> CommandSample<N> {
         let ag = self.record.at(t);
         let dag = self.record.slope(t);
