@@ -225,21 +225,17 @@ impl<const N: usize> Command<N> for GroundMotion<'_, N> {
     fn sample(&self, t: f64) -> CommandSample<N> {
         let ag = self.record.at(t);
         let dag = self.record.slope(t);
-        let mut s = CommandSample::ZERO;
-        for ((f, r), m) in s
-            .force
-            .iter_mut()
-            .zip(s.force_rate.iter_mut())
-            .zip(self.mass.iter())
-        {
-            *f = -m * ag;
-            *r = -m * dag;
+        // Built field by field, not from `CommandSample::ZERO` (a constant copied in).
+        let (velocity, acceleration) = match &self.expected {
+            Some(e) => (e.velocity.at(t), e.acceleration.at(t)),
+            None => ([0.0; N], [0.0; N]),
+        };
+        CommandSample {
+            force: self.mass.map(|m| -m * ag),
+            force_rate: self.mass.map(|m| -m * dag),
+            velocity,
+            acceleration,
         }
-        if let Some(e) = &self.expected {
-            s.velocity = e.velocity.at(t);
-            s.acceleration = e.acceleration.at(t);
-        }
-        s
     }
 
     fn has_expected_response(&self) -> bool {

@@ -975,8 +975,9 @@ impl<const N: usize, C: Command<N>, S: PropagatorStore<N>> Simulation<N, C, S> {
             self.model.mechanics::<false>(&self.state, &mut d)
         };
         let acc = d.v;
-        let s = self.state;
         let mut held = [0.0; N];
+        // The state at the sample is read from here on through the sample's own copy of it
+        // (`self.state` is not copied again).
         let mut out = Sample {
             time: t,
             force_cmd: cmd.force,
@@ -986,10 +987,10 @@ impl<const N: usize, C: Command<N>, S: PropagatorStore<N>> Simulation<N, C, S> {
             drive_volts: [0.0; N],
             spool: [0.0; N],
             flow: [0.0; N],
-            pressure: s.p,
+            pressure: self.state.p,
             force,
-            x: s.x,
-            v: s.v,
+            x: self.state.x,
+            v: self.state.v,
             a: acc,
             tripped: false,
         };
@@ -1003,7 +1004,7 @@ impl<const N: usize, C: Command<N>, S: PropagatorStore<N>> Simulation<N, C, S> {
         for i in 0..N {
             let (c, drive) = match self.model.timing {
                 Timing::Analog => {
-                    let inp = self.model.analog_input(i, &s, &acc, &force, &cmd);
+                    let inp = self.model.analog_input(i, &self.state, &acc, &force, &cmd);
                     let c = self.model.controllers[i].continuous(&inp);
                     (c, c.drive_volts)
                 }
@@ -1034,16 +1035,16 @@ impl<const N: usize, C: Command<N>, S: PropagatorStore<N>> Simulation<N, C, S> {
             out.correction_volts[i] = c.correction_volts;
             out.feedback_volts[i] = c.feedback_volts;
             out.drive_volts[i] = drive;
-            let (alpha, q) = self.model.k.hyd.valve(i, drive, s.p[i]);
+            let (alpha, q) = self.model.k.hyd.valve(i, drive, out.pressure[i]);
             out.spool[i] = alpha;
             out.flow[i] = q;
         }
-        self.check_interlocks(t, &force, &s, &out.spool);
+        self.check_interlocks(t, &out);
         let safe = self.trip.is_some();
         if let Some(trip) = self.trip {
-            self.shut_down(trip, t, &s, &mut held, &mut out);
+            self.shut_down(trip, t, &mut held, &mut out);
         }
-        self.advance(t, cmd, &held, safe);
+        self.advance(t, &cmd, &held, safe);
         self.steps += 1;
         match self.state.first_out_of_bounds(&self.bounds) {
             Some(b) => Err(Error::Diverged {
@@ -1057,35 +1058,44 @@ impl<const N: usize, C: Command<N>, S: PropagatorStore<N>> Simulation<N, C, S> {
         }
     }
 
-    /// Check every actuator's interlock limits at the sample at `t` (state `s`, actuator
-    /// forces `force`, spool openings `alpha`) and keep the first trip: one pass without a
+    /// Check every actuator's interlock limits at the sample `out` at `t` (its state,
+    /// actuator forces and spool openings) and keep the first trip: one pass without a
     /// branch per actuator or limit, the trip itself sought only once one is outside.
     #[inline(always)]
-    fn check_interlocks(&mut self, t: f64, force: &[f64; N], s: &PlantState<N>, alpha: &[f64; N]) {
+    fn check_interlocks(&mut self, t: f64, out: &Sample<N>) {
         if self.trip.is_some() {
             return;
         }
         let mut within = true;
         for i in 0..N {
-            within &= self.limits[i].within(force[i], s.x[i], s.v[i], alpha[i], s.p[i]);
+            within &= self.limits[i].within(
+                out.force[i],
+                out.x[i],
+                out.v[i],
+                out.spool[i],
+                out.pressure[i],
+            );
         }
         if !within {
-            self.record_trip(t, force, s, alpha);
+            self.record_trip(t, out);
         }
     }
 
     /// The trip of the first actuator outside its limits, in index order.
     #[cold]
     #[inline(never)]
-    fn record_trip(&mut self, t: f64, force: &[f64; N], s: &PlantState<N>, alpha: &[f64; N]) {
+    fn record_trip(&mut self, t: f64, out: &Sample<N>) {
         for (i, limits) in self.limits.iter().enumerate() {
-            if let Some((limit, value)) = limits.check(force[i], s.x[i], s.v[i], alpha[i], s.p[i]) {
+            let p = out.pressure[i];
+            if let Some((limit, value)) =
+                limits.check(out.force[i], out.x[i], out.v[i], out.spool[i], p)
+            {
                 self.trip = Some(Trip {
                     limit,
                     actuator: i,
                     time: t,
                     value,
-                    threshold: limits.threshold(limit, s.p[i]),
+                    threshold: limits.threshold(limit, p),
                 });
                 return;
             }
@@ -1136,14 +1146,7 @@ impl<const N: usize, C: Command<N>, S: PropagatorStore<N>> Simulation<N, C, S> {
     /// path, and kept out of `step` so its code does not grow the period's loop.
     #[cold]
     #[inline(never)]
-    fn shut_down(
-        &mut self,
-        trip: Trip,
-        t: f64,
-        s: &PlantState<N>,
-        held: &mut [f64; N],
-        out: &mut Sample<N>,
-    ) {
+    fn shut_down(&mut self, trip: Trip, t: f64, held: &mut [f64; N], out: &mut Sample<N>) {
         if trip.time == t {
             // Tripped at this sample: every actuator's drive is now known.
             self.trip_volts = out.drive_volts;
@@ -1153,7 +1156,7 @@ impl<const N: usize, C: Command<N>, S: PropagatorStore<N>> Simulation<N, C, S> {
         for i in 0..N {
             held[i] = share * self.trip_volts[i];
             out.drive_volts[i] = held[i];
-            let (alpha, q) = self.model.k.hyd.valve(i, held[i], s.p[i]);
+            let (alpha, q) = self.model.k.hyd.valve(i, held[i], out.pressure[i]);
             out.spool[i] = alpha;
             out.flow[i] = q;
         }
@@ -1161,7 +1164,7 @@ impl<const N: usize, C: Command<N>, S: PropagatorStore<N>> Simulation<N, C, S> {
 
     /// Integrate the plant over one controller period with `held` volts.
     #[inline(always)]
-    fn advance(&mut self, t: f64, cmd: CommandSample<N>, held: &[f64; N], safe: bool) {
+    fn advance(&mut self, t: f64, cmd: &CommandSample<N>, held: &[f64; N], safe: bool) {
         // The composed map (digital and mixed timing, no inner loop) inline in the step;
         // every other integration out of line.
         match self.propagator.map() {
@@ -1174,7 +1177,7 @@ impl<const N: usize, C: Command<N>, S: PropagatorStore<N>> Simulation<N, C, S> {
 
     /// [`Self::advance`] by the inner loop, the substep map or RK4.
     #[inline(never)]
-    fn advance_otherwise(&mut self, t: f64, cmd: CommandSample<N>, held: &[f64; N], safe: bool) {
+    fn advance_otherwise(&mut self, t: f64, cmd: &CommandSample<N>, held: &[f64; N], safe: bool) {
         if !safe && self.inner > 1 {
             self.advance_inner(held);
             return;
@@ -1183,7 +1186,7 @@ impl<const N: usize, C: Command<N>, S: PropagatorStore<N>> Simulation<N, C, S> {
         if let (false, Some(LinearMap::Substep(p))) = (safe, self.propagator.map()) {
             let mut inputs = StepInputs {
                 held: *held,
-                start: cmd,
+                start: *cmd,
                 end: CommandSample::ZERO,
             };
             for j in 0..self.substeps {
@@ -1204,7 +1207,7 @@ impl<const N: usize, C: Command<N>, S: PropagatorStore<N>> Simulation<N, C, S> {
             Mode::of(self.model.timing, safe),
             ls,
             lf,
-            self.rk4_period(t, cmd, held, n, h)
+            self.rk4_period(t, *cmd, held, n, h)
         )
     }
 

@@ -184,7 +184,6 @@ impl<const N: usize, C: Command<N>, S: PropagatorStore<N>> Simulation<N, C, S> {
     fn step_held(&mut self, volts: &[f64; N]) -> Result<Sample<N>, Error> {
         let t = self.time();
         let (force, acc) = self.forces_and_accelerations();
-        let s = self.state;
         let mut held = *volts;
         let mut out = Sample {
             time: t,
@@ -195,10 +194,10 @@ impl<const N: usize, C: Command<N>, S: PropagatorStore<N>> Simulation<N, C, S> {
             drive_volts: [0.0; N],
             spool: [0.0; N],
             flow: [0.0; N],
-            pressure: s.p,
+            pressure: self.state.p,
             force,
-            x: s.x,
-            v: s.v,
+            x: self.state.x,
+            v: self.state.v,
             a: acc,
             tripped: false,
         };
@@ -215,16 +214,16 @@ impl<const N: usize, C: Command<N>, S: PropagatorStore<N>> Simulation<N, C, S> {
                 }
             };
             out.drive_volts[i] = drive;
-            let (alpha, q) = self.model.k.hyd.valve(i, drive, s.p[i]);
+            let (alpha, q) = self.model.k.hyd.valve(i, drive, out.pressure[i]);
             out.spool[i] = alpha;
             out.flow[i] = q;
         }
-        self.check_interlocks(t, &force, &s, &out.spool);
+        self.check_interlocks(t, &out);
         let safe = self.trip.is_some();
         if let Some(trip) = self.trip {
-            self.shut_down(trip, t, &s, &mut held, &mut out);
+            self.shut_down(trip, t, &mut held, &mut out);
         }
-        self.advance(t, CommandSample::ZERO, &held, safe);
+        self.advance(t, &CommandSample::ZERO, &held, safe);
         self.steps += 1;
         match self.state.first_out_of_bounds(&self.bounds) {
             Some(b) => Err(Error::Diverged {
