@@ -225,17 +225,19 @@ impl<const N: usize> Command<N> for GroundMotion<'_, N> {
     fn sample(&self, t: f64) -> CommandSample<N> {
         let ag = self.record.at(t);
         let dag = self.record.slope(t);
-        // Built field by field, not from `CommandSample::ZERO` (a constant copied in).
-        let (velocity, acceleration) = match &self.expected {
-            Some(e) => (e.velocity.at(t), e.acceleration.at(t)),
-            None => ([0.0; N], [0.0; N]),
-        };
-        CommandSample {
+        // Built field by field in place, not from `CommandSample::ZERO` (a constant copied
+        // in) nor from arrays moved in (copied).
+        let mut s = CommandSample {
             force: self.mass.map(|m| -m * ag),
             force_rate: self.mass.map(|m| -m * dag),
-            velocity,
-            acceleration,
+            velocity: [0.0; N],
+            acceleration: [0.0; N],
+        };
+        if let Some(e) = &self.expected {
+            s.velocity = e.velocity.at(t);
+            s.acceleration = e.acceleration.at(t);
         }
+        s
     }
 
     fn has_expected_response(&self) -> bool {
