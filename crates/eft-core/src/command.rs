@@ -96,8 +96,11 @@ impl<T> Signal<'_, T> {
         if u.is_nan() || u < 0.0 {
             return None;
         }
-        let k = u as usize; // saturating cast: far beyond the end reads as zero
-        Some((k, u - k as f64))
+        // Through i64 both ways, which x86-64 converts in one instruction each (usize takes
+        // a sequence); saturating, so far beyond the end (u >= 2^63) reads as zero, and
+        // k + 1 cannot overflow.
+        let k = u as i64;
+        Some((k as usize, u - k as f64))
     }
 }
 
@@ -107,9 +110,16 @@ impl Record<'_> {
         self.check(|s| s.is_finite())
     }
 
+    /// Samples `k` and `k + 1`, zero past the end: one bounds check inside the record.
     #[inline]
-    fn get(&self, k: usize) -> f64 {
-        self.samples.get(k).copied().unwrap_or(0.0)
+    fn segment(&self, k: usize) -> (f64, f64) {
+        match self.samples.get(k..k + 2) {
+            Some(&[a, b]) => (a, b),
+            _ => {
+                let get = |j: usize| self.samples.get(j).copied().unwrap_or(0.0);
+                (get(k), get(k + 1))
+            }
+        }
     }
 
     /// Value at time `t` (s).
@@ -117,8 +127,8 @@ impl Record<'_> {
     pub fn at(&self, t: f64) -> f64 {
         match self.locate(t) {
             Some((k, frac)) => {
-                let a = self.get(k);
-                a + frac * (self.get(k + 1) - a)
+                let (a, b) = self.segment(k);
+                a + frac * (b - a)
             }
             None => 0.0,
         }
@@ -128,7 +138,10 @@ impl Record<'_> {
     #[inline]
     pub fn slope(&self, t: f64) -> f64 {
         match self.locate(t) {
-            Some((k, _)) => (self.get(k + 1) - self.get(k)) / self.dt,
+            Some((k, _)) => {
+                let (a, b) = self.segment(k);
+                (b - a) / self.dt
+            }
             None => 0.0,
         }
     }
@@ -206,20 +219,20 @@ impl<'a, const N: usize> GroundMotion<'a, N> {
 }
 
 impl<const N: usize> Command<N> for GroundMotion<'_, N> {
-    #[inline]
+    // Always inline: the step takes three samples a period and uses few of their fields
+    // (a call returns all four arrays through memory).
+    #[inline(always)]
     fn sample(&self, t: f64) -> CommandSample<N> {
         let ag = self.record.at(t);
         let dag = self.record.slope(t);
-        let mut s = CommandSample::ZERO;
-        for ((f, r), m) in s
-            .force
-            .iter_mut()
-            .zip(s.force_rate.iter_mut())
-            .zip(self.mass.iter())
-        {
-            *f = -m * ag;
-            *r = -m * dag;
-        }
+        // Built field by field in place, not from `CommandSample::ZERO` (a constant copied
+        // in) nor from arrays moved in (copied).
+        let mut s = CommandSample {
+            force: self.mass.map(|m| -m * ag),
+            force_rate: self.mass.map(|m| -m * dag),
+            velocity: [0.0; N],
+            acceleration: [0.0; N],
+        };
         if let Some(e) = &self.expected {
             s.velocity = e.velocity.at(t);
             s.acceleration = e.acceleration.at(t);
