@@ -97,9 +97,10 @@ impl<T> Signal<'_, T> {
             return None;
         }
         // Through i64 both ways, which x86-64 converts in one instruction each (usize takes
-        // a sequence); saturating, so far beyond the end (u >= 2^63) reads as zero, and
-        // k + 1 cannot overflow.
-        let k = u as i64;
+        // a sequence); saturating, and capped at isize::MAX (a no-op on 64-bit targets) so
+        // that on a 32-bit controller too an index far beyond the end reads as zero and
+        // k + 2 cannot overflow.
+        let k = (u as i64).min(isize::MAX as i64);
         Some((k as usize, u - k as f64))
     }
 }
