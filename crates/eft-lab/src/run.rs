@@ -282,13 +282,25 @@ pub fn run_all(record: &Record, variants: &[Variant]) -> Result<Vec<RunOutput>, 
 }
 
 /// [`run_summary`] of every variant, in parallel (each on its own, so the results do not
-/// depend on the thread count): the comparison set when no signal is written.
+/// depend on the thread count): the comparison set when no signal is written. Several,
+/// side by side, recompute the command of runs over [`STORED_COMMAND_PERIODS`].
 pub fn summary_all(record: &Record, variants: &[Variant]) -> Result<Vec<RunSummary>, LabError> {
     use rayon::prelude::*;
+    let stored = stored_command_periods(variants.len());
     variants
         .par_iter()
-        .map(|v| run_summary(record, &v.config, &v.name))
+        .map(|v| summary_storing(record, &v.config, &v.name, stored))
         .collect()
+}
+
+/// The longest run whose force command each of `runs` runs side by side stores: all of
+/// them alone, up to [`STORED_COMMAND_PERIODS`] among several.
+pub(crate) fn stored_command_periods(runs: usize) -> usize {
+    if runs > 1 {
+        STORED_COMMAND_PERIODS
+    } else {
+        usize::MAX
+    }
 }
 
 /// Most memory one in-memory run may hold for its signals and expected responses (bytes,
@@ -506,15 +518,28 @@ pub fn run(record: &Record, config: &LabConfig, variant: &str) -> Result<RunOutp
 
 /// [`run`]'s summary alone, bit for bit, for sweeps and studies that keep no signal: only
 /// what the metrics read (force, displacement, expected displacement and force command per
-/// actuator, up to a trip; the command of runs longer than [`STORED_COMMAND_PERIODS`] is
-/// recomputed from the record instead) is stored, in buffers this thread keeps for its
-/// next run, and the peaks are kept running.
+/// actuator, up to a trip) is stored, in buffers this thread keeps for its next run, and
+/// the peaks are kept running.
 pub fn run_summary(
     record: &Record,
     config: &LabConfig,
     variant: &str,
 ) -> Result<RunSummary, LabError> {
-    crate::dispatch::with_masses!(config.masses(), store summary_run_n(record, config, variant))
+    summary_storing(record, config, variant, usize::MAX)
+}
+
+/// [`run_summary`], the force command stored for runs of up to `stored_command_periods`
+/// periods (recomputed for longer ones).
+fn summary_storing(
+    record: &Record,
+    config: &LabConfig,
+    variant: &str,
+    stored_command_periods: usize,
+) -> Result<RunSummary, LabError> {
+    crate::dispatch::with_masses!(
+        config.masses(),
+        store summary_run_n(record, config, variant, stored_command_periods)
+    )
 }
 
 /// One controller period as the loop hands it to a [`Sink`]: the sample, the record's
@@ -598,10 +623,11 @@ impl<const N: usize> Sink<N> for Signals {
 /// expected displacement and force command, the last two as [`Keeps`] says.
 type TrackedSignals = [Vec<f64>; 4];
 
-/// Most periods of a run whose force command a summary run stores: the metrics read the
-/// command five times over, and recomputing it ([`ForceCommand`], a record interpolation
-/// each time) is a tenth of a summary run (benches/README.md, "Stop 26"), so only longer
-/// runs do, to save 8 bytes a period and actuator. 2^22 periods: 17 minutes at 4096 Hz.
+/// Most periods of a run whose force command a comparison set's runs store (they run side
+/// by side: `eft run`'s variants); longer ones recompute it ([`ForceCommand`], a record
+/// interpolation each of the five times the metrics read it), a tenth more time for 8
+/// bytes less a period and actuator (benches/README.md, "Stop 26"). A single run or a
+/// batch row stores it whatever its length. 2^22 periods: 17 minutes at 4096 Hz.
 pub const STORED_COMMAND_PERIODS: usize = 1 << 22;
 
 /// What a summary run's sink keeps besides force and displacement.
@@ -930,8 +956,17 @@ fn summary_run_n<const N: usize, S: eft_core::PropagatorStore<N>>(
     record: &Record,
     config: &LabConfig,
     variant: &str,
+    stored_command_periods: usize,
 ) -> Result<RunSummary, LabError> {
-    summary_run_with::<N, S>(record, config, variant, &mut NoTap, Expected::Own)
+    let expected = Expected::Own;
+    summary_run_with::<N, S>(
+        record,
+        config,
+        variant,
+        &mut NoTap,
+        expected,
+        stored_command_periods,
+    )
 }
 
 /// A second sink that keeps nothing.
@@ -951,13 +986,14 @@ impl<const N: usize> Sink<N> for NoTap {
 /// [`run_summary`] of N masses with every sample also pushed into `tap` (the MCAP rows of
 /// `crate::run_file`), after the summary's sink has kept it, its expected displacement
 /// kept, lent or borrowed as `expected` says, its force command stored if the run has at
-/// most [`STORED_COMMAND_PERIODS`] periods.
+/// most `stored_command_periods` periods.
 pub(crate) fn summary_run_with<const N: usize, S: eft_core::PropagatorStore<N>>(
     record: &Record,
     config: &LabConfig,
     variant: &str,
     tap: &mut impl Sink<N>,
     expected: Expected<'_>,
+    stored_command_periods: usize,
 ) -> Result<RunSummary, LabError> {
     use std::cell::RefCell;
     thread_local! {
@@ -977,7 +1013,7 @@ pub(crate) fn summary_run_with<const N: usize, S: eft_core::PropagatorStore<N>>(
     let keeps = Keeps {
         expected: !matches!(expected, Expected::Borrow(_)),
         expected_after_trip: matches!(expected, Expected::Lend(_)),
-        command: steps <= STORED_COMMAND_PERIODS,
+        command: steps <= stored_command_periods,
     };
     let buffers = BUFFERS.take();
     let mut sink = SummarySink::new(N, steps, buffers, keeps);

@@ -3,14 +3,14 @@
 //! their periods into the file, so no run's signals are held whole.
 //!
 //! A run keeps what its summary reads ([`crate::run::run_summary`]: force and displacement
-//! per actuator up to a trip, the force command unless the run is longer than
-//! [`crate::run::STORED_COMMAND_PERIODS`], and running peaks; the first of the runs with
-//! one true structure also keeps the expected displacement for all of them) and hands each
-//! period to the writer as a row of values, [`BATCH_ROWS`] rows at a time through a queue
-//! of [`QUEUE`] batches, so memory grows with the record by 16 or 24 bytes a period and
-//! actuator, plus 8 for the shared expected displacement (not about 190 with every signal
-//! kept, [`crate::run::run`]), and the file's compression overlaps the simulation instead
-//! of following it.
+//! per actuator up to a trip, the force command unless several runs longer than
+//! [`crate::run::STORED_COMMAND_PERIODS`] run side by side, and running peaks; the first
+//! of the runs with one true structure also keeps the expected displacement for all of
+//! them) and hands each period to the writer as a row of values, [`BATCH_ROWS`] rows at a
+//! time through a queue of [`QUEUE`] batches, so memory grows with the record by 16 or 24
+//! bytes a period and actuator, plus 8 for the shared expected displacement (not about 190
+//! with every signal kept, [`crate::run::run`]), and the file's compression overlaps the
+//! simulation instead of following it.
 //!
 //! The file is the one [`crate::mcap_out::write_into`] writes from stored signals: the
 //! same messages in the same order (by log time, ties in variant order), so its bytes do
@@ -89,6 +89,7 @@ pub fn run_into(
             }
         })
         .collect();
+    let stored_command = crate::run::stored_command_periods(variants.len());
     // When the last run's loop ended (each run's rows set it at their end).
     let last_period = std::sync::Mutex::new(None);
     let (merged, results) = std::thread::scope(|scope| {
@@ -110,7 +111,7 @@ pub fn run_into(
             handles.push(crate::stack::spawn_scoped(scope, "eft-run", move || {
                 crate::dispatch::with_masses!(
                     v.config.masses(),
-                    store run_n(record, &v.config, &v.name, rows, expected)
+                    store run_n(record, &v.config, &v.name, rows, expected, stored_command)
                 )
             })?);
             queues.push(Queue {
@@ -168,8 +169,9 @@ fn run_n<const N: usize, S: eft_core::PropagatorStore<N>>(
     variant: &str,
     mut rows: Rows<'_>,
     expected: Expected<'_>,
+    stored: usize,
 ) -> Result<RunSummary, LabError> {
-    crate::run::summary_run_with::<N, S>(record, config, variant, &mut rows, expected)
+    crate::run::summary_run_with::<N, S>(record, config, variant, &mut rows, expected, stored)
 }
 
 /// The sink that hands a run's kept periods to the writer.
