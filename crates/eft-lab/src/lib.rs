@@ -38,6 +38,7 @@ pub mod mcap_float;
 pub mod mcap_in;
 pub mod mcap_out;
 pub mod metrics;
+mod pages;
 pub mod report;
 pub mod run;
 pub mod run_file;

@@ -775,7 +775,7 @@ impl SummarySink {
             ] {
                 v.clear();
                 if kept {
-                    v.reserve(periods);
+                    crate::pages::reserve(v, periods);
                 }
             }
         }
@@ -912,12 +912,14 @@ fn run_n<const N: usize, S: eft_core::PropagatorStore<N>>(
     check_memory(steps, N, run_bytes(1, N))?;
     let mut sig = Signals {
         dt,
-        time: Vec::with_capacity(steps),
-        ground_accel: Vec::with_capacity(steps),
+        time: Vec::new(),
+        ground_accel: Vec::new(),
         actuators: vec![ActuatorSignals::default(); N],
         masses: vec![MassSignals::default(); N],
         tripped: Vec::with_capacity(steps),
     };
+    crate::pages::reserve(&mut sig.time, steps);
+    crate::pages::reserve(&mut sig.ground_accel, steps);
     for a in &mut sig.actuators {
         for v in [
             &mut a.force_cmd,
@@ -930,7 +932,7 @@ fn run_n<const N: usize, S: eft_core::PropagatorStore<N>>(
             &mut a.pressure,
             &mut a.force,
         ] {
-            v.reserve_exact(steps);
+            crate::pages::reserve(v, steps);
         }
     }
     for m in &mut sig.masses {
@@ -941,7 +943,7 @@ fn run_n<const N: usize, S: eft_core::PropagatorStore<N>>(
             &mut m.x_expected,
             &mut m.v_expected,
         ] {
-            v.reserve_exact(steps);
+            crate::pages::reserve(v, steps);
         }
     }
     let done = run_loop::<N, S>(config, setup, &mut sig)?;

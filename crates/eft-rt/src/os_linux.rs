@@ -1,6 +1,6 @@
 //! The Linux calls of the paced loop: the monotonic clock, absolute-deadline sleeps,
-//! SCHED_FIFO and mlockall. The only `unsafe` in eft; each call is a plain libc function
-//! on values owned here.
+//! SCHED_FIFO and mlockall. With eft-lab's `pages` the only `unsafe` in eft outside the
+//! C ABI and the FMU; each call is a plain libc function on values owned here.
 #![allow(unsafe_code)]
 
 use std::io;
