@@ -762,23 +762,11 @@ struct SummarySink {
 }
 
 impl SummarySink {
-    /// A sink for `n` actuators in `buffers` (cleared, their capacity kept), reserving
-    /// `periods` samples of the signals it keeps.
-    fn new(n: usize, periods: usize, mut buffers: Vec<TrackedSignals>, keeps: Keeps) -> Self {
+    /// A sink for `n` actuators in `buffers` (cleared, their capacity kept); [`Self::reserve`]
+    /// makes room for the run.
+    fn new(n: usize, mut buffers: Vec<TrackedSignals>, keeps: Keeps) -> Self {
         buffers.resize_with(n, Default::default);
-        for [force, x, x_expected, force_cmd] in &mut buffers {
-            for (v, kept) in [
-                (force, true),
-                (x, true),
-                (x_expected, keeps.expected),
-                (force_cmd, keeps.command),
-            ] {
-                v.clear();
-                if kept {
-                    crate::pages::reserve(v, periods);
-                }
-            }
-        }
+        buffers.iter_mut().flatten().for_each(Vec::clear);
         let zero = PostTripPeaks {
             peak_force_n: 0.0,
             peak_pressure_pa: 0.0,
@@ -791,6 +779,26 @@ impl SummarySink {
             peaks: vec![Peaks::default(); n],
             post: vec![zero; n],
             tripped: false,
+        }
+    }
+}
+
+impl SummarySink {
+    /// Room for `periods` samples of each signal it keeps (after [`check_memory`]: the new
+    /// pages are mapped at once).
+    fn reserve(&mut self, periods: usize) {
+        let k = self.keeps;
+        for [force, x, x_expected, force_cmd] in &mut self.tracked {
+            for (v, kept) in [
+                (force, true),
+                (x, true),
+                (x_expected, k.expected),
+                (force_cmd, k.command),
+            ] {
+                if kept {
+                    crate::pages::reserve(v, periods);
+                }
+            }
         }
     }
 }
@@ -850,13 +858,13 @@ struct Looped {
 
 /// Step `config` on `record` for `setup.periods` periods into `sink`, the true structure's
 /// expected response integrated alongside (the same stepper, in the same order, as
-/// [`Setup::true_response`], without storing it whole).
+/// [`Setup::true_response`], without storing it whole). The caller has checked the sink's
+/// memory ([`check_memory`]) before allocating it.
 fn run_loop<const N: usize, S: eft_core::PropagatorStore<N>>(
     config: &LabConfig,
     setup: Setup<'_, N>,
     sink: &mut impl Sink<N>,
 ) -> Result<Looped, LabError> {
-    check_memory(setup.periods, N, sink.bytes_per_period())?;
     // The command carries the controller's expected response only where the controller
     // reads it (the precorrected velocity source): the predictors and the feedforward
     // read the command and the measurements, so elsewhere it would only cost two
@@ -1017,8 +1025,14 @@ pub(crate) fn summary_run_with<const N: usize, S: eft_core::PropagatorStore<N>>(
         expected_after_trip: matches!(expected, Expected::Lend(_)),
         command: steps <= stored_command_periods,
     };
-    let buffers = BUFFERS.take();
-    let mut sink = SummarySink::new(N, steps, buffers, keeps);
+    let mut sink = SummarySink::new(N, BUFFERS.take(), keeps);
+    // Before the signals are allocated.
+    check_memory(
+        steps,
+        N,
+        Sink::<N>::bytes_per_period(&sink) + tap.bytes_per_period(),
+    )?;
+    sink.reserve(steps);
     let done = run_loop::<N, S>(config, setup, &mut (&mut sink, tap))?;
     let lent = match expected {
         Expected::Own => None,
