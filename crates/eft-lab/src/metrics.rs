@@ -53,17 +53,33 @@ pub fn tracking_of<T: Samples + ?Sized>(
     dt: f64,
     max_lag_s: f64,
 ) -> Tracking {
+    let (delay, normalised_error_pct, peak_error_pct) =
+        three_metrics(measured, target, dt, max_lag_s);
+    Tracking {
+        delay_ms: delay as f64 * dt * 1e3,
+        normalised_error_pct,
+        peak_error_pct,
+    }
+}
+
+/// The delay (samples), normalised error and peak error of `measured` against `target`,
+/// over their common length, lags up to `max_lag_s` either way. They share their passes
+/// over the signals: a target computed per sample is computed five times, not ten.
+fn three_metrics<T: Samples + ?Sized>(
+    measured: &[f64],
+    target: &T,
+    dt: f64,
+    max_lag_s: f64,
+) -> (i64, f64, f64) {
     let max_lag = (max_lag_s / dt).round() as usize;
     let n = measured.len().min(target.len());
     let (m, t) = (&measured[..n], &Prefix { of: target, n });
-    // The three metrics share their passes over the signals: a target computed per sample
-    // is then computed five times, not ten.
     let pass = Pass::over(m, t);
-    Tracking {
-        delay_ms: delay_from(m, t, &pass, max_lag) as f64 * dt * 1e3,
-        normalised_error_pct: pass.normalised_error(m, t),
-        peak_error_pct: pass.peak_error(),
-    }
+    (
+        delay_from(m, t, &pass, max_lag),
+        pass.normalised_error(m, t),
+        pass.peak_error(),
+    )
 }
 
 /// The sums and peaks of one pass over a measured signal and its target of the same
@@ -156,13 +172,11 @@ pub struct RthsCriteria {
 /// J1-J3 of `measured` against `target` sampled at `dt`, J1 searched over lags up to
 /// `max_lag_s` either way (the same lags as [`tracking`]).
 pub fn rths_criteria(measured: &[f64], target: &[f64], dt: f64, max_lag_s: f64) -> RthsCriteria {
-    let max_lag = (max_lag_s / dt).round() as usize;
-    let (m, t) = common(measured, target);
-    let pass = Pass::over(m, t);
+    let (delay, j2_pct, j3_pct) = three_metrics(measured, target, dt, max_lag_s);
     RthsCriteria {
-        j1_s: delay_from(m, t, &pass, max_lag) as f64 * dt,
-        j2_pct: pass.normalised_error(m, t),
-        j3_pct: pass.peak_error(),
+        j1_s: delay as f64 * dt,
+        j2_pct,
+        j3_pct,
     }
 }
 

@@ -660,9 +660,20 @@ type LentExpected = std::sync::Arc<Vec<Vec<f64>>>;
 /// of `eft run`'s comparison set): one copy in memory instead of one per run.
 #[derive(Default)]
 pub(crate) struct SharedExpected {
-    /// None until lent; then the signals, or None if the lending run failed first.
-    lent: std::sync::Mutex<Option<Option<LentExpected>>>,
+    lent: std::sync::Mutex<Lent>,
     ready: std::sync::Condvar,
+}
+
+/// Where a [`SharedExpected`] stands.
+#[derive(Default)]
+enum Lent {
+    /// The lending run has not ended.
+    #[default]
+    Pending,
+    /// Its expected displacement.
+    Ready(LentExpected),
+    /// It ended without lending (an error or a panic).
+    Failed,
 }
 
 /// What a borrowing run reports when the run that was to lend it the expected response
@@ -670,13 +681,14 @@ pub(crate) struct SharedExpected {
 pub(crate) const LENDER_FAILED: &str = "the run sharing its expected response failed";
 
 impl SharedExpected {
-    fn lend(&self, x: Option<LentExpected>) {
+    /// Settle it as `to`, unless already settled, and wake the borrowers.
+    fn lend(&self, to: Lent) {
         let mut lent = self
             .lent
             .lock()
             .unwrap_or_else(std::sync::PoisonError::into_inner);
-        if lent.is_none() {
-            *lent = Some(x);
+        if matches!(*lent, Lent::Pending) {
+            *lent = to;
         }
         self.ready.notify_all();
     }
@@ -688,10 +700,10 @@ impl SharedExpected {
             .unwrap_or_else(std::sync::PoisonError::into_inner);
         let lent = self
             .ready
-            .wait_while(lent, |l| l.is_none())
+            .wait_while(lent, |l| matches!(l, Lent::Pending))
             .unwrap_or_else(std::sync::PoisonError::into_inner);
         match &*lent {
-            Some(Some(x)) => Ok(x.clone()),
+            Lent::Ready(x) => Ok(x.clone()),
             _ => Err(LabError::internal(LENDER_FAILED)),
         }
     }
@@ -712,7 +724,7 @@ struct LendOnDrop<'a>(Option<&'a SharedExpected>);
 impl Drop for LendOnDrop<'_> {
     fn drop(&mut self) {
         if let Some(shared) = self.0 {
-            shared.lend(None);
+            shared.lend(Lent::Failed);
         }
     }
 }
@@ -1039,7 +1051,7 @@ pub(crate) fn summary_run_with<const N: usize, S: eft_core::PropagatorStore<N>>(
         Expected::Lend(shared) => {
             let kept = sink.tracked.iter_mut().map(|t| std::mem::take(&mut t[2]));
             let kept = std::sync::Arc::new(kept.collect::<Vec<_>>());
-            shared.lend(Some(kept.clone()));
+            shared.lend(Lent::Ready(kept.clone()));
             Some(kept)
         }
         Expected::Borrow(shared) => {
