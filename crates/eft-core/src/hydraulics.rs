@@ -446,6 +446,18 @@ impl<const N: usize> Hydraulics<N> {
         }
     }
 
+    /// Whether every load pressure in `p` is below half its relief pressure and half its
+    /// supply pressure. The tripped oil column ([`Self::tripped_pressure_rate`]) is the
+    /// held one below both; half of them leaves room for the pressure between two samples
+    /// a controller period apart. False for a NaN pressure.
+    #[inline]
+    pub fn well_below_relief_and_supply(&self, p: &[f64; N]) -> bool {
+        (0..N).all(|i| {
+            let twice = 2.0 * p[i].abs();
+            twice < self.relief_pressure[i] && twice * self.inv_supply[i] < 1.0
+        })
+    }
+
     /// [`Hydraulics::pressure_rate`] of a valve known to follow the linear law (eq. 14).
     #[inline(always)]
     pub fn linear_pressure_rate(&self, i: usize, ve: f64, p: f64, v: f64) -> f64 {

@@ -88,6 +88,12 @@ pub const PROPAGATOR_MAX_N: usize = 24;
 /// period, and RK4 catches up near N = 8.
 pub const PROPAGATOR_MAX_N_ANALOG: usize = 6;
 
+/// Largest `lambda T`, the fastest eigenvalue magnitude times the controller period, for
+/// which a tripped period may take the period map. Below it every mode turns by at most
+/// half a radian in a period, so the pressure between two samples well below the relief
+/// and supply pressures cannot reach them (0.14 for the paper's specimen at 1024 Hz).
+pub const TRIPPED_MAP_MAX_PHASE: f64 = 0.5;
+
 /// Most force-loop periods per controller period (an inner loop at 64 x 4096 Hz is 262 kHz,
 /// beyond any servo-controller).
 pub const MAX_FORCE_LOOP_MULTIPLE: usize = 64;
@@ -614,6 +620,8 @@ pub struct Simulation<const N: usize, C, S = Dense<N>> {
     look_ahead: bool,
     /// Force-loop periods per controller period (digital timing).
     inner: usize,
+    /// Whether a tripped period may take the period map ([`Self::advance_tripped`]).
+    tripped_by_map: bool,
 }
 
 fn invalid(field: Field, index: usize, value: f64, expected: &'static str) -> Error {
@@ -805,6 +813,11 @@ impl<const N: usize, C: Command<N>, S: PropagatorStore<N>> Simulation<N, C, S> {
             window: Lead::of(&clock, 0).window(),
             look_ahead: model.controllers.iter().any(Controller::uses_look_ahead),
             inner,
+            // Digital timing only: mixed timing's map holds its analog force loop, which a
+            // trip opens.
+            tripped_by_map: clock.timing == Timing::Digital
+                && inner == 1
+                && fastest * period <= TRIPPED_MAP_MAX_PHASE,
         })
     }
 
@@ -1171,8 +1184,31 @@ impl<const N: usize, C: Command<N>, S: PropagatorStore<N>> Simulation<N, C, S> {
             Some(LinearMap::Period(p)) if !safe && self.inner == 1 => {
                 p.apply(&mut self.state, held)
             }
+            _ if safe && self.tripped_by_map => self.advance_tripped(t, cmd, held),
             _ => self.advance_otherwise(t, cmd, held, safe),
         }
+    }
+
+    /// A tripped period of digital timing by the period map where the tripped oil column
+    /// is the held one: every load pressure well below its relief and supply pressures
+    /// ([`Hydraulics::well_below_relief_and_supply`]) at both ends of the period. The map
+    /// is the same RK4 substeps composed, so there it gives RK4's state to rounding for
+    /// about a third of the work; elsewhere the period is RK4 with the relief valves and
+    /// cavitation, from the period's start.
+    #[inline(never)]
+    fn advance_tripped(&mut self, t: f64, cmd: &CommandSample<N>, held: &[f64; N]) {
+        let hyd = &self.model.k.hyd;
+        if let Some(LinearMap::Period(p)) = self.propagator.map() {
+            if hyd.well_below_relief_and_supply(&self.state.p) {
+                let start = self.state;
+                p.apply(&mut self.state, held);
+                if hyd.well_below_relief_and_supply(&self.state.p) {
+                    return;
+                }
+                self.state = start;
+            }
+        }
+        self.advance_otherwise(t, cmd, held, true);
     }
 
     /// [`Self::advance`] by the inner loop, the substep map or RK4.

@@ -5,7 +5,8 @@ use crate::common;
 
 use eft_core::integrate::RK4_CHECK_RADIUS;
 use eft_core::{
-    Config, Correction, FlowLaw, GroundMotion, Limits, Record, Sample, Shutdown, Simulation, Valve,
+    Config, Correction, FlowLaw, GroundMotion, Integrator, Limits, Record, Sample, Shutdown,
+    Simulation, Valve,
 };
 
 /// The paper's SDOF with the 90 gpm linear valve and no structural damping, tripping on
@@ -211,4 +212,49 @@ fn a_relief_too_stiff_for_the_substep_is_slowed_to_half_its_rk4_limit() {
         .fold(0.0, f64::max);
     assert!(peak > relief, "the relief never opened: {peak:.4e}");
     assert!(peak <= relief + a.area * vmax / kr, "peak {peak:.5e}");
+}
+
+#[test]
+fn a_tripped_period_by_the_map_is_rk4_to_rounding_and_rk4_itself_near_the_bounds() {
+    // After a trip of digital timing the loop takes the period map while the pressure is
+    // well below the relief and supply pressures, else RK4 with both; forced RK4
+    // (`Integrator::Rk4`) takes RK4 throughout. Three trips: a closed, undamped column
+    // that cavitates (a map taken past ps would miss it), one with relief valves at
+    // 0.95 ps, and a damped specimen tripping at 0.3 A ps whose drive ramps down over
+    // 0.5 s (a map fed the wrong volts would miss the ramp). The paper's damping is the
+    // default story's.
+    let ps = config().plant.actuators[0].supply_pressure;
+    let mut relief = config();
+    relief.plant.actuators[0].relief_pressure = 0.95 * ps;
+    let mut ramp = config();
+    ramp.plant.structure.stories = Config::paper(Valve::gpm90(FlowLaw::Linear), Correction::Linear)
+        .plant
+        .structure
+        .stories;
+    ramp.shutdown = Shutdown::Ramp { seconds: 0.5 };
+    ramp.limits[0].force = 0.3 * ramp.plant.actuators[0].force_capacity();
+    for (name, cfg) in [("cavitating", config()), ("relief", relief), ("ramp", ramp)] {
+        let mut forced = cfg;
+        forced.integrator = Integrator::Rk4;
+        let (by_map, by_rk4) = (run(&cfg, 8.0), run(&forced, 8.0));
+        let (a, b) = (after_trip(&by_map), after_trip(&by_rk4));
+        assert_eq!(a.len(), b.len(), "{name}: tripped at another time");
+        let fields: [(&str, fn(&Sample<1>) -> f64); 3] = [
+            ("x", |s| s.x[0]),
+            ("v", |s| s.v[0]),
+            ("p", |s| s.pressure[0]),
+        ];
+        for (field, f) in fields {
+            let peak = b.iter().map(|s| f(s).abs()).fold(0.0, f64::max);
+            let worst = a
+                .iter()
+                .zip(b)
+                .map(|(s, r)| (f(s) - f(r)).abs())
+                .fold(0.0, f64::max);
+            assert!(
+                worst <= 1e-9 * peak,
+                "{name}: {field} differs by {worst:.3e} against a peak of {peak:.3e}"
+            );
+        }
+    }
 }
