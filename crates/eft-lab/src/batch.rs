@@ -31,7 +31,7 @@ use serde::{Deserialize, Serialize};
 use crate::config::LabConfig;
 use crate::error::LabError;
 use crate::inputs::RecordRequest;
-use crate::run::{RunSummary, run, run_summary};
+use crate::run::{RunSummary, SharedExpected, run, run_summary};
 use eft_io::record::Record;
 
 /// A sweep as written in its file.
@@ -261,10 +261,11 @@ impl Sweep {
     /// every row in id order, identical whatever the thread count.
     pub fn run_rows(&self, threads: usize) -> Result<Vec<Row>, LabError> {
         let pool = crate::stack::pool(threads)?;
+        let truths = SharedTruths::of(self, &self.runs.iter().collect::<Vec<_>>());
         Ok(pool.install(|| {
             self.runs
                 .par_iter()
-                .map(|spec| self.run_one(spec, None))
+                .map(|spec| self.run_row(spec, None, &truths))
                 .collect()
         }))
     }
@@ -296,6 +297,17 @@ impl Sweep {
 
     /// Run one spec; with `mcap_dir`, also write its MCAP file there.
     pub fn run_one(&self, spec: &RunSpec, mcap_dir: Option<&Path>) -> Row {
+        self.run_row(spec, mcap_dir, &SharedTruths::NONE)
+    }
+
+    /// [`Sweep::run_one`], its expected response read from `truths` when it shares one.
+    fn run_row(&self, spec: &RunSpec, mcap_dir: Option<&Path>, truths: &SharedTruths) -> Row {
+        let row = self.run_row_alone(spec, mcap_dir, truths);
+        truths.done(spec.id);
+        row
+    }
+
+    fn run_row_alone(&self, spec: &RunSpec, mcap_dir: Option<&Path>, truths: &SharedTruths) -> Row {
         let params = spec
             .params
             .iter()
@@ -311,7 +323,7 @@ impl Sweep {
             let name = format!("run{}", spec.id);
             let (Some(dir), Some(decimate)) = (mcap_dir, self.mcap_decimate) else {
                 // Only the row is kept: no signal is stored beyond what its metrics read.
-                return run_summary(&rec, &cfg, &name);
+                return truths.run_summary(spec.id, &rec, &cfg, &name);
             };
             let out = run(&rec, &cfg, &name)?;
             let options = crate::mcap_out::McapOptions {
@@ -495,10 +507,11 @@ pub fn run_sweep(
     let finished = std::sync::atomic::AtomicUsize::new(done.len());
     progress(done.len(), total);
     let pool = crate::stack::pool(threads)?;
+    let truths = SharedTruths::of(sweep, &todo);
     let rows: Vec<Row> = pool.install(|| {
         todo.par_iter()
             .map(|spec| {
-                let row = sweep.run_one(spec, Some(&mcap_dir));
+                let row = sweep.run_row(spec, Some(&mcap_dir), &truths);
                 if let Ok(line) = serde_json::to_string(&row) {
                     if let Ok(mut j) = journal.lock() {
                         let _ = writeln!(j, "{line}");
@@ -529,6 +542,134 @@ pub fn run_sweep(
     results.commit()?;
     let _ = std::fs::remove_file(out.journal());
     Ok(rows)
+}
+
+/// The expected responses a sweep's summary rows share. A row's expected response (the
+/// true structure under the record) costs about as much as its metrics; rows on one
+/// record at one scale whose configurations share it ([`crate::run::shares_expected`]:
+/// the specimen, the rate and the substeps, as a sweep over gains, valves or delays does)
+/// read one copy instead, computed by the first of them to start and freed when the last
+/// has ended. The copy is the same stepper on the same inputs, so every row is the same,
+/// bit for bit, whatever the order and the thread count.
+struct SharedTruths {
+    /// Each run's group, by id (None: it integrates its own).
+    group_of: Vec<Option<usize>>,
+    groups: Vec<Mutex<Truth>>,
+}
+
+/// One group of [`SharedTruths`].
+struct Truth {
+    /// None until the first row computes it; then the copy, or None if computing it
+    /// failed (each row then integrates its own and reports its own error).
+    shared: Option<Option<std::sync::Arc<SharedExpected>>>,
+    /// Rows of the group still to end.
+    left: usize,
+}
+
+impl SharedTruths {
+    /// No row shares.
+    const NONE: SharedTruths = SharedTruths {
+        group_of: Vec::new(),
+        groups: Vec::new(),
+    };
+
+    /// The groups of the summary rows `todo` of `sweep` (none where each row keeps every
+    /// signal for its MCAP file). A group of one row is no group, and if the copies
+    /// would hold more than [`crate::stack::REUSE_BYTES`] together, no row shares.
+    fn of(sweep: &Sweep, todo: &[&RunSpec]) -> SharedTruths {
+        if sweep.mcap_decimate.is_some() {
+            return SharedTruths::NONE;
+        }
+        let mut keys = std::collections::HashMap::new();
+        // Per group: its rows and the bytes of its copy.
+        let mut groups: Vec<(Vec<usize>, f64)> = Vec::new();
+        for spec in todo {
+            let Ok((cfg, scale)) = sweep.config_of(spec) else {
+                continue;
+            };
+            // Debug text is exact for floats: equal text, equal inputs.
+            let key = format!(
+                "{} {:x} {:?} {:x} {}",
+                spec.record,
+                scale.to_bits(),
+                cfg.specimen,
+                cfg.controller.rate_hz.to_bits(),
+                cfg.controller.substeps
+            );
+            let g = *keys.entry(key).or_insert_with(|| {
+                let periods = sweep.records[spec.record].duration() * cfg.controller.rate_hz;
+                groups.push((Vec::new(), 8.0 * (periods + 1.0) * cfg.masses() as f64));
+                groups.len() - 1
+            });
+            groups[g].0.push(spec.id);
+        }
+        groups.retain(|(rows, _)| rows.len() > 1);
+        let bytes: f64 = groups.iter().map(|(_, b)| b).sum();
+        if groups.is_empty() || bytes > crate::stack::REUSE_BYTES as f64 {
+            return SharedTruths::NONE;
+        }
+        let mut group_of = vec![None; sweep.runs.len()];
+        for (g, (rows, _)) in groups.iter().enumerate() {
+            for &id in rows {
+                if let Some(slot) = group_of.get_mut(id) {
+                    *slot = Some(g);
+                }
+            }
+        }
+        let groups = groups
+            .iter()
+            .map(|(rows, _)| {
+                Mutex::new(Truth {
+                    shared: None,
+                    left: rows.len(),
+                })
+            })
+            .collect();
+        SharedTruths { group_of, groups }
+    }
+
+    fn group(&self, id: usize) -> Option<&Mutex<Truth>> {
+        let g = self.group_of.get(id).copied().flatten()?;
+        self.groups.get(g)
+    }
+
+    /// [`run_summary`] of row `id`, its expected response shared if it is in a group.
+    fn run_summary(
+        &self,
+        id: usize,
+        rec: &Record,
+        cfg: &LabConfig,
+        name: &str,
+    ) -> Result<RunSummary, LabError> {
+        let shared = self.group(id).and_then(|truth| {
+            // The row that computes it holds the lock: the group's others wait for it.
+            let mut t = truth
+                .lock()
+                .unwrap_or_else(std::sync::PoisonError::into_inner);
+            let computed = t.shared.get_or_insert_with(|| {
+                let x = crate::run::expected_displacement(rec, cfg).ok()?;
+                Some(std::sync::Arc::new(SharedExpected::ready(x)))
+            });
+            computed.clone()
+        });
+        match shared {
+            Some(shared) => crate::run::run_summary_sharing(rec, cfg, name, &shared),
+            None => run_summary(rec, cfg, name),
+        }
+    }
+
+    /// Row `id` has ended: the group's copy is freed after its last row.
+    fn done(&self, id: usize) {
+        if let Some(truth) = self.group(id) {
+            let mut t = truth
+                .lock()
+                .unwrap_or_else(std::sync::PoisonError::into_inner);
+            t.left = t.left.saturating_sub(1);
+            if t.left == 0 {
+                t.shared = None;
+            }
+        }
+    }
 }
 
 /// How many of [`METRIC_COLUMNS`] are numbers: all but the last, `interlock`.

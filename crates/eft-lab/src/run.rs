@@ -528,6 +528,66 @@ pub fn run_summary(
     summary_storing(record, config, variant, usize::MAX)
 }
 
+/// [`run_summary`] reading the true structure's expected displacement from `shared`
+/// ([`expected_displacement`] of a run that [`shares_expected`] with this one, on the same
+/// record) instead of integrating it: the same summary, bit for bit.
+pub(crate) fn run_summary_sharing(
+    record: &Record,
+    config: &LabConfig,
+    variant: &str,
+    shared: &SharedExpected,
+) -> Result<RunSummary, LabError> {
+    crate::dispatch::with_masses!(
+        config.masses(),
+        store summary_borrowing_n(record, config, variant, shared)
+    )
+}
+
+fn summary_borrowing_n<const N: usize, S: eft_core::PropagatorStore<N>>(
+    record: &Record,
+    config: &LabConfig,
+    variant: &str,
+    shared: &SharedExpected,
+) -> Result<RunSummary, LabError> {
+    let expected = Expected::Borrow(shared);
+    summary_run_with::<N, S>(record, config, variant, &mut NoTap, expected, usize::MAX)
+}
+
+/// The true structure's expected displacement of each mass at every period of a run of
+/// `config` on `record`: the stepper [`run_loop`] integrates, on the same inputs, so the
+/// same bits.
+pub(crate) fn expected_displacement(
+    record: &Record,
+    config: &LabConfig,
+) -> Result<LentExpected, LabError> {
+    crate::dispatch::with_masses!(config.masses(), expected_displacement_n(record, config))
+}
+
+fn expected_displacement_n<const N: usize>(
+    record: &Record,
+    config: &LabConfig,
+) -> Result<LentExpected, LabError> {
+    let setup = Setup::<N>::new(config, record)?;
+    let (cfg, periods) = (&setup.config, setup.periods);
+    check_memory(periods, N, (8 * N) as f64)?;
+    let mut truth = eft_core::offline::ExpectedStepper::new(
+        &cfg.plant.structure,
+        setup.record(),
+        setup.period,
+        cfg.clock.substeps.max(1),
+    )
+    .map_err(LabError::core)?;
+    let mut x = vec![Vec::new(); N];
+    x.iter_mut().for_each(|v| crate::pages::reserve(v, periods));
+    for _ in 0..periods {
+        let (xe, _, _) = truth.next_sample();
+        for (v, xe) in x.iter_mut().zip(xe) {
+            v.push(xe);
+        }
+    }
+    Ok(std::sync::Arc::new(x))
+}
+
 /// [`run_summary`], the force command stored for runs of up to `stored_command_periods`
 /// periods (recomputed for longer ones).
 fn summary_storing(
@@ -566,6 +626,13 @@ pub(crate) trait Sink<const N: usize> {
     fn finish(&mut self) -> Result<(), LabError> {
         Ok(())
     }
+
+    /// Whether it reads the tick's expected response before a trip (`tripped` false) or
+    /// after it. Where no sink reads it the loop does not integrate it: a tick then
+    /// carries NaN. A sink that reads it after a trip reads it before too.
+    fn reads_expected(&self, _tripped: bool) -> bool {
+        true
+    }
 }
 
 /// Two sinks fed the same samples, the first before the second.
@@ -583,6 +650,10 @@ impl<const N: usize, A: Sink<N>, B: Sink<N>> Sink<N> for (&mut A, &mut B) {
     fn finish(&mut self) -> Result<(), LabError> {
         self.0.finish()?;
         self.1.finish()
+    }
+
+    fn reads_expected(&self, tripped: bool) -> bool {
+        self.0.reads_expected(tripped) || self.1.reads_expected(tripped)
     }
 }
 
@@ -654,7 +725,7 @@ pub(crate) enum Expected<'a> {
 }
 
 /// The expected displacement of each mass, as one run lends it to others.
-type LentExpected = std::sync::Arc<Vec<Vec<f64>>>;
+pub(crate) type LentExpected = std::sync::Arc<Vec<Vec<f64>>>;
 
 /// One run's expected displacement per mass, lent to the runs that share it (the variants
 /// of `eft run`'s comparison set): one copy in memory instead of one per run.
@@ -681,6 +752,14 @@ enum Lent {
 pub(crate) const LENDER_FAILED: &str = "the run sharing its expected response failed";
 
 impl SharedExpected {
+    /// One lent already: `x`, each mass's expected displacement over the whole run.
+    pub(crate) fn ready(x: LentExpected) -> Self {
+        SharedExpected {
+            lent: std::sync::Mutex::new(Lent::Ready(x)),
+            ready: std::sync::Condvar::new(),
+        }
+    }
+
     /// Settle it as `to`, unless already settled, and wake the borrowers.
     fn lend(&self, to: Lent) {
         let mut lent = self
@@ -821,6 +900,13 @@ impl<const N: usize> Sink<N> for SummarySink {
         (8 * (2 + usize::from(k.expected) + usize::from(k.command)) * N) as f64
     }
 
+    fn reads_expected(&self, tripped: bool) -> bool {
+        match tripped {
+            false => self.keeps.expected,
+            true => self.keeps.expected_after_trip,
+        }
+    }
+
     #[inline]
     fn push(&mut self, t: &Tick<'_, N>) -> Result<(), LabError> {
         let (s, x_exp) = (t.s, t.x_exp);
@@ -836,21 +922,21 @@ impl<const N: usize> Sink<N> for SummarySink {
                 p.peak_displacement_m = p.peak_displacement_m.max(s.x[i].abs());
             } else {
                 let [force, x, x_expected, force_cmd] = &mut self.tracked[i];
+                let p = &mut self.peaks[i];
                 force.push(s.force[i]);
                 x.push(s.x[i]);
                 if self.keeps.expected {
                     x_expected.push(x_exp[i]);
+                    p.x_expected = p.x_expected.max(x_exp[i].abs());
                 }
                 if self.keeps.command {
                     force_cmd.push(s.force_cmd[i]);
                 }
-                let p = &mut self.peaks[i];
                 p.force = p.force.max(s.force[i].abs());
                 p.velocity = p.velocity.max(s.v[i].abs());
                 p.flow = p.flow.max(s.flow[i].abs());
                 p.spool = p.spool.max(s.spool[i].abs());
                 p.x = p.x.max(s.x[i].abs());
-                p.x_expected = p.x_expected.max(x_exp[i].abs());
             }
             if self.tripped && self.keeps.expected_after_trip {
                 self.tracked[i][2].push(x_exp[i]);
@@ -896,9 +982,19 @@ fn run_loop<const N: usize, S: eft_core::PropagatorStore<N>>(
     )
     .map_err(LabError::core)?;
     let mut sim = setup.simulation::<S>()?;
+    let before = sink.reads_expected(false);
+    let after = before && sink.reads_expected(true);
+    let unread = [f64::NAN; N];
     for _ in 0..steps {
         let s = sim.step().map_err(LabError::core)?;
-        let (x_exp, v_exp, _) = truth.next_sample();
+        // Once skipped it is never read again: the trip is for good.
+        let reads = if s.tripped { after } else { before };
+        let (x_exp, v_exp) = if reads {
+            let (x, v, _) = truth.next_sample();
+            (x, v)
+        } else {
+            (unread, unread)
+        };
         sink.push(&Tick {
             s: &s,
             ag: core_record.at(s.time),
@@ -1003,6 +1099,10 @@ impl<const N: usize> Sink<N> for NoTap {
     fn push(&mut self, _: &Tick<'_, N>) -> Result<(), LabError> {
         Ok(())
     }
+
+    fn reads_expected(&self, _: bool) -> bool {
+        false
+    }
 }
 
 /// [`run_summary`] of N masses with every sample also pushed into `tap` (the MCAP rows of
@@ -1072,11 +1172,16 @@ pub(crate) fn summary_run_with<const N: usize, S: eft_core::PropagatorStore<N>>(
             // displacement runs on).
             let len = force.len();
             let x_expected = lent.as_ref().map_or(&own_expected[..], |l| &l[i][..len]);
+            let mut peaks = sink.peaks[i];
+            if !keeps.expected {
+                // The loop did not integrate it: the peak of the lent one over the same span.
+                peaks.x_expected = x_expected.iter().fold(0.0, |m, x| m.max(x.abs()));
+            }
             let t = Tracked {
                 force,
                 x,
                 x_expected,
-                peaks: sink.peaks[i],
+                peaks,
                 post_trip: sink.tripped.then_some(sink.post[i]),
             };
             if keeps.command {

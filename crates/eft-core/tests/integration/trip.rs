@@ -214,6 +214,9 @@ fn a_relief_too_stiff_for_the_substep_is_slowed_to_half_its_rk4_limit() {
     assert!(peak <= relief + a.area * vmax / kr, "peak {peak:.5e}");
 }
 
+/// A sample's field by name.
+type Field = (&'static str, fn(&Sample<1>) -> f64);
+
 #[test]
 fn a_tripped_period_by_the_map_is_rk4_to_rounding_and_rk4_itself_near_the_bounds() {
     // After a trip of digital timing the loop takes the period map while the pressure is
@@ -239,7 +242,7 @@ fn a_tripped_period_by_the_map_is_rk4_to_rounding_and_rk4_itself_near_the_bounds
         let (by_map, by_rk4) = (run(&cfg, 8.0), run(&forced, 8.0));
         let (a, b) = (after_trip(&by_map), after_trip(&by_rk4));
         assert_eq!(a.len(), b.len(), "{name}: tripped at another time");
-        let fields: [(&str, fn(&Sample<1>) -> f64); 3] = [
+        let fields: [Field; 3] = [
             ("x", |s| s.x[0]),
             ("v", |s| s.v[0]),
             ("p", |s| s.pressure[0]),

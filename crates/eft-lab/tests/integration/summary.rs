@@ -96,3 +96,51 @@ fn the_force_command_recomputed_from_the_record_is_the_stored_one() {
     check_recomputed_command::<1>(&mismatched, 6.0);
     check_recomputed_command::<2>(&crate::stream::two_mass_nonlinear(10e3), 6.0);
 }
+
+#[test]
+fn a_sweeps_rows_sharing_an_expected_response_are_the_rows_run_alone() {
+    // Two gains (one trips), two record scales, two rates: eight rows in four groups that
+    // share one expected response each (the same record, scale and grid). A row that read
+    // another group's copy (another scale or rate) would differ.
+    let mut cfg = LabConfig::default();
+    cfg.controller.correction = eft_core::Correction::Linear;
+    let sweep = [
+        (
+            "controller.correction_gain".to_string(),
+            vec![toml::Value::Float(0.9), toml::Value::Float(1.3)],
+        ),
+        (
+            "record.scale".to_string(),
+            vec![toml::Value::Float(1.0), toml::Value::Float(2.0)],
+        ),
+        (
+            "controller.rate_hz".to_string(),
+            vec![toml::Value::Integer(1024), toml::Value::Integer(2048)],
+        ),
+    ];
+    let sweep = eft_lab::batch::Sweep::from_parts(vec![elcentro(6.0)], cfg, &sweep).unwrap();
+    let alone: Vec<String> = sweep
+        .runs
+        .iter()
+        .map(|spec| {
+            let (cfg, scale) = sweep.config_of(spec).unwrap();
+            let rec = sweep.records[spec.record].scale(scale).unwrap();
+            let s = run_summary(&rec, &cfg, &format!("run{}", spec.id)).unwrap();
+            serde_json::to_string(&s).unwrap()
+        })
+        .collect();
+    let trips = sweep
+        .run_rows(1)
+        .unwrap()
+        .iter()
+        .filter(|r| r.summary.as_ref().unwrap().interlock.is_some())
+        .count();
+    assert_eq!(trips, 4, "the premise: the higher gain trips");
+    for threads in [1, 2] {
+        let rows = sweep.run_rows(threads).unwrap();
+        for (row, alone) in rows.iter().zip(&alone) {
+            let shared = serde_json::to_string(row.summary.as_ref().unwrap()).unwrap();
+            assert_eq!(&shared, alone, "row {} on {threads} threads", row.id);
+        }
+    }
+}
