@@ -13,7 +13,7 @@
 //! the rectangular window Parseval's theorem reads `mean(x^2) = A_0^2 + sum_k A_k^2 / 2`
 //! (the Nyquist bin, for even N, counted like the DC bin).
 
-use rustfft::FftPlanner;
+use rustfft::FftPlannerScalar;
 use rustfft::num_complex::Complex64;
 
 /// The taper applied before the FFT.
@@ -60,7 +60,11 @@ pub fn amplitude_spectrum(x: &[f64], dt: f64, window: Window) -> Spectrum {
         .zip(&w)
         .map(|(xi, wi)| Complex64::new(xi * wi, 0.0))
         .collect();
-    FftPlanner::new().plan_fft_forward(n).process(&mut buf);
+    // The scalar planner: the same sums on every machine (the AVX one is compiled for the
+    // delay correlation of eft-lab, whose rounding does not reach an output).
+    FftPlannerScalar::new()
+        .plan_fft_forward(n)
+        .process(&mut buf);
     let half = n / 2;
     let df = 1.0 / (n as f64 * dt);
     let amplitude = (0..=half)

@@ -302,7 +302,8 @@ fn best_lag(scan: impl Iterator<Item = (i64, f64)>) -> i64 {
 /// go through one complex FFT of `m + i t`, and the inverse transform is the same forward
 /// plan on the conjugate (`ifft(x) = conj(fft(conj x)) / len`). The rounding differs from
 /// one whole transform, but [`delay_samples`] re-sums its candidates directly, so the lag
-/// it returns does not depend on it.
+/// it returns does not depend on it, which is also why the transform may take the CPU's
+/// vector units ([`Planner::Simd`]).
 fn fft_correlation<T: Samples + ?Sized>(m: &[f64], t: &T, max_lag: usize) -> Vec<(i64, f64)> {
     use rustfft::num_complex::Complex64;
     use std::cell::RefCell;
@@ -313,7 +314,7 @@ fn fft_correlation<T: Samples + ?Sized>(m: &[f64], t: &T, max_lag: usize) -> Vec
     let zero = Complex64::new(0.0, 0.0);
     let (n, span) = (m.len().min(t.len()), 2 * max_lag);
     let (len, block) = correlation_block(max_lag);
-    let fft = plan(len);
+    let fft = plan(len, Planner::Simd);
     let mut sum = SUM.take();
     sum.clear();
     sum.resize(len, zero);
@@ -372,28 +373,43 @@ fn correlation_block(max_lag: usize) -> (usize, usize) {
 /// benchmark's repeats share a few lengths, and planning one (its twiddle factors, a
 /// `sin_cos` each) cost as much as the transform itself. The same plan gives the same
 /// bits as a fresh one. At most [`PLAN_CACHE`] are kept, the oldest dropped first.
-type Plans = Vec<(usize, std::sync::Arc<dyn rustfft::Fft<f64>>)>;
+type Plans = Vec<((usize, Planner), std::sync::Arc<dyn rustfft::Fft<f64>>)>;
+
+/// Which of rustfft's planners plans a transform.
+#[derive(Clone, Copy, Debug, PartialEq, Eq)]
+enum Planner {
+    /// The scalar planner: the same sums on every x86-64 machine, for transforms whose
+    /// values reach an output (the band ratio).
+    Scalar,
+    /// The AVX planner where the CPU has AVX and FMA (about 3x the scalar transform),
+    /// else the scalar one: for transforms whose rounding does not reach an output (the
+    /// delay's correlation, whose candidates are re-summed directly).
+    Simd,
+}
 
 /// Most plans [`plan`] keeps (a plan of 2^17 points holds about 4 MB of twiddles).
 const PLAN_CACHE: usize = 8;
 
-/// The forward FFT of `len` points, planned once per process. rustfft's scalar planner:
-/// the same sums on every x86-64 machine (its AVX and SSE planners are not even compiled,
-/// `default-features = false`: they were 29 % of eft-lab's code, docs/testing.md).
-fn plan(len: usize) -> std::sync::Arc<dyn rustfft::Fft<f64>> {
+/// The forward FFT of `len` points by `planner`, planned once per process. rustfft's SSE
+/// planner is not compiled (`default-features = false` with only its `avx` feature: the
+/// SIMD planners were 29 % of eft-lab's code, docs/testing.md).
+fn plan(len: usize, planner: Planner) -> std::sync::Arc<dyn rustfft::Fft<f64>> {
     use std::sync::{Mutex, PoisonError};
     static PLANS: Mutex<Plans> = Mutex::new(Vec::new());
     let find = |plans: &Plans| {
         plans
             .iter()
-            .find(|(n, _)| *n == len)
+            .find(|(key, _)| *key == (len, planner))
             .map(|(_, f)| f.clone())
     };
     if let Some(f) = find(&PLANS.lock().unwrap_or_else(PoisonError::into_inner)) {
         return f;
     }
     // Planned outside the lock, so a long plan does not hold up the other workers.
-    let fft = rustfft::FftPlannerScalar::new().plan_fft_forward(len);
+    let fft = match (planner, rustfft::FftPlannerAvx::new()) {
+        (Planner::Simd, Ok(mut avx)) => avx.plan_fft_forward(len),
+        _ => rustfft::FftPlannerScalar::new().plan_fft_forward(len),
+    };
     let mut plans = PLANS.lock().unwrap_or_else(PoisonError::into_inner);
     if let Some(f) = find(&plans) {
         return f;
@@ -401,7 +417,7 @@ fn plan(len: usize) -> std::sync::Arc<dyn rustfft::Fft<f64>> {
     if plans.len() >= PLAN_CACHE {
         plans.remove(0);
     }
-    plans.push((len, fft.clone()));
+    plans.push(((len, planner), fft.clone()));
     fft
 }
 
@@ -504,7 +520,7 @@ fn band_spectra<T: Samples + ?Sized>(
     let zero = Complex64::new(0.0, 0.0);
     let points = len.min(BAND_FFT_POINTS);
     let phases = len / points;
-    let fft = plan(points);
+    let fft = plan(points, Planner::Scalar);
     let mut xm = vec![zero; hi + 1 - lo];
     let mut xt = xm.clone();
     // Phases are gathered BAND_PHASE_GROUP at a time: phase r's samples are D apart, so
