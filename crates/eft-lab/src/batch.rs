@@ -261,8 +261,8 @@ impl Sweep {
     /// every row in id order, identical whatever the thread count.
     pub fn run_rows(&self, threads: usize) -> Result<Vec<Row>, LabError> {
         let pool = crate::stack::pool(threads)?;
-        let truths = SharedTruths::of(self, &self.runs.iter().collect::<Vec<_>>());
         Ok(pool.install(|| {
+            let truths = SharedTruths::of(self, &self.runs.iter().collect::<Vec<_>>());
             self.runs
                 .par_iter()
                 .map(|spec| self.run_row(spec, None, &truths))
@@ -507,8 +507,8 @@ pub fn run_sweep(
     let finished = std::sync::atomic::AtomicUsize::new(done.len());
     progress(done.len(), total);
     let pool = crate::stack::pool(threads)?;
-    let truths = SharedTruths::of(sweep, &todo);
     let rows: Vec<Row> = pool.install(|| {
+        let truths = SharedTruths::of(sweep, &todo);
         todo.par_iter()
             .map(|spec| {
                 let row = sweep.run_row(spec, Some(&mcap_dir), &truths);
@@ -549,8 +549,9 @@ pub fn run_sweep(
 /// record at one scale whose configurations share it ([`crate::run::shares_expected`]:
 /// the specimen, the rate and the substeps, as a sweep over gains, valves or delays does)
 /// read one copy instead, computed by the first of them to start and freed when the last
-/// has ended. The copy is the same stepper on the same inputs, so every row is the same,
-/// bit for bit, whatever the order and the thread count.
+/// has ended. A row that starts while the copy is being computed integrates its own
+/// rather than wait. The copy is the same stepper on the same inputs, so every row is the
+/// same, bit for bit, whatever the order and the thread count.
 struct SharedTruths {
     /// Each run's group, by id (None: it integrates its own).
     group_of: Vec<Option<usize>>,
@@ -559,11 +560,22 @@ struct SharedTruths {
 
 /// One group of [`SharedTruths`].
 struct Truth {
-    /// None until the first row computes it; then the copy, or None if computing it
-    /// failed (each row then integrates its own and reports its own error).
-    shared: Option<Option<std::sync::Arc<SharedExpected>>>,
+    shared: CopyState,
     /// Rows of the group still to end.
     left: usize,
+}
+
+/// Where a group's copy stands.
+enum CopyState {
+    /// No row has started it.
+    Unstarted,
+    /// A row is computing it.
+    Computing,
+    /// Computed.
+    Ready(std::sync::Arc<SharedExpected>),
+    /// Computing it failed, or its last row has ended: each row integrates its own (and a
+    /// failing one reports its own error).
+    Gone,
 }
 
 impl SharedTruths {
@@ -574,31 +586,40 @@ impl SharedTruths {
     };
 
     /// The groups of the summary rows `todo` of `sweep` (none where each row keeps every
-    /// signal for its MCAP file). A group of one row is no group, and if the copies
-    /// would hold more than [`crate::stack::REUSE_BYTES`] together, no row shares.
+    /// signal for its MCAP file), their configurations resolved in parallel (in the
+    /// caller's pool). A group of one row is no group, and if the copies would hold more
+    /// than [`crate::stack::REUSE_BYTES`] together, no row shares.
     fn of(sweep: &Sweep, todo: &[&RunSpec]) -> SharedTruths {
         if sweep.mcap_decimate.is_some() {
             return SharedTruths::NONE;
         }
+        // Per row: what its expected response depends on, and that copy's bytes.
+        let keyed: Vec<Option<(String, f64)>> = todo
+            .par_iter()
+            .map(|spec| {
+                let (cfg, scale) = sweep.config_of(spec).ok()?;
+                // Debug text is exact for floats: equal text, equal inputs.
+                let key = format!(
+                    "{} {:x} {:?} {:x} {}",
+                    spec.record,
+                    scale.to_bits(),
+                    cfg.specimen,
+                    cfg.controller.rate_hz.to_bits(),
+                    cfg.controller.substeps
+                );
+                let periods = sweep.records[spec.record].duration() * cfg.controller.rate_hz;
+                Some((key, 8.0 * (periods + 1.0) * cfg.masses() as f64))
+            })
+            .collect();
         let mut keys = std::collections::HashMap::new();
         // Per group: its rows and the bytes of its copy.
         let mut groups: Vec<(Vec<usize>, f64)> = Vec::new();
-        for spec in todo {
-            let Ok((cfg, scale)) = sweep.config_of(spec) else {
+        for (spec, keyed) in todo.iter().zip(keyed) {
+            let Some((key, bytes)) = keyed else {
                 continue;
             };
-            // Debug text is exact for floats: equal text, equal inputs.
-            let key = format!(
-                "{} {:x} {:?} {:x} {}",
-                spec.record,
-                scale.to_bits(),
-                cfg.specimen,
-                cfg.controller.rate_hz.to_bits(),
-                cfg.controller.substeps
-            );
             let g = *keys.entry(key).or_insert_with(|| {
-                let periods = sweep.records[spec.record].duration() * cfg.controller.rate_hz;
-                groups.push((Vec::new(), 8.0 * (periods + 1.0) * cfg.masses() as f64));
+                groups.push((Vec::new(), bytes));
                 groups.len() - 1
             });
             groups[g].0.push(spec.id);
@@ -620,7 +641,7 @@ impl SharedTruths {
             .iter()
             .map(|(rows, _)| {
                 Mutex::new(Truth {
-                    shared: None,
+                    shared: CopyState::Unstarted,
                     left: rows.len(),
                 })
             })
@@ -642,15 +663,23 @@ impl SharedTruths {
         name: &str,
     ) -> Result<RunSummary, LabError> {
         let shared = self.group(id).and_then(|truth| {
-            // The row that computes it holds the lock: the group's others wait for it.
-            let mut t = truth
-                .lock()
-                .unwrap_or_else(std::sync::PoisonError::into_inner);
-            let computed = t.shared.get_or_insert_with(|| {
-                let x = crate::run::expected_displacement(rec, cfg).ok()?;
-                Some(std::sync::Arc::new(SharedExpected::ready(x)))
-            });
-            computed.clone()
+            let mut t = lock(truth);
+            match &t.shared {
+                CopyState::Ready(shared) => return Some(shared.clone()),
+                CopyState::Computing | CopyState::Gone => return None,
+                CopyState::Unstarted => t.shared = CopyState::Computing,
+            }
+            // Computed outside the lock: the group's rows that start meanwhile integrate
+            // their own.
+            drop(t);
+            let computed = crate::run::expected_displacement(rec, cfg)
+                .ok()
+                .map(|x| std::sync::Arc::new(SharedExpected::ready(x)));
+            let mut t = lock(truth);
+            if t.left > 0 {
+                t.shared = computed.clone().map_or(CopyState::Gone, CopyState::Ready);
+            }
+            computed
         });
         match shared {
             Some(shared) => crate::run::run_summary_sharing(rec, cfg, name, &shared),
@@ -661,15 +690,20 @@ impl SharedTruths {
     /// Row `id` has ended: the group's copy is freed after its last row.
     fn done(&self, id: usize) {
         if let Some(truth) = self.group(id) {
-            let mut t = truth
-                .lock()
-                .unwrap_or_else(std::sync::PoisonError::into_inner);
+            let mut t = lock(truth);
             t.left = t.left.saturating_sub(1);
             if t.left == 0 {
-                t.shared = None;
+                t.shared = CopyState::Gone;
             }
         }
     }
+}
+
+/// `truth` locked, whether or not a row panicked holding it (its state stays valid).
+fn lock(truth: &Mutex<Truth>) -> std::sync::MutexGuard<'_, Truth> {
+    truth
+        .lock()
+        .unwrap_or_else(std::sync::PoisonError::into_inner)
 }
 
 /// How many of [`METRIC_COLUMNS`] are numbers: all but the last, `interlock`.
