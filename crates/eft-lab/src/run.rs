@@ -602,14 +602,22 @@ fn summary_storing(
     )
 }
 
-/// One controller period as the loop hands it to a [`Sink`]: the sample, the record's
-/// ground acceleration and the true structure's expected displacement and velocity at the
-/// same instant.
+/// One controller period as the loop hands it to a [`Sink`]: the sample, the record, and
+/// the true structure's expected displacement and velocity at the same instant.
 pub(crate) struct Tick<'a, const N: usize> {
     pub(crate) s: &'a eft_core::Sample<N>,
-    pub(crate) ag: f64,
+    record: eft_core::Record<'a>,
     pub(crate) x_exp: &'a [f64; N],
     pub(crate) v_exp: &'a [f64; N],
+}
+
+impl<const N: usize> Tick<'_, N> {
+    /// The record's ground acceleration at the sample (m/s^2), interpolated only for the
+    /// sinks that keep it.
+    #[inline]
+    pub(crate) fn ag(&self) -> f64 {
+        self.record.at(self.s.time)
+    }
 }
 
 /// Where a run's loop puts each sample: every signal ([`Signals`]), what the summary
@@ -664,7 +672,7 @@ impl<const N: usize> Sink<N> for Signals {
 
     #[inline]
     fn push(&mut self, t: &Tick<'_, N>) -> Result<(), LabError> {
-        let (s, ag, x_exp, v_exp) = (t.s, t.ag, t.x_exp, t.v_exp);
+        let (s, ag, x_exp, v_exp) = (t.s, t.ag(), t.x_exp, t.v_exp);
         self.time.push(s.time);
         self.ground_accel.push(ag);
         self.tripped.push(s.tripped);
@@ -997,7 +1005,7 @@ fn run_loop<const N: usize, S: eft_core::PropagatorStore<N>>(
         };
         sink.push(&Tick {
             s: &s,
-            ag: core_record.at(s.time),
+            record: core_record,
             x_exp: &x_exp,
             v_exp: &v_exp,
         })?;

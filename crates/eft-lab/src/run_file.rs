@@ -217,7 +217,7 @@ impl<const N: usize> Sink<N> for Rows<'_> {
 
     #[inline]
     fn push(&mut self, t: &Tick<'_, N>) -> Result<(), LabError> {
-        let (s, ag, x_exp, v_exp) = (t.s, t.ag, t.x_exp, t.v_exp);
+        let (s, ag, x_exp, v_exp) = (t.s, t.ag(), t.x_exp, t.v_exp);
         let keep = self.k % self.decimate == 0;
         self.k += 1;
         if !keep {
