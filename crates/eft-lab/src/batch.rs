@@ -265,6 +265,7 @@ impl Sweep {
             let truths = SharedTruths::of(self, &self.runs.iter().collect::<Vec<_>>());
             self.runs
                 .par_iter()
+                .with_max_len(1)
                 .map(|spec| self.run_row(spec, None, &truths))
                 .collect()
         }))
@@ -509,7 +510,10 @@ pub fn run_sweep(
     let pool = crate::stack::pool(threads)?;
     let rows: Vec<Row> = pool.install(|| {
         let truths = SharedTruths::of(sweep, &todo);
+        // One row per job: rows differ in cost (a row that trips early is cheap), so a
+        // worker left idle takes the next row, not half of a long range.
         todo.par_iter()
+            .with_max_len(1)
             .map(|spec| {
                 let row = sweep.run_row(spec, Some(&mcap_dir), &truths);
                 if let Ok(line) = serde_json::to_string(&row) {
