@@ -602,15 +602,8 @@ impl SharedTruths {
             .par_iter()
             .map(|spec| {
                 let (cfg, scale) = sweep.config_of(spec).ok()?;
-                // Debug text is exact for floats: equal text, equal inputs.
-                let key = format!(
-                    "{} {:x} {:?} {:x} {}",
-                    spec.record,
-                    scale.to_bits(),
-                    cfg.specimen,
-                    cfg.controller.rate_hz.to_bits(),
-                    cfg.controller.substeps
-                );
+                let (record, scale) = (spec.record, scale.to_bits());
+                let key = format!("{record} {scale:x} {}", crate::run::expected_key(&cfg));
                 let periods = sweep.records[spec.record].duration() * cfg.controller.rate_hz;
                 Some((key, 8.0 * (periods + 1.0) * cfg.masses() as f64))
             })

@@ -799,9 +799,15 @@ impl SharedExpected {
 /// Whether runs of `a` and `b` on one record have the same expected response: the same
 /// true structure (the specimen) integrated on the same grid (rate and substeps).
 pub(crate) fn shares_expected(a: &LabConfig, b: &LabConfig) -> bool {
-    a.specimen == b.specimen
-        && a.controller.rate_hz == b.controller.rate_hz
-        && a.controller.substeps == b.controller.substeps
+    expected_key(a) == expected_key(b)
+}
+
+/// What a run's expected response depends on besides its record, as text: the specimen,
+/// the rate and the substeps (Debug text is exact for floats, so equal text is equal
+/// inputs).
+pub(crate) fn expected_key(c: &LabConfig) -> String {
+    let rate = c.controller.rate_hz.to_bits();
+    format!("{:?} {rate:x} {}", c.specimen, c.controller.substeps)
 }
 
 /// Tells the borrowers a lending run ended without lending (an error, or a panic
