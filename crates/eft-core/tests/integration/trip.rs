@@ -261,3 +261,69 @@ fn a_tripped_period_by_the_map_is_rk4_to_rounding_and_rk4_itself_near_the_bounds
         }
     }
 }
+
+#[test]
+fn a_tripped_building_by_the_map_is_rk4_to_rounding() {
+    // Three stories, each actuator on the paper's 90 gpm linear valve, tripping on force at
+    // 0.3 A ps and ramping down over 0.5 s: the map is the dense 9 x 9 one, and every
+    // actuator's pressure must be well below its bounds for a period to take it.
+    let (actuator, valve) = (eft_core::Actuator::paper(), Valve::gpm90(FlowLaw::Linear));
+    let structure = eft_core::Structure::<3>::uniform(7940.0, 11.8e6, 12.2e3);
+    let ctrl = |i: usize| eft_core::ControllerParams {
+        model: eft_core::MassModel::of(&structure, i),
+        ..eft_core::ControllerParams::matched(&actuator, &valve, Correction::Linear)
+    };
+    let limits = Limits {
+        force: 0.3 * actuator.force_capacity(),
+        ..Limits::NONE
+    };
+    let one = config();
+    let cfg = Config {
+        plant: eft_core::Plant {
+            structure,
+            actuators: [actuator; 3],
+            valves: [valve; 3],
+        },
+        controllers: [ctrl(0), ctrl(1), ctrl(2)],
+        sensors: [eft_core::SensorSet::IDEAL; 3],
+        limits: [limits; 3],
+        clock: one.clock,
+        integrator: Integrator::Auto,
+        seed: one.seed,
+        shutdown: Shutdown::Ramp { seconds: 0.5 },
+    };
+    let (dt, mut a) = common::elcentro();
+    a.iter_mut().for_each(|x| *x *= 6.0);
+    let record = Record { dt, samples: &a };
+    let run = |cfg: &Config<3>| {
+        let mut sim =
+            Simulation::new(cfg, GroundMotion::new(record, [7940.0; 3]).unwrap()).unwrap();
+        assert!(sim.uses_propagator() == (cfg.integrator == Integrator::Auto));
+        let out: Vec<Sample<3>> = (0..6 * 4096).map(|_| sim.step().unwrap()).collect();
+        assert!(sim.trip().is_some(), "the premise: the building trips");
+        out
+    };
+    let mut forced = cfg;
+    forced.integrator = Integrator::Rk4;
+    let (by_map, by_rk4) = (run(&cfg), run(&forced));
+    let k = by_rk4.iter().position(|s| s.tripped).unwrap();
+    assert_eq!(by_map.iter().position(|s| s.tripped), Some(k));
+    for i in 0..3 {
+        let fields: [fn(&Sample<3>, usize) -> f64; 2] = [|s, i| s.x[i], |s, i| s.pressure[i]];
+        for f in fields {
+            let peak = by_rk4[k..]
+                .iter()
+                .map(|s| f(s, i).abs())
+                .fold(0.0, f64::max);
+            let worst = by_map[k..]
+                .iter()
+                .zip(&by_rk4[k..])
+                .map(|(m, r)| (f(m, i) - f(r, i)).abs())
+                .fold(0.0, f64::max);
+            assert!(
+                worst <= 1e-9 * peak,
+                "story {i}: {worst:.3e} against {peak:.3e}"
+            );
+        }
+    }
+}
