@@ -672,10 +672,8 @@ impl SharedTruths {
             let computed = crate::run::expected_displacement(rec, cfg)
                 .ok()
                 .map(|x| std::sync::Arc::new(SharedExpected::ready(x)));
-            let mut t = lock(truth);
-            if t.left > 0 {
-                t.shared = computed.clone().map_or(CopyState::Gone, CopyState::Ready);
-            }
+            // This row has not ended, so the group has a row left to read it.
+            lock(truth).shared = computed.clone().map_or(CopyState::Gone, CopyState::Ready);
             computed
         });
         match shared {

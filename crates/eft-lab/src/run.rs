@@ -554,8 +554,7 @@ fn summary_borrowing_n<const N: usize, S: eft_core::PropagatorStore<N>>(
 }
 
 /// The true structure's expected displacement of each mass at every period of a run of
-/// `config` on `record`: the stepper [`run_loop`] integrates, on the same inputs, so the
-/// same bits.
+/// `config` on `record`: [`Setup::true_stepper`], which [`run_loop`] integrates too.
 pub(crate) fn expected_displacement(
     record: &Record,
     config: &LabConfig,
@@ -568,15 +567,9 @@ fn expected_displacement_n<const N: usize>(
     config: &LabConfig,
 ) -> Result<LentExpected, LabError> {
     let setup = Setup::<N>::new(config, record)?;
-    let (cfg, periods) = (&setup.config, setup.periods);
+    let periods = setup.periods;
     check_memory(periods, N, (8 * N) as f64)?;
-    let mut truth = eft_core::offline::ExpectedStepper::new(
-        &cfg.plant.structure,
-        setup.record(),
-        setup.period,
-        cfg.clock.substeps.max(1),
-    )
-    .map_err(LabError::core)?;
+    let mut truth = setup.true_stepper()?;
     let mut x = vec![Vec::new(); N];
     x.iter_mut().for_each(|v| crate::pages::reserve(v, periods));
     for _ in 0..periods {
@@ -986,15 +979,9 @@ fn run_loop<const N: usize, S: eft_core::PropagatorStore<N>>(
     } else {
         setup
     };
-    let (cfg, dt, steps) = (&setup.config, setup.period, setup.periods);
+    let (cfg, steps) = (&setup.config, setup.periods);
     let core_record = setup.record();
-    let mut truth = eft_core::offline::ExpectedStepper::new(
-        &cfg.plant.structure,
-        core_record,
-        dt,
-        cfg.clock.substeps.max(1),
-    )
-    .map_err(LabError::core)?;
+    let mut truth = setup.true_stepper()?;
     let mut sim = setup.simulation::<S>()?;
     let before = sink.reads_expected(false);
     let after = before && sink.reads_expected(true);

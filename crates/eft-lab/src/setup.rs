@@ -133,6 +133,19 @@ impl<'r, const N: usize> Setup<'r, N> {
         self.expected.take().map(|(_, v, a)| (v, a))
     }
 
+    /// The true structure's expected response one period at a time, which the tracking
+    /// metrics compare with: every run's is this stepper on these inputs, so runs that
+    /// share the structure, record and grid get the same bits.
+    pub fn true_stepper(&self) -> Result<eft_core::offline::ExpectedStepper<'_, N>, LabError> {
+        eft_core::offline::ExpectedStepper::new(
+            &self.config.plant.structure,
+            self.record,
+            self.period,
+            self.config.clock.substeps.max(1),
+        )
+        .map_err(LabError::core)
+    }
+
     fn response_of(&self, structure: &eft_core::Structure<N>) -> Result<Trajectory<N>, LabError> {
         let n = self.periods;
         let (mut x, mut v, mut a) = (vec![[0.0; N]; n], vec![[0.0; N]; n], vec![[0.0; N]; n]);

@@ -100,13 +100,7 @@ fn run_n<const N: usize, S: eft_core::PropagatorStore<N>>(
     let setup = crate::setup::Setup::<N>::new(config, record)?;
     let (cfg, dt, steps) = (&setup.config, setup.period, setup.periods);
     let core_record = setup.record();
-    let mut expected = eft_core::offline::ExpectedStepper::new(
-        &cfg.plant.structure,
-        core_record,
-        dt,
-        cfg.clock.substeps.max(1),
-    )
-    .map_err(LabError::core)?;
+    let mut expected = setup.true_stepper()?;
     let mut sim = setup.simulation::<S>()?;
     let mut stream = Stream::open(record, config, out, options, N, steps, (cfg.clock.rate, dt))?;
     for k in 0..steps {
